@@ -1,0 +1,223 @@
+"""The ``dynarm`` command.
+
+The CLI owns output, logging and progress bars; library modules never print or exit. One error
+boundary (:func:`main`) turns every :class:`~dynarm_cli.errors.DynarmError` into a single line on
+stderr and a non-zero exit; any other exception is a bug and keeps its traceback. Heavy imports
+(pinocchio, qpsolvers, dartpy, matplotlib) happen inside the commands so ``dynarm --help`` is fast.
+"""
+
+from __future__ import annotations
+
+import enum
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from dynarm_cli import __version__
+from dynarm_cli.errors import DynarmError
+
+if TYPE_CHECKING:
+    from dynarm_cli.scenario import Scenario
+
+app = typer.Typer(
+    name="dynarm",
+    help="Torque-thrust integrated inverse dynamics for rotor-distributed manipulators.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+class Case(str, enum.Enum):
+    """Weight cases of the paper's Table III."""
+
+    A = "A"
+    B = "B"
+    C = "C"
+    D = "D"
+
+
+class Form(str, enum.Enum):
+    """ID QP form."""
+
+    reduced = "reduced"
+    full = "full"
+
+
+class ExportFormat(str, enum.Enum):
+    """Export file formats."""
+
+    csv = "csv"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"dynarm {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Show the version."),
+    ] = False,
+) -> None:
+    """Plan, simulate, log and report torque-thrust motions of rotor-distributed manipulators."""
+
+
+def _load(scenario: Path | None, **overrides: Any) -> Scenario:
+    from dynarm_cli.scenario import default_scenario, load_scenario, with_overrides
+
+    s = default_scenario() if scenario is None else load_scenario(scenario)
+    return with_overrides(s, **overrides)
+
+
+ScenarioArg = Annotated[
+    Path | None,
+    typer.Argument(
+        help="Scenario YAML; omitted: the embedded default (paper Fig. 5/6 task, case C).",
+        dir_okay=False,
+    ),
+]
+
+
+@app.command()
+def plan(
+    scenario: ScenarioArg = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>]."),
+    ] = None,
+    solver: Annotated[
+        str | None, typer.Option("--solver", help="QP backend (any installed qpsolvers one).")
+    ] = None,
+    case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
+    form: Annotated[Form | None, typer.Option("--form", help="ID QP form.")] = None,
+) -> None:
+    """Plan joint torque and thrust for the scenario's task; write plan.mcap and summary.json."""
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from dynarm_cli.analysis.summary import summarize, write_summary
+    from dynarm_cli.log import McapLogWriter, read_log
+    from dynarm_cli.pipeline.plan import prepare_plan, run_plan, step_times
+
+    s = _load(
+        scenario,
+        solver=solver,
+        case=case.value if case else None,
+        form=form.value if form else None,
+    )
+    meta = prepare_plan(s)
+    out_dir = out if out is not None else Path("out") / s.name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / "plan.mcap"
+    err = Console(stderr=True)
+    n = len(step_times(s))
+    with (
+        Progress(
+            TextColumn("[bold]plan[/] {task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total} steps"),
+            TimeRemainingColumn(),
+            console=err,
+            transient=True,
+        ) as bar,
+        McapLogWriter(log_path, meta) as writer,
+    ):
+        task = bar.add_task(s.name, total=n)
+        run_plan(s, writer.write_step, lambda k, _n: bar.update(task, completed=k))
+    summary = summarize(read_log(log_path))
+    write_summary(summary, out_dir / "summary.json")
+    _print_plan_summary(summary, log_path, out_dir / "summary.json")
+
+
+def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console()
+    totals = summary["totals"]
+    table = Table(title=f"{summary['scenario_name']}: peaks vs limits")
+    for col in ("quantity", "peak", "at [s]", "limit", "steps at limit"):
+        table.add_column(col, justify="right" if col != "quantity" else "left")
+    for name, j in summary["joints"].items():
+        table.add_row(
+            f"|tau| {name}",
+            f"{j['peak_abs_tau']:.3f} N·m",
+            f"{j['t_peak_abs_tau']:.3f}",
+            f"{j['limit']['tau_max']:g}",
+            str(j["steps_at_limit"]),
+        )
+    for name, r in summary["rotors"].items():
+        table.add_row(
+            f"thrust {name}",
+            f"{r['max_thrust']:.3f} N",
+            f"{r['t_max_thrust']:.3f}",
+            f"{r['limit']['thrust_max']:g}",
+            str(r["steps_at_max"]),
+        )
+    con.print(table)
+    st = totals["solve_time_us"]
+    con.print(
+        f"{totals['steps']} steps, max residual {totals['max_residual']:.2e} N·m, "
+        f"{totals['flagged_steps']} flagged, peak ee speed {totals['peak_ee_speed']:.3f} m/s, "
+        f"ID solve median {st['median']:.1f} µs (p95 {st['p95']:.1f} µs)"
+    )
+    con.print(f"log: {log_path}\nsummary: {summary_path}")
+
+
+@app.command()
+def export(
+    log: Annotated[Path, typer.Argument(help="A dynarm MCAP log.", dir_okay=False)],
+    fmt: Annotated[ExportFormat, typer.Option("--format", help="Output format.")] = ExportFormat.csv,
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="Output file [default: LOG with .csv].")
+    ] = None,
+) -> None:
+    """Export a log as one row per control step (columns in docs/log-format.md)."""
+    from dynarm_cli.log import export_csv, read_log
+
+    data = read_log(log)
+    target = out if out is not None else log.with_suffix(f".{fmt.value}")
+    export_csv(data, target)
+    typer.echo(str(target))
+
+
+@app.command()
+def solvers() -> None:
+    """List the installed QP backends."""
+    from dynarm_cli.control.solvers import installed_solvers
+
+    for name in installed_solvers():
+        typer.echo(name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point with the single error boundary; returns the exit code."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except DynarmError as exc:
+        print(f"dynarm: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except typer.Abort:
+        print("dynarm: aborted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return exc.exit_code
+        raise
+    return 0
+
+
+def entry() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

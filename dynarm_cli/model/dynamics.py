@@ -1,0 +1,55 @@
+"""Configuration-dependent dynamics terms of eq. (2)/(4).
+
+    M(q) q̈ + C(q, q̇) q̇ + g(q) = τ + B(q) λ,   B(q) = [J_1ᵀ w_1, …, J_Nrᵀ w_Nr],  w_i = [b3; σ_i b3]
+
+with J_i the 6×Nq Jacobian of rotor frame i expressed in that rotor frame (Pinocchio ``LOCAL``:
+rows [v; ω]), so the column of rotor i is ``J_i[2] + σ_i J_i[5]``. The right-hand side RNEA torque
+``M q̈ + C q̇ + g`` comes from Pinocchio's recursive Newton-Euler algorithm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from dynarm_cli.model.robot import RobotModel
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DynamicsTerms:
+    """Dynamics terms at one (q, q̇, q̈); read-only."""
+
+    rnea: FloatArray  # M q̈ + C q̇ + g [N·m], (Nq,)
+    thrust_map: FloatArray  # B(q) [N·m/N], (Nq, Nr)
+
+
+def thrust_map(robot: RobotModel, data: pin.Data, out: FloatArray | None = None) -> FloatArray:
+    """B(q) from the joint Jacobians already in ``data`` (after ``computeJointJacobians``).
+
+    Column i is the generalized force produced by 1 N of thrust of rotor i together with its
+    counter-torque σ_i [N·m] about the rotor's +z axis.
+    """
+    B = np.empty((robot.nq, robot.nr)) if out is None else out
+    model = robot.model
+    for i, rotor in enumerate(robot.rotors):
+        J = pin.getFrameJacobian(model, data, rotor.frame_id, pin.ReferenceFrame.LOCAL)
+        B[:, i] = J[2] + rotor.sigma * J[5]
+    return B
+
+
+def compute_dynamics_terms(
+    robot: RobotModel,
+    data: pin.Data,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+) -> DynamicsTerms:
+    """RNEA torque and B(q) at one state, with a single kinematics pass for all rotor Jacobians."""
+    rnea = np.array(pin.rnea(robot.model, data, q, qd, qdd), dtype=float)
+    pin.computeJointJacobians(robot.model, data, q)
+    return DynamicsTerms(rnea=rnea, thrust_map=thrust_map(robot, data))

@@ -1,0 +1,118 @@
+"""Robot description file (``robots/<name>/robot.yaml``): rotor data and actuator limits.
+
+The file names the URDF, the end-effector frame, the skeleton joints, and the rotors *in the order
+written* (never sorted): each rotor's frame (thrust along its +z), thrust bounds [N], signed
+counter-torque coefficient sigma [m] and its thrust-vectoring joints. Every joint carries both limit
+sets (rated and peak torque [N·m]) and a velocity limit [rad/s]; the scenario selects the set.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from dynarm_cli.errors import RobotModelError
+
+_NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _finite(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError(f"must be finite, got {v}")
+    return v
+
+
+class JointEntry(_Strict):
+    """One actuated joint and its limits."""
+
+    name: str = Field(pattern=_NAME)
+    rated_torque: float = Field(gt=0)  # [N·m]
+    peak_torque: float = Field(gt=0)  # [N·m]
+    velocity: float = Field(gt=0)  # [rad/s]
+
+    _f = field_validator("rated_torque", "peak_torque", "velocity")(_finite)
+
+    @model_validator(mode="after")
+    def _rated_le_peak(self) -> JointEntry:
+        if self.rated_torque > self.peak_torque:
+            raise ValueError(
+                f"rated_torque {self.rated_torque} > peak_torque {self.peak_torque} for {self.name}"
+            )
+        return self
+
+
+class RotorEntry(_Strict):
+    """One rotor: thrust along the +z axis of ``frame``, counter-torque sigma·λ about it."""
+
+    name: str = Field(pattern=_NAME)
+    frame: str
+    thrust_min: float = Field(ge=0)  # [N]
+    thrust_max: float = Field(gt=0)  # [N]
+    sigma: float  # [m]
+    vectoring_joints: tuple[JointEntry, ...] = ()
+
+    _f = field_validator("thrust_min", "thrust_max", "sigma")(_finite)
+
+    @model_validator(mode="after")
+    def _min_le_max(self) -> RotorEntry:
+        if self.thrust_min > self.thrust_max:
+            raise ValueError(f"thrust_min {self.thrust_min} > thrust_max {self.thrust_max}")
+        return self
+
+
+class RobotSpec(_Strict):
+    """Validated content of a robot description file."""
+
+    name: str = Field(pattern=_NAME)
+    urdf: str
+    end_effector_frame: str
+    skeleton_joints: tuple[JointEntry, ...] = Field(min_length=1)
+    rotors: tuple[RotorEntry, ...] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _unique(self) -> RobotSpec:
+        names = [j.name for j in self.skeleton_joints]
+        names += [j.name for r in self.rotors for j in r.vectoring_joints]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"joint listed more than once: {', '.join(dup)}")
+        rotor_names = [r.name for r in self.rotors]
+        dup = sorted({n for n in rotor_names if rotor_names.count(n) > 1})
+        if dup:
+            raise ValueError(f"rotor listed more than once: {', '.join(dup)}")
+        return self
+
+
+def _loc(err: dict[str, object]) -> str:
+    loc = err.get("loc", ())
+    assert isinstance(loc, tuple)
+    return ".".join(str(p) for p in loc) or "<top level>"
+
+
+def load_robot_spec(path: Path) -> RobotSpec:
+    """Read and validate a robot description file; any problem raises :class:`RobotModelError`."""
+    if not path.is_file():
+        raise RobotModelError(f"{path}: robot file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise RobotModelError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from exc
+    if not isinstance(data, dict):
+        raise RobotModelError(f"{path}: top level must be a mapping of robot keys")
+    try:
+        return RobotSpec.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        # An unknown key usually also makes the intended key "missing": report the typo first.
+        first = next((e for e in errors if e.get("type") == "extra_forbidden"), errors[0])
+        msg = str(first.get("msg", "invalid"))
+        if first.get("type") == "extra_forbidden":
+            msg = "unknown key"
+        raise RobotModelError(f"{path}: {_loc(dict(first))}: {msg}") from exc

@@ -1,0 +1,112 @@
+"""`dynarm plan`: joint planner + torque-thrust ID at the scenario rate (paper Sec. V-B).
+
+Open loop: the state at each cycle is the planned one (q = q_des, q̇ = q̇_des), so eq. (7)'s
+feedback terms vanish and q̈ = q̈_ff. Every step becomes a :class:`StepRecord` handed to ``sink``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from dynarm_cli.log.records import LogMeta, StepRecord
+from dynarm_cli.model.dynamics import compute_dynamics_terms
+from dynarm_cli.pipeline.build import (
+    build_id,
+    build_trajectory,
+    initial_posture,
+    load_robot,
+    log_meta,
+    planner_settings,
+)
+from dynarm_cli.planning.joint_planner import JointPlanner
+from dynarm_cli.scenario import Scenario
+from dynarm_cli.trajectory import EEReference
+
+StepSink = Callable[[StepRecord], None]
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class PlanOutcome:
+    """What a plan run did: its metadata and step count."""
+
+    meta: LogMeta
+    steps: int
+    flagged_steps: int
+
+
+def step_times(s: Scenario) -> np.ndarray:
+    """Control instants 0, dt, …, duration [s] (the last one at or just past the duration)."""
+    n = int(np.ceil(s.duration * s.rate_hz - 1e-9)) + 1
+    return np.arange(n) / s.rate_hz
+
+
+def prepare_plan(s: Scenario) -> LogMeta:
+    """Build and check everything a plan needs (robot, names, solver) without running it."""
+    robot = load_robot(s)
+    build_id(s, robot)
+    planner_settings(s, robot)
+    initial_posture(s, robot)
+    build_trajectory(s)
+    return log_meta(s, robot, "plan")
+
+
+def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> PlanOutcome:
+    """Plan the scenario's task and push one record per control step into ``sink``.
+
+    Raises the pipeline's :class:`DynarmError` subclasses (unreachable target, infeasible ID under
+    the ``stop`` policy) with the time of the failing step.
+    """
+    robot = load_robot(s)
+    ident = build_id(s, robot)
+    planner = JointPlanner(robot, planner_settings(s, robot), initial_posture(s, robot))
+    traj = build_trajectory(s)
+    meta = log_meta(s, robot, "plan")
+    times = step_times(s)
+    pos, vel, acc = traj.sample_many(times)
+    data = robot.model.createData()
+    model, fid = robot.model, robot.ee_frame_id
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    flagged = 0
+    for k, t in enumerate(times):
+        ref = EEReference(pos[k], vel[k], acc[k])
+        jr = planner.step(ref, float(t))
+        terms = compute_dynamics_terms(robot, data, jr.q, jr.qd, jr.qdd_des)
+        out = ident.solve(terms, float(t))
+        flagged += out.flagged
+        # Actual end-effector state of the planned motion (kinematics already in ``data``).
+        ee_pos = pin.updateFramePlacement(model, data, fid).translation.copy()
+        ee_vel = pin.getFrameJacobian(model, data, fid, lwa)[:3] @ jr.qd
+        sink(
+            StepRecord(
+                t=float(t),
+                q=jr.q,
+                qd=jr.qd,
+                qdd=jr.qdd_des,
+                q_des=jr.q_des,
+                qd_des=jr.qd_des,
+                tau=out.tau,
+                tau_by_thrust=out.tau_by_thrust,
+                rnea=out.rnea,
+                thrust=out.thrust,
+                ee_pos=ee_pos,
+                ee_vel=ee_vel,
+                ee_pos_target=pos[k],
+                ee_vel_target=vel[k],
+                ee_acc_target=acc[k],
+                status=out.status,
+                solve_time=out.solve_time,
+                residual=out.residual,
+                active_limits=out.active_limits,
+                flagged=out.flagged,
+            )
+        )
+        if progress is not None:
+            progress(k + 1, len(times))
+    return PlanOutcome(meta=meta, steps=len(times), flagged_steps=flagged)
+
+

@@ -1,0 +1,115 @@
+"""Position inverse kinematics of the end effector over the skeleton joints (paper Sec. IV-A-1).
+
+Damped least squares (minimum-norm Newton steps, so a warm-started solve follows the same null-space
+path as integrating q̇ = J⁺v), joint-limit aware: joints that would leave their limits are clamped
+and removed from the next step (a small active set). Thrust-vectoring joints are untouched.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from dynarm_cli.errors import UnreachableTargetError
+from dynarm_cli.model.robot import RobotModel
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IKSettings:
+    """IK tuning: iteration cap, position tolerance [m], damping [m²], max joint step [rad]."""
+
+    max_iterations: int = 100
+    tolerance: float = 1e-9
+    damping: float = 1e-8
+    max_step: float = 0.2
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Converged configuration and diagnostics."""
+
+    q: FloatArray  # full configuration [rad] (vectoring joints as given)
+    error: float  # final ‖p_target − p(q)‖ [m]
+    iterations: int
+    at_limit: tuple[str, ...]  # skeleton joints clamped at a position limit
+
+
+class PositionIK:
+    """Reusable IK solver; owns its Pinocchio data so the hot loop allocates little."""
+
+    def __init__(self, robot: RobotModel, settings: IKSettings) -> None:
+        self.robot = robot
+        self.settings = settings
+        self.data = robot.model.createData()
+        self._lo = robot.q_lower[robot.skeleton_idx]
+        self._hi = robot.q_upper[robot.skeleton_idx]
+
+    def ee_position(self, q: FloatArray) -> FloatArray:
+        """End-effector position in the world frame [m]."""
+        pin.forwardKinematics(self.robot.model, self.data, q)
+        return np.array(
+            pin.updateFramePlacement(self.robot.model, self.data, self.robot.ee_frame_id).translation
+        )
+
+    def solve(
+        self,
+        target_world: FloatArray,
+        q_seed: FloatArray,
+        t: float = 0.0,
+        max_iterations: int | None = None,
+    ) -> IKResult:
+        """Configuration whose end effector is at ``target_world`` [m], starting from ``q_seed``.
+
+        Raises :class:`UnreachableTargetError` when the tolerance is not met.
+        """
+        r, s = self.robot, self.settings
+        model, data, fid = r.model, self.data, r.ee_frame_id
+        sk = r.skeleton_idx
+        q = q_seed.copy()
+        n_iter = s.max_iterations if max_iterations is None else max_iterations
+        err = np.inf
+        for it in range(n_iter + 1):
+            pin.forwardKinematics(model, data, q)
+            p = pin.updateFramePlacement(model, data, fid).translation
+            e = target_world - p
+            err = float(np.linalg.norm(e))
+            if err <= s.tolerance:
+                return IKResult(q, err, it, self._at_limit(q))
+            if it == n_iter:
+                break
+            J = pin.computeFrameJacobian(
+                model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )[:3, sk]
+            free = np.ones(sk.size, dtype=bool)
+            for _ in range(sk.size):
+                Jf = J[:, free]
+                dq_free = Jf.T @ np.linalg.solve(Jf @ Jf.T + s.damping * np.eye(3), e)
+                dq = np.zeros(sk.size)
+                dq[free] = dq_free
+                norm = float(np.max(np.abs(dq)))
+                if norm > s.max_step:
+                    dq *= s.max_step / norm
+                q_new = q[sk] + dq
+                leaving = (q_new < self._lo) | (q_new > self._hi)
+                if not np.any(leaving & free):
+                    break
+                free &= ~leaving
+                if not free.any():
+                    break
+            q[sk] = np.clip(q_new, self._lo, self._hi)
+        raise UnreachableTargetError(
+            f"t={t:.4f} s: end-effector target [{', '.join(f'{v:.4g}' for v in target_world)}] m "
+            f"not reached by IK (residual {err:.3g} m > tolerance {s.tolerance:g} m after "
+            f"{n_iter} iterations); check the task against the workspace and joint limits, or "
+            "the planner.initial_posture seed"
+        )
+
+    def _at_limit(self, q: FloatArray) -> tuple[str, ...]:
+        qs = q[self.robot.skeleton_idx]
+        hit = (qs <= self._lo + 1e-9) | (qs >= self._hi - 1e-9)
+        return tuple(n for n, h in zip(self.robot.skeleton_joints, hit, strict=True) if h)

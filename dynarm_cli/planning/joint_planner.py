@@ -1,0 +1,136 @@
+"""Joint trajectory generator (paper Sec. IV-A, eq. 7).
+
+Each control cycle:
+1. q_des of the skeleton joints by warm-started IK of the end-effector target position;
+2. q̇_des = J(q)⁺ v from the target velocity at the actual joints;
+3. q̈_ff = J⁺(a − J̇ q̇) from the target acceleration (``acceleration="pinv"``, the paper), or the exact
+   time derivative of J⁺v, q̈_ff = J⁺(a − J̇ q̇) + (I − J⁺J) J̇ᵀ (J Jᵀ)⁻¹ v (``"consistent"``): the
+   first drops the null-space part of d(J⁺)/dt · v;
+4. thrust-vectoring joints from eq. (8) at the target skeleton motion (or held, ``vectoring="hold"``);
+5. eq. (7): q̈_des = q̈_ff + Kp (q_des − q) + Kd (q̇_des − q̇), for every joint.
+
+J is the 3×Ns world-frame linear Jacobian of the end-effector point over the skeleton joints.
+In planning (no measured state) the actual state is the planned one, so the feedback terms vanish.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.planning.ik import IKSettings, PositionIK
+from dynarm_cli.planning.vectoring import VerticalThrustRule
+from dynarm_cli.trajectory import EEReference
+
+FloatArray = NDArray[np.float64]
+AccelerationMode = Literal["pinv", "consistent"]
+VectoringMode = Literal["vertical", "hold"]
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Planner options (scenario ``planner:``)."""
+
+    kp: FloatArray  # (Nq,) [1/s²]
+    kd: FloatArray  # (Nq,) [1/s]
+    acceleration: AccelerationMode = "pinv"
+    vectoring: VectoringMode = "vertical"
+    ik: IKSettings = IKSettings()
+    first_ik_iterations: int = 500
+
+
+@dataclass(frozen=True)
+class JointReference:
+    """Joint targets of one control cycle, full Nq vectors in the model's joint order."""
+
+    t: float  # [s]
+    q_des: FloatArray  # [rad]
+    qd_des: FloatArray  # [rad/s]
+    qdd_ff: FloatArray  # feed-forward acceleration [rad/s²]
+    qdd_des: FloatArray  # eq. (7) acceleration handed to the ID [rad/s²]
+    q: FloatArray  # the state the references were built at [rad]
+    qd: FloatArray  # [rad/s]
+    ik_iterations: int
+    ik_error: float  # [m]
+
+
+class JointPlanner:
+    """Stateful per-cycle planner; warm-starts the IK from the previous cycle."""
+
+    def __init__(self, robot: RobotModel, settings: PlannerSettings, q_seed: FloatArray) -> None:
+        self.robot = robot
+        self.settings = settings
+        self.ik = PositionIK(robot, settings.ik)
+        self.data = robot.model.createData()
+        self.vectoring = VerticalThrustRule(robot)
+        self._q_prev: FloatArray = q_seed.copy()
+        self._q_hold = q_seed[robot.vectoring_idx].copy()
+        self._first = True
+        self._eye3 = np.eye(3)
+
+    def step(
+        self,
+        ref: EEReference,
+        t: float,
+        q: FloatArray | None = None,
+        qd: FloatArray | None = None,
+    ) -> JointReference:
+        """Targets for one cycle. ``q``/``qd`` are the measured state; None plans open loop."""
+        robot, s = self.robot, self.settings
+        model, data = robot.model, self.data
+        sk, vi = robot.skeleton_idx, robot.vectoring_idx
+        fid = robot.ee_frame_id
+        iters = s.first_ik_iterations if self._first else None
+        ik = self.ik.solve(ref.pos_world, self._q_prev, t=t, max_iterations=iters)
+        self._first = False
+        q_des = ik.q
+        planning = q is None
+        q_act = q_des if q is None else q
+        # Skeleton velocity and feed-forward acceleration at the actual joints.
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        J = pin.computeFrameJacobian(model, data, q_act, fid, lwa)[:3, sk]
+        JJt_inv = np.linalg.inv(J @ J.T + s.ik.damping * self._eye3)
+        J_pinv = J.T @ JJt_inv
+        qd_des = np.zeros(robot.nq)
+        qd_des[sk] = J_pinv @ ref.vel_world
+        qd_act = qd_des if qd is None else qd
+        pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
+        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)[:3, sk]
+        qdd_ff = np.zeros(robot.nq)
+        qdd_ff[sk] = J_pinv @ (ref.acc_world - Jdot @ qd_act[sk])
+        if s.acceleration == "consistent":
+            null = np.eye(sk.size) - J_pinv @ J
+            qdd_ff[sk] += null @ (Jdot.T @ (JJt_inv @ ref.vel_world))
+        # Thrust-vectoring joints: eq. (8) at the target skeleton motion.
+        if vi.size:
+            if s.vectoring == "vertical":
+                pin.forwardKinematics(model, data, q_des, qd_des, qdd_ff)
+                qv, qdv, qddv = self.vectoring.targets(data)
+            else:
+                qv, qdv, qddv = self._q_hold, np.zeros(vi.size), np.zeros(vi.size)
+            q_des = q_des.copy()
+            q_des[vi] = qv
+            qd_des[vi] = qdv
+            qdd_ff[vi] = qddv
+        self._q_prev = q_des
+        if planning:
+            q_act, qd_act = q_des, qd_des
+            qdd_des = qdd_ff.copy()
+        else:
+            qdd_des = qdd_ff + s.kp * (q_des - q_act) + s.kd * (qd_des - qd_act)
+        return JointReference(
+            t=t,
+            q_des=q_des,
+            qd_des=qd_des,
+            qdd_ff=qdd_ff,
+            qdd_des=qdd_des,
+            q=q_act,
+            qd=qd_act,
+            ik_iterations=ik.iterations,
+            ik_error=ik.error,
+        )
