@@ -1,8 +1,9 @@
 """Position inverse kinematics of the end effector over the skeleton joints (paper Sec. IV-A-1).
 
 Damped least squares (minimum-norm Newton steps, so a warm-started solve follows the same null-space
-path as integrating q̇ = J⁺v), joint-limit aware: joints that would leave their limits are clamped
-and removed from the next step (a small active set). Thrust-vectoring joints are untouched.
+path as integrating q̇ = J⁺v), joint-limit aware: when the plain step would leave the joint limits,
+the step is the bounded damped least-squares solution (scipy ``lsq_linear``) inside the limits and
+the ``max_step`` trust region. Thrust-vectoring joints are untouched.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.optimize import lsq_linear
 
 from dynarm_cli.errors import UnreachableTargetError
 from dynarm_cli.model.robot import RobotModel
@@ -48,6 +50,8 @@ class PositionIK:
         self.data = robot.model.createData()
         self._lo = robot.q_lower[robot.skeleton_idx]
         self._hi = robot.q_upper[robot.skeleton_idx]
+        self._eye3 = np.eye(3)
+        self._eye_n = np.eye(robot.skeleton_idx.size)
 
     def ee_position(self, q: FloatArray) -> FloatArray:
         """End-effector position in the world frame [m]."""
@@ -85,22 +89,20 @@ class PositionIK:
             J = pin.computeFrameJacobian(
                 model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             )[:3, sk]
-            free = np.ones(sk.size, dtype=bool)
-            for _ in range(sk.size):
-                Jf = J[:, free]
-                dq_free = Jf.T @ np.linalg.solve(Jf @ Jf.T + s.damping * np.eye(3), e)
-                dq = np.zeros(sk.size)
-                dq[free] = dq_free
-                norm = float(np.max(np.abs(dq)))
-                if norm > s.max_step:
-                    dq *= s.max_step / norm
+            dq = J.T @ np.linalg.solve(J @ J.T + s.damping * self._eye3, e)
+            norm = float(np.max(np.abs(dq)))
+            if norm > s.max_step:
+                dq *= s.max_step / norm
+            q_new = q[sk] + dq
+            if np.any(q_new < self._lo) or np.any(q_new > self._hi):
+                # Bounded damped least squares: the step stays inside the joint limits and the
+                # max_step trust region.
+                lo = np.maximum(self._lo - q[sk], -s.max_step)
+                hi = np.minimum(self._hi - q[sk], s.max_step)
+                A = np.vstack([J, np.sqrt(max(s.damping, 1e-12)) * self._eye_n])
+                b = np.concatenate([e, np.zeros(sk.size)])
+                dq = lsq_linear(A, b, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
                 q_new = q[sk] + dq
-                leaving = (q_new < self._lo) | (q_new > self._hi)
-                if not np.any(leaving & free):
-                    break
-                free &= ~leaving
-                if not free.any():
-                    break
             q[sk] = np.clip(q_new, self._lo, self._hi)
         raise UnreachableTargetError(
             f"t={t:.4f} s: end-effector target [{', '.join(f'{v:.4g}' for v in target_world)}] m "

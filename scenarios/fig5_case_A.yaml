@@ -1,0 +1,23 @@
+# Paper Fig. 5/6 (Sugihara & Okada, SII 2026, Sec. V-B): the end effector swings up from
+# [1.5, 0, -0.5] m to [1.5, 0, 0.8] m along a minimum-jerk trajectory in 1.0 s.
+# Table III case A: W1 = 1.0 E, W2 = 10.0 E.
+name: fig5_case_A
+robot: dynarm3
+rate_hz: 1000
+task:
+  type: min_jerk
+  start: [1.5, 0.0, -0.5]
+  goal: [1.5, 0.0, 0.8]
+  duration: 1.0
+planner:
+  # IK seed at t = 0 (docs/model.md, "Initial posture"): link 1 hanging ~68 deg below the
+  # horizontal, links 2-3 near horizontal. The swing-up from here saturates rotor 2 in case D.
+  initial_posture: {joint1_pitch: 1.19, joint2_pitch: -1.19, joint3_pitch: 0.0}
+  acceleration: pinv
+  vectoring: vertical
+id:
+  form: reduced
+  solver: daqp
+  case: A
+  torque_limits: peak
+  on_infeasible: stop
