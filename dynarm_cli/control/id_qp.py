@@ -10,7 +10,9 @@ Two equivalent forms:
 * ``reduced``: substitute τ = rnea − Bλ; x = λ, P = 2 (Bᵀ W1 B + W2), q = −2 Bᵀ W1 rnea,
   τ limits become B λ ≤ rnea − τ_min and −B λ ≤ τ_max − rnea, box bounds on λ.
 
-The paper's strict inequalities are taken as ≤. When no (τ, λ) inside the limits satisfies (4), the
+Backends that stop at a tolerance (OSQP, ProxQP, Clarabel, HiGHS) get their point polished by an
+active-set KKT solve (:mod:`dynarm_cli.control.polish`), which certifies the exact optimum, so all
+backends agree to ~1e-12 N. The paper's strict inequalities are taken as ≤. When no (τ, λ) inside the limits satisfies (4), the
 least-violation problem — (3) plus ρ‖rnea − τ − Bλ‖² with only the box limits, always feasible —
 names the binding limits; the scenario decides whether that stops the run or is used and flagged.
 """
@@ -25,7 +27,8 @@ import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
 
-from dynarm_cli.control.solvers import check_solver, solver_options
+from dynarm_cli.control.polish import polish
+from dynarm_cli.control.solvers import EXACT_SOLVERS, check_solver, solver_options
 from dynarm_cli.errors import InfeasibleIDError
 from dynarm_cli.model.dynamics import DynamicsTerms
 from dynarm_cli.model.robot import RobotModel
@@ -140,6 +143,7 @@ class TorqueThrustID:
         solver: str = "daqp",
         options: dict[str, object] | None = None,
         on_infeasible: InfeasiblePolicy = "stop",
+        polish_solution: bool | None = None,
     ) -> None:
         check_solver(solver)
         if weights.torque.shape != (robot.nq,) or weights.thrust.shape != (robot.nr,):
@@ -151,6 +155,8 @@ class TorqueThrustID:
         self.solver = solver
         self.options = solver_options(solver, options)
         self.on_infeasible: InfeasiblePolicy = on_infeasible
+        #: Active-set polishing of the backend's point (default: for tolerance-based backends).
+        self.polish = solver not in EXACT_SOLVERS if polish_solution is None else polish_solution
         self._labels = tuple(f"tau.{n}" for n in robot.joint_names) + tuple(
             f"thrust.{n}" for n in robot.rotor_names
         )
@@ -169,6 +175,10 @@ class TorqueThrustID:
         tau = thrust = None
         status, flagged = ("optimal" if sol.found else "unverified"), False
         if sol.x is not None and sol.x.size and np.all(np.isfinite(sol.x)):
+            if self.polish:
+                x_polished, certified = polish(problem, sol.x)
+                if certified:
+                    sol.x, status = x_polished, "optimal"
             # Both forms take τ = rnea − Bλ from the solver's λ: in the full form this removes
             # the backend's equality error (up to ~1e-4 N·m for HiGHS) at a τ change of that size.
             thrust = sol.x[nq:] if self.form == "full" else sol.x

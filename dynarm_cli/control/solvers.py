@@ -19,7 +19,7 @@ from dynarm_cli.errors import SolverNotAvailableError
 SOLVER_DEFAULTS: dict[str, dict[str, float | int | bool]] = {
     "daqp": {},
     "quadprog": {},
-    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 400000, "polishing": True},
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 400000, "polishing": False},
     "proxqp": {"eps_abs": 1e-11, "eps_rel": 0.0, "max_iter": 100000},
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
     "highs": {
@@ -27,6 +27,10 @@ SOLVER_DEFAULTS: dict[str, dict[str, float | int | bool]] = {
         "dual_feasibility_tolerance": 1e-9,
     },
 }
+
+
+#: Active-set backends whose solution is exact (no polishing needed).
+EXACT_SOLVERS = frozenset({"daqp", "quadprog", "qpoases"})
 
 
 def installed_solvers() -> list[str]:
