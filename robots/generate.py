@@ -213,7 +213,7 @@ def build(p: RobotParams) -> tuple[str, str]:
         lines += [
             f"  - name: {name}",
             f"    frame: {name}",
-            f"    thrust_min: 0.0",
+            "    thrust_min: 0.0",
             f"    thrust_max: {p.thrust_max:g}",
             f"    sigma: {sigma:g}",
             "    vectoring_joints:",

@@ -59,7 +59,9 @@ def test_one_link_thrust_limit_binds(one_link: RobotModel, solver: str) -> None:
     terms = _hold_terms(one_link)
     lim = _limits(one_link)
     lim = IDLimits(lim.tau_min, lim.tau_max, lim.thrust_min, np.array([2.0]))
-    out = TorqueThrustID(one_link, _weights(one_link, 1.0, 0.01), lim, "reduced", solver).solve(terms)
+    out = TorqueThrustID(one_link, _weights(one_link, 1.0, 0.01), lim, "reduced", solver).solve(
+        terms
+    )
     assert out.thrust[0] == pytest.approx(2.0, abs=1e-5)
     assert out.tau[0] == pytest.approx(-ONE_LINK_M * G * ONE_LINK_D + ONE_LINK_L * 2.0, abs=1e-5)
     assert "thrust.rotor1:max" in out.active_limits
@@ -87,7 +89,9 @@ def test_least_violation_policy_flags_and_continues(one_link: RobotModel) -> Non
 
 
 def test_unknown_solver_says_how_to_install(one_link: RobotModel) -> None:
-    with pytest.raises(SolverNotAvailableError, match=r"'nosuch'.*pip install 'qpsolvers\[nosuch\]'"):
+    with pytest.raises(
+        SolverNotAvailableError, match=r"'nosuch'.*pip install 'qpsolvers\[nosuch\]'"
+    ):
         TorqueThrustID(one_link, _weights(one_link, 1, 1), _limits(one_link), "reduced", "nosuch")
 
 
@@ -107,7 +111,9 @@ def _random_terms(robot: RobotModel, seed: int, n: int) -> list[object]:
 def test_backends_and_forms_agree(robot: RobotModel, w2: float) -> None:
     """Every installed backend, both forms: same λ (1e-4 N), residual ≤ 1e-6, limits honoured."""
     weights, limits = _weights(robot, 1.0, w2), _limits(robot)
-    ref_id = TorqueThrustID(robot, weights, limits, "reduced", "daqp", on_infeasible="least_violation")
+    ref_id = TorqueThrustID(
+        robot, weights, limits, "reduced", "daqp", on_infeasible="least_violation"
+    )
     for terms in _random_terms(robot, seed=int(w2 * 100), n=4):
         ref = ref_id.solve(terms)
         if ref.flagged:
@@ -118,16 +124,22 @@ def test_backends_and_forms_agree(robot: RobotModel, w2: float) -> None:
                 # HiGHS ends the full form in kSolveError with a correct point (see solvers.py)
                 ok = ("optimal", "unverified") if solver == "highs" else ("optimal",)
                 assert out.status in ok, (solver, form, out.status)
-                np.testing.assert_allclose(out.thrust, ref.thrust, atol=LAMBDA_TOL[solver], err_msg=f"{solver}/{form}")
+                np.testing.assert_allclose(
+                    out.thrust, ref.thrust, atol=LAMBDA_TOL[solver], err_msg=f"{solver}/{form}"
+                )
                 assert out.residual <= 1e-6, (solver, form, out.residual)
-                assert np.all(out.tau >= limits.tau_min - 1e-6) and np.all(out.tau <= limits.tau_max + 1e-6)
+                assert np.all(out.tau >= limits.tau_min - 1e-6) and np.all(
+                    out.tau <= limits.tau_max + 1e-6
+                )
                 assert np.all(out.thrust >= limits.thrust_min - 1e-6)
                 assert np.all(out.thrust <= limits.thrust_max + 1e-6)
 
 
 def test_duals_reported(dynarm3: RobotModel) -> None:
     terms = _random_terms(dynarm3, 7, 1)[0]
-    out = TorqueThrustID(dynarm3, _weights(dynarm3, 1, 0.1), _limits(dynarm3), "full", "daqp").solve(terms)
+    out = TorqueThrustID(
+        dynarm3, _weights(dynarm3, 1, 0.1), _limits(dynarm3), "full", "daqp"
+    ).solve(terms)
     assert out.dual_eq is not None and out.dual_eq.shape == (dynarm3.nq,)
     # stationarity of the full form: 2 W x + Aᵀ y + z_box = 0 for the torque block
     assert out.dual_box is not None

@@ -68,7 +68,9 @@ def test_rotor_order_is_as_written_not_sorted(tmp_path: Path) -> None:
     blocks = text.split("  - name: ")
     head, rotors = blocks[0], blocks[1:]
     reordered = head + "".join("  - name: " + b for b in [rotors[2], rotors[0], rotors[1]])
-    (tmp_path / "robot.yaml").write_text(reordered.replace("urdf: dynarm3.urdf", f"urdf: {src}/dynarm3.urdf"))
+    (tmp_path / "robot.yaml").write_text(
+        reordered.replace("urdf: dynarm3.urdf", f"urdf: {src}/dynarm3.urdf")
+    )
     r = RobotModel.from_file(tmp_path / "robot.yaml")
     assert r.rotor_names == ("thrust3", "thrust1", "thrust2")
     assert list(np.sign(r.sigma)) == [1.0, 1.0, -1.0]
@@ -80,10 +82,24 @@ def test_rotor_order_is_as_written_not_sorted(tmp_path: Path) -> None:
         (lambda t: t.replace("urdf: dynarm3.urdf", "urdf: missing.urdf"), "urdf: file not found"),
         (lambda t: t.replace("end_effector_frame: ee", "end_effector_frame: nope"), "frame 'nope'"),
         (lambda t: t.replace("name: joint3_pitch", "name: joint9_pitch"), "joint9_pitch"),
-        (lambda t: t.replace("thrust_min: 0.0", "thrust_min: 50.0", 1), "thrust_min 50.0 > thrust_max"),
+        (
+            lambda t: t.replace("thrust_min: 0.0", "thrust_min: 50.0", 1),
+            "thrust_min 50.0 > thrust_max",
+        ),
         (lambda t: t.replace("sigma: 0.0156", "sigmaa: 0.0156", 1), "unknown key"),
-        (lambda t: t.replace("rated_torque: 20, peak_torque: 60", "rated_torque: 70, peak_torque: 60", 1), "rated_torque 70"),
-        (lambda t: t + "  - name: thrust1\n    frame: thrust1\n    thrust_min: 0\n    thrust_max: 1\n    sigma: 0\n", "rotor listed more than once"),
+        (
+            lambda t: t.replace(
+                "rated_torque: 20, peak_torque: 60", "rated_torque: 70, peak_torque: 60", 1
+            ),
+            "rated_torque 70",
+        ),
+        (
+            lambda t: (
+                t
+                + "  - name: thrust1\n    frame: thrust1\n    thrust_min: 0\n    thrust_max: 1\n    sigma: 0\n"
+            ),
+            "rotor listed more than once",
+        ),
         (lambda t: "[1, 2", "not valid YAML"),
     ],
 )
@@ -121,7 +137,9 @@ def test_thrust_map_matches_finite_differences(robot: RobotModel) -> None:
     eps = 1e-6
     for _ in range(3):
         q = _random_q(robot, rng)
-        B = compute_dynamics_terms(robot, data, q, np.zeros(robot.nq), np.zeros(robot.nq)).thrust_map
+        B = compute_dynamics_terms(
+            robot, data, q, np.zeros(robot.nq), np.zeros(robot.nq)
+        ).thrust_map
         B_fd = np.zeros_like(B)
         pin.framesForwardKinematics(model, data, q)
         poses = [data.oMf[r.frame_id].copy() for r in robot.rotors]

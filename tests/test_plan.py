@@ -48,7 +48,15 @@ def _peaks(name: str) -> dict[str, float]:
 
 
 @pytest.mark.parametrize(
-    "name", ["fig5_case_A", "fig5_case_B", "fig5_case_C", "fig5_case_D", "fig8_figure_eight", "dynarm4x2_swing"]
+    "name",
+    [
+        "fig5_case_A",
+        "fig5_case_B",
+        "fig5_case_C",
+        "fig5_case_D",
+        "fig8_figure_eight",
+        "dynarm4x2_swing",
+    ],
 )
 def test_every_step_satisfies_eq4_and_the_limits(name: str) -> None:
     s, recs = _plan(name)

@@ -41,7 +41,7 @@ def _apply_vectoring(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, pin.
 def test_eq8_makes_every_thrust_axis_vertical(dynarm3: RobotModel) -> None:
     rng = np.random.default_rng(3)
     for _ in range(50):
-        q, data = _apply_vectoring(dynarm3, _random_skeleton(dynarm3, rng))
+        _, data = _apply_vectoring(dynarm3, _random_skeleton(dynarm3, rng))
         axes = thrust_axes_world(dynarm3, data)
         np.testing.assert_allclose(axes, np.tile([0.0, 0.0, 1.0], (3, 1)), atol=1e-12)
 

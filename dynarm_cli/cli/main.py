@@ -173,7 +173,9 @@ def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: P
 @app.command()
 def export(
     log: Annotated[Path, typer.Argument(help="A dynarm MCAP log.", dir_okay=False)],
-    fmt: Annotated[ExportFormat, typer.Option("--format", help="Output format.")] = ExportFormat.csv,
+    fmt: Annotated[
+        ExportFormat, typer.Option("--format", help="Output format.")
+    ] = ExportFormat.csv,
     out: Annotated[
         Path | None, typer.Option("-o", "--out", help="Output file [default: LOG with .csv].")
     ] = None,

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import qpsolvers
@@ -141,7 +141,7 @@ class TorqueThrustID:
         limits: IDLimits,
         form: IDForm = "reduced",
         solver: str = "daqp",
-        options: dict[str, object] | None = None,
+        options: dict[str, Any] | None = None,
         on_infeasible: InfeasiblePolicy = "stop",
         polish_solution: bool | None = None,
     ) -> None:
@@ -215,7 +215,9 @@ class TorqueThrustID:
             active_limits=active,
             residual=residual,
             solve_time=time.perf_counter() - start,
-            objective=float(tau @ (self.weights.torque * tau) + thrust @ (self.weights.thrust * thrust)),
+            objective=float(
+                tau @ (self.weights.torque * tau) + thrust @ (self.weights.thrust * thrust)
+            ),
             dual_eq=None if flagged else sol.y,
             dual_ineq=None if flagged else sol.z,
             dual_box=None if flagged else sol.z_box,
@@ -229,7 +231,9 @@ class TorqueThrustID:
         )
         sol = qpsolvers.solve_problem(problem, solver=self.solver, **self.options)
         if not sol.found or sol.x is None:
-            sol = qpsolvers.solve_problem(problem, solver="quadprog" if self.solver != "quadprog" else "daqp")
+            sol = qpsolvers.solve_problem(
+                problem, solver="quadprog" if self.solver != "quadprog" else "daqp"
+            )
         assert sol.x is not None
         x = np.clip(sol.x, self._lo, self._hi)
         nq = self.robot.nq

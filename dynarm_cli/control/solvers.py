@@ -11,6 +11,8 @@ checking it (status ``unverified``; see :mod:`dynarm_cli.control.id_qp`).
 
 from __future__ import annotations
 
+from typing import Any
+
 import qpsolvers
 
 from dynarm_cli.errors import SolverNotAvailableError
@@ -49,9 +51,9 @@ def check_solver(name: str) -> None:
     )
 
 
-def solver_options(name: str, overrides: dict[str, object] | None = None) -> dict[str, object]:
+def solver_options(name: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Backend options: dynarm's defaults for ``name`` updated by ``overrides``."""
-    opts: dict[str, object] = dict(SOLVER_DEFAULTS.get(name, {}))
+    opts: dict[str, Any] = dict(SOLVER_DEFAULTS.get(name, {}))
     if overrides:
         opts.update(overrides)
     return opts

@@ -61,7 +61,9 @@ def per_name_vector(
     values = np.asarray(spec, dtype=float)
     if values.shape != (len(names),):
         raise _err(
-            s, key, f"list has {values.size} entries, the robot has {len(names)} ({', '.join(names)})"
+            s,
+            key,
+            f"list has {values.size} entries, the robot has {len(names)} ({', '.join(names)})",
         )
     return values
 

@@ -108,5 +108,3 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
         if progress is not None:
             progress(k + 1, len(times))
     return PlanOutcome(meta=meta, steps=len(times), flagged_steps=flagged)
-
-

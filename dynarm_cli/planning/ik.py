@@ -57,7 +57,9 @@ class PositionIK:
         """End-effector position in the world frame [m]."""
         pin.forwardKinematics(self.robot.model, self.data, q)
         return np.array(
-            pin.updateFramePlacement(self.robot.model, self.data, self.robot.ee_frame_id).translation
+            pin.updateFramePlacement(
+                self.robot.model, self.data, self.robot.ee_frame_id
+            ).translation
         )
 
     def solve(

@@ -15,7 +15,7 @@ In planning (no measured state) the actual state is the planned one, so the feed
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -40,7 +40,7 @@ class PlannerSettings:
     kd: FloatArray  # (Nq,) [1/s]
     acceleration: AccelerationMode = "pinv"
     vectoring: VectoringMode = "vertical"
-    ik: IKSettings = IKSettings()
+    ik: IKSettings = field(default_factory=IKSettings)
     first_ik_iterations: int = 500
 
 

@@ -66,11 +66,11 @@ class VerticalThrustRule:
         self._ez = np.array([0.0, 0.0, 1.0])
         # positions of each rotor's joints inside the robot.vectoring_idx ordering
         pos = {int(j): k for k, j in enumerate(robot.vectoring_idx)}
-        self._slots = [np.array([pos[j] for j in r.vectoring_idx], dtype=np.intp) for r in robot.rotors]
+        self._slots = [
+            np.array([pos[j] for j in r.vectoring_idx], dtype=np.intp) for r in robot.rotors
+        ]
 
-    def targets(
-        self, data: pin.Data
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def targets(self, data: pin.Data) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(q, q̇, q̈) of the vectoring joints in ``robot.vectoring_idx`` order.
 
         ``data`` must hold ``forwardKinematics(q, q̇, q̈)`` of the skeleton motion.

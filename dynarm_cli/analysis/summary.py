@@ -1,0 +1,207 @@
+"""Summary of a log: peaks, limit checks and solver statistics as a JSON-ready dict.
+
+Units: torques [N·m], joint speeds [rad/s], thrust [N], time [s], solve times [µs], positions [m],
+speeds [m/s]. Values that are undefined or unbounded (a ratio to a zero limit, an infinite limit,
+a peak of an empty log) are ``None`` (JSON ``null``), never NaN or infinity.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.records import LogData
+
+#: Absolute tolerance of every "at the limit" count [N·m], [N], [rad/s].
+LIMIT_TOL = 1e-6
+#: Version of the summary layout.
+SUMMARY_VERSION = 1
+
+
+def _num(value: float | np.floating[Any] | None) -> float | None:
+    """A finite Python float, or ``None`` for missing / non-finite values."""
+    if value is None:
+        return None
+    x = float(value)
+    return x if math.isfinite(x) else None
+
+
+def _peak_abs(values: np.ndarray) -> float | None:
+    """``max |values|`` or ``None`` when empty."""
+    return _num(np.max(np.abs(values))) if values.size else None
+
+
+def _ratio(num: float | None, den: float) -> float | None:
+    """``num / den`` or ``None`` when undefined (no value, zero or non-finite limit)."""
+    if num is None or not math.isfinite(den) or den == 0.0:
+        return None
+    return num / den
+
+
+def _joint_group(name: str, log: LogData) -> str:
+    """``"skeleton"``, ``"vectoring"`` or ``"other"``."""
+    if name in log.meta.skeleton_joints:
+        return "skeleton"
+    if name in log.meta.vectoring_joints:
+        return "vectoring"
+    return "other"
+
+
+def _joints(log: LogData) -> dict[str, Any]:
+    """Per-joint peaks and limit checks."""
+    meta = log.meta
+    out: dict[str, Any] = {}
+    for j, name in enumerate(meta.joint_names):
+        tau = log.tau[:, j]
+        qd = log.qd[:, j]
+        tau_min = float(meta.torque_min[j])
+        tau_max = float(meta.torque_max[j])
+        rated = float(meta.torque_rated[j])
+        peak = float(meta.torque_peak[j])
+        vmax = float(meta.velocity_max[j])
+        peak_tau = _peak_abs(tau)
+        at_max = int(np.count_nonzero(tau >= tau_max - LIMIT_TOL))
+        at_min = int(np.count_nonzero(tau <= tau_min + LIMIT_TOL))
+        entry: dict[str, Any] = {
+            "group": _joint_group(name, log),
+            "peak_abs_tau": peak_tau,
+            "peak_abs_tau_by_thrust": _peak_abs(log.tau_by_thrust[:, j]),
+            "peak_abs_rnea": _peak_abs(log.rnea[:, j]),
+            "peak_abs_qd": _peak_abs(qd),
+            "t_peak_abs_tau": _num(log.t[int(np.argmax(np.abs(tau)))]) if tau.size else None,
+            "limit": {
+                "tau_min": _num(tau_min),
+                "tau_max": _num(tau_max),
+                "tau_rated": _num(rated),
+                "tau_peak": _num(peak),
+                "velocity_max": _num(vmax),
+            },
+            "ratio_to_rated": _ratio(peak_tau, rated),
+            "ratio_to_peak": _ratio(peak_tau, peak),
+            "steps_at_limit": int(
+                np.count_nonzero((tau >= tau_max - LIMIT_TOL) | (tau <= tau_min + LIMIT_TOL))
+            ),
+            "steps_at_max": at_max,
+            "steps_at_min": at_min,
+            "steps_over_rated": int(np.count_nonzero(np.abs(tau) > rated + LIMIT_TOL)),
+            "steps_over_peak": int(np.count_nonzero(np.abs(tau) > peak + LIMIT_TOL)),
+            "steps_over_velocity_max": int(np.count_nonzero(np.abs(qd) > vmax + LIMIT_TOL)),
+        }
+        if log.tau_applied is not None:
+            entry["peak_abs_tau_applied"] = _peak_abs(log.tau_applied[:, j])
+        if log.q_meas is not None:
+            entry["max_abs_q_meas_error"] = _peak_abs(log.q_meas[:, j] - log.q[:, j])
+        out[name] = entry
+    return out
+
+
+def _rotors(log: LogData) -> dict[str, Any]:
+    """Per-rotor thrust range and saturation counts."""
+    meta = log.meta
+    out: dict[str, Any] = {}
+    for r, name in enumerate(meta.rotor_names):
+        lam = log.thrust[:, r]
+        lo = float(meta.thrust_min[r])
+        hi = float(meta.thrust_max[r])
+        entry: dict[str, Any] = {
+            "max_thrust": _num(np.max(lam)) if lam.size else None,
+            "min_thrust": _num(np.min(lam)) if lam.size else None,
+            "t_max_thrust": _num(log.t[int(np.argmax(lam))]) if lam.size else None,
+            "limit": {"thrust_min": _num(lo), "thrust_max": _num(hi)},
+            "steps_at_max": int(np.count_nonzero(lam >= hi - LIMIT_TOL)),
+            "steps_at_min": int(np.count_nonzero(lam <= lo + LIMIT_TOL)),
+        }
+        if log.thrust_applied is not None:
+            entry["max_thrust_applied"] = _num(np.max(log.thrust_applied[:, r]))
+        out[name] = entry
+    return out
+
+
+def _solve_time_us(log: LogData) -> dict[str, float | None]:
+    """Median, 95th percentile (linear interpolation) and max of the solve time [µs]."""
+    us = np.asarray(log.solve_time, dtype=np.float64) * 1e6
+    if us.size == 0:
+        return {"median": None, "p95": None, "max": None}
+    return {
+        "median": _num(np.median(us)),
+        "p95": _num(np.percentile(us, 95.0)),
+        "max": _num(np.max(us)),
+    }
+
+
+def _totals(log: LogData) -> dict[str, Any]:
+    """Run-wide statistics."""
+    n = log.n_steps
+    flagged = np.flatnonzero(np.asarray(log.flagged, dtype=bool))
+    ee_speed = np.linalg.norm(log.ee_vel, axis=1) if n else np.empty(0)
+    ee_err = np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1) if n else np.empty(0)
+    return {
+        "steps": n,
+        "duration": _num(log.t[-1] - log.t[0]) if n else 0.0,
+        "max_residual": _peak_abs(np.asarray(log.residual)),
+        "solve_time_us": _solve_time_us(log),
+        "flagged_steps": int(flagged.size),
+        "first_flagged_t": _num(log.t[flagged[0]]) if flagged.size else None,
+        "status_counts": dict(sorted(Counter(log.status).items())),
+        "peak_ee_speed": _num(np.max(ee_speed)) if n else None,
+        "max_ee_pos_error": _num(np.max(ee_err)) if n else None,
+        "peak_abs_tau": _peak_abs(log.tau),
+        "max_thrust": _num(np.max(log.thrust)) if log.thrust.size else None,
+    }
+
+
+def summarize(log: LogData) -> dict[str, Any]:
+    """JSON-ready summary of a log.
+
+    Keys: ``summary_version``, run identification (``kind``, ``robot_name``, ``scenario_name``,
+    ``scenario_hash``, ``complete``, ``error``, ``settings``), ``joints`` (per joint: peak
+    ``|τ|``, ``|Bλ|``, ``|M q̈ + h|`` [N·m], peak ``|q̇|`` [rad/s], the ``limit`` set it is
+    checked against — the ID's ``tau_min``/``tau_max`` plus ``tau_rated``/``tau_peak`` —, the
+    ratios of peak ``|τ|`` to rated and peak, and step counts at/over each limit with tolerance
+    :data:`LIMIT_TOL`), ``rotors`` (per rotor: max/min ``λ`` [N], steps at max/min) and
+    ``totals`` (``steps``, ``duration`` [s], ``max_residual`` [N·m], ``solve_time_us``
+    median/p95/max [µs], ``flagged_steps``, ``first_flagged_t`` [s], ``status_counts``,
+    ``peak_ee_speed`` [m/s], ``max_ee_pos_error`` ``max ‖ee_pos − ee_pos_target‖`` [m]).
+    """
+    meta = log.meta
+    return {
+        "summary_version": SUMMARY_VERSION,
+        "kind": meta.kind,
+        "robot_name": meta.robot_name,
+        "scenario_name": meta.scenario_name,
+        "scenario_hash": meta.scenario_hash,
+        "complete": bool(log.complete),
+        "error": log.error,
+        "settings": dict(meta.settings),
+        "joints": _joints(log),
+        "rotors": _rotors(log),
+        "totals": _totals(log),
+    }
+
+
+def _json_ready(value: Any) -> Any:
+    """Copy of ``value`` with numpy scalars as Python numbers and non-finite floats as None."""
+    if isinstance(value, dict):
+        return {str(k): _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _num(value)
+    return value
+
+
+def write_summary(summary: dict[str, Any], path: Path) -> None:
+    """Write ``summary`` as JSON (indent 2, ``null`` for NaN/inf) to ``path`` atomically."""
+    text = json.dumps(_json_ready(summary), indent=2, allow_nan=False, ensure_ascii=False)
+    with atomic_write(Path(path)) as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")

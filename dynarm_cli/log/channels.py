@@ -1,0 +1,198 @@
+"""The channel table of a dynarm log: the one place that maps StepRecord fields to ROS 2 topics.
+
+Writer, reader and docs all derive from :data:`CHANNELS`. Each row names a topic, its standard
+ROS 2 message type, the frame written in ``header.frame_id``, which name list a
+``sensor_msgs/msg/JointState`` carries (joints or rotors) and which message field holds which
+:class:`~dynarm_cli.log.records.StepRecord` field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Version of the log layout (topics, types, metadata keys). Bump on incompatible changes.
+FORMAT_VERSION = 1
+#: Name of the MCAP metadata record with the run description.
+METADATA_NAME = "dynarm"
+#: Name of the MCAP attachment holding the scenario text.
+SCENARIO_ATTACHMENT = "scenario.yaml"
+#: Media type of the scenario attachment.
+SCENARIO_MEDIA_TYPE = "application/yaml"
+#: Frame of every end-effector quantity.
+WORLD_FRAME = "world"
+#: ``name`` of the inverse-dynamics ``DiagnosticStatus`` messages.
+ID_STATUS_NAME = "dynarm/id"
+#: First ``KeyValue`` of every status message: ``flagged`` = ``"true"`` / ``"false"``.
+FLAGGED_KEY = "flagged"
+#: Statuses written with ``DiagnosticStatus.level`` 2 (ERROR).
+ERROR_STATUSES: frozenset[str] = frozenset(
+    {"error", "failed", "infeasible", "solver_error", "diverged", "not_solved"}
+)
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+POINT_STAMPED = "geometry_msgs/msg/PointStamped"
+VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
+FLOAT64 = "std_msgs/msg/Float64"
+DIAGNOSTIC_STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
+#: Every message type a dynarm log uses.
+MESSAGE_TYPES: tuple[str, ...] = (
+    JOINT_STATE,
+    POINT_STAMPED,
+    VECTOR3_STAMPED,
+    FLOAT64,
+    DIAGNOSTIC_STATUS,
+)
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One topic of the log.
+
+    Attributes:
+        topic: topic name.
+        msgtype: ROS 2 message type (``pkg/msg/Name``).
+        fields: ``(message field, StepRecord field)`` pairs. For ``JointState`` the message
+            fields are ``position`` / ``velocity`` / ``effort``; for ``PointStamped`` ``point``,
+            for ``Vector3Stamped`` ``vector``, for ``Float64`` ``data``; for ``DiagnosticStatus``
+            ``message`` (status), ``values[0]`` (``flagged`` KeyValue) and ``values[1:]``
+            (active limits, key = label before the last ``:``, value = side).
+        names: ``"joints"`` or ``"rotors"``: the ``JointState.name`` list (``None`` otherwise).
+        frame_id: ``header.frame_id`` written (``""`` for joint-space topics).
+        optional: written only when the StepRecord fields are not ``None`` (simulator).
+        description: one-line meaning with units (used in docs).
+    """
+
+    topic: str
+    msgtype: str
+    fields: tuple[tuple[str, str], ...]
+    names: str | None = None
+    frame_id: str = ""
+    optional: bool = False
+    description: str = ""
+
+    @property
+    def record_fields(self) -> tuple[str, ...]:
+        """StepRecord fields this channel carries."""
+        return tuple(rec for _, rec in self.fields)
+
+
+CHANNELS: tuple[Channel, ...] = (
+    Channel(
+        "/dynarm/joints",
+        JOINT_STATE,
+        (("position", "q"), ("velocity", "qd"), ("effort", "tau")),
+        names="joints",
+        description="state the ID used: q [rad], q̇ [rad/s]; ID joint torque τ [N·m]",
+    ),
+    Channel(
+        "/dynarm/joints_target",
+        JOINT_STATE,
+        (("position", "q_des"), ("velocity", "qd_des"), ("effort", "qdd")),
+        names="joints",
+        description="joint targets q_des [rad], q̇_des [rad/s]; effort = q̈ the ID used [rad/s²]",
+    ),
+    Channel(
+        "/dynarm/tau_by_thrust",
+        JOINT_STATE,
+        (("effort", "tau_by_thrust"),),
+        names="joints",
+        description="B(q)λ, moment of the thrust on each joint [N·m]",
+    ),
+    Channel(
+        "/dynarm/rnea",
+        JOINT_STATE,
+        (("effort", "rnea"),),
+        names="joints",
+        description="M(q)q̈ + h(q, q̇), joint moment the motion needs [N·m]",
+    ),
+    Channel(
+        "/dynarm/thrust",
+        JOINT_STATE,
+        (("effort", "thrust"),),
+        names="rotors",
+        description="rotor thrust λ [N], names = rotors",
+    ),
+    Channel(
+        "/dynarm/ee/pos",
+        POINT_STAMPED,
+        (("point", "ee_pos"),),
+        frame_id=WORLD_FRAME,
+        description="actual end-effector position [m]",
+    ),
+    Channel(
+        "/dynarm/ee/vel",
+        VECTOR3_STAMPED,
+        (("vector", "ee_vel"),),
+        frame_id=WORLD_FRAME,
+        description="actual end-effector linear velocity [m/s]",
+    ),
+    Channel(
+        "/dynarm/ee/pos_target",
+        POINT_STAMPED,
+        (("point", "ee_pos_target"),),
+        frame_id=WORLD_FRAME,
+        description="end-effector target position [m]",
+    ),
+    Channel(
+        "/dynarm/ee/vel_target",
+        VECTOR3_STAMPED,
+        (("vector", "ee_vel_target"),),
+        frame_id=WORLD_FRAME,
+        description="end-effector target linear velocity [m/s]",
+    ),
+    Channel(
+        "/dynarm/ee/acc_target",
+        VECTOR3_STAMPED,
+        (("vector", "ee_acc_target"),),
+        frame_id=WORLD_FRAME,
+        description="end-effector target linear acceleration [m/s²]",
+    ),
+    Channel(
+        "/dynarm/id/solve_time",
+        FLOAT64,
+        (("data", "solve_time"),),
+        description="wall time of the inverse-dynamics solve [s]",
+    ),
+    Channel(
+        "/dynarm/id/residual",
+        FLOAT64,
+        (("data", "residual"),),
+        description="equality residual ‖τ + Bλ − (Mq̈ + h)‖∞ [N·m]",
+    ),
+    Channel(
+        "/dynarm/id/status",
+        DIAGNOSTIC_STATUS,
+        (("message", "status"), ("values[0]", "flagged"), ("values[1:]", "active_limits")),
+        description=(
+            "ID status text; level 0 ok / 1 flagged least-violation / 2 error status; "
+            "values: flagged=true|false, then one KeyValue per active limit"
+        ),
+    ),
+    Channel(
+        "/dynarm/joint_states",
+        JOINT_STATE,
+        (("position", "q_meas"), ("velocity", "qd_meas")),
+        names="joints",
+        optional=True,
+        description="measured joint state [rad], [rad/s] (simulator)",
+    ),
+    Channel(
+        "/dynarm/joints_applied",
+        JOINT_STATE,
+        (("effort", "tau_applied"),),
+        names="joints",
+        optional=True,
+        description="joint torque the simulator applied [N·m]",
+    ),
+    Channel(
+        "/dynarm/thrust_applied",
+        JOINT_STATE,
+        (("effort", "thrust_applied"),),
+        names="rotors",
+        optional=True,
+        description="thrust the simulator applied [N] (simulator)",
+    ),
+)
+
+#: Channels by topic.
+CHANNELS_BY_TOPIC: dict[str, Channel] = {c.topic: c for c in CHANNELS}

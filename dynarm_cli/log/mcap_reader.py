@@ -1,0 +1,404 @@
+"""Read a dynarm log (MCAP, ROS 2 messages) back into arrays.
+
+:func:`read_log` decodes every channel of :data:`~dynarm_cli.log.channels.CHANNELS` with
+``mcap`` and ``mcap_ros2.decoder.DecoderFactory`` and checks the file against the ``dynarm``
+metadata record. Any problem with the file (missing, not MCAP, truncated, corrupt, not a dynarm
+log, missing channel, inconsistent channel lengths or names) raises
+:class:`~dynarm_cli.errors.LogFormatError` with a one-line message naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from mcap.reader import McapReader, make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from dynarm_cli.errors import LogFormatError
+from dynarm_cli.log.channels import (
+    CHANNELS,
+    DIAGNOSTIC_STATUS,
+    FLAGGED_KEY,
+    FLOAT64,
+    FORMAT_VERSION,
+    JOINT_STATE,
+    METADATA_NAME,
+    POINT_STAMPED,
+    SCENARIO_ATTACHMENT,
+    VECTOR3_STAMPED,
+    Channel,
+)
+from dynarm_cli.log.mcap_writer import join_limit
+from dynarm_cli.log.records import (
+    JOINT_LIMIT_FIELDS,
+    OPTIONAL_FIELDS,
+    ROTOR_LIMIT_FIELDS,
+    LogData,
+    LogMeta,
+)
+
+__all__ = ["ChannelInfo", "LogData", "log_channels", "read_log"]
+
+#: MCAP magic, at the start and at the end of every complete file.
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """One channel of a log file: topic, message type and number of messages."""
+
+    topic: str
+    msgtype: str
+    count: int
+
+
+def _fail(path: Path, problem: str) -> LogFormatError:
+    """A one-line :class:`LogFormatError` naming the file."""
+    return LogFormatError(f"log {path}: {problem}".replace("\n", " "))
+
+
+def _check_magic(path: Path, f: IO[bytes]) -> None:
+    """Raise when the file is not a complete MCAP file (start and end magic)."""
+    head = f.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        what = "is empty" if not head else "is not an MCAP file (bad magic)"
+        raise _fail(path, what)
+    f.seek(0, 2)
+    size = f.tell()
+    if size < 2 * len(MCAP_MAGIC):
+        raise _fail(path, "is truncated (no MCAP footer)")
+    f.seek(size - len(MCAP_MAGIC))
+    if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+        raise _fail(path, "is truncated or was not closed (no MCAP end magic)")
+    f.seek(0)
+
+
+class _OpenLog:
+    """Opened, magic-checked MCAP file; wraps library errors into :class:`LogFormatError`."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            raise _fail(self.path, "file not found")
+        if self.path.is_dir():
+            raise _fail(self.path, "is a directory, not an MCAP file")
+        try:
+            self.file: IO[bytes] = open(self.path, "rb")  # noqa: SIM115 - closed in __exit__
+        except OSError as exc:
+            raise _fail(self.path, f"cannot open: {exc.strerror}") from exc
+
+    def __enter__(self) -> McapReader:
+        try:
+            _check_magic(self.path, self.file)
+            return make_reader(self.file, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        except BaseException:
+            self.file.close()
+            raise
+
+    def __exit__(self, *exc: object) -> None:
+        self.file.close()
+
+
+def _corrupt(path: Path, exc: Exception) -> LogFormatError:
+    """LogFormatError for an error raised while parsing the file."""
+    detail = str(exc).strip() or type(exc).__name__
+    return _fail(path, f"is corrupt ({type(exc).__name__}: {detail})")
+
+
+def log_channels(path: Path) -> list[ChannelInfo]:
+    """Channels of any MCAP file: topic, message type (schema name) and message count.
+
+    Raises:
+        LogFormatError: missing, not MCAP, truncated or corrupt file.
+    """
+    path = Path(path)
+    with _OpenLog(path) as reader:
+        try:
+            summary = reader.get_summary()
+        except Exception as exc:
+            raise _corrupt(path, exc) from exc
+        if summary is None:
+            raise _fail(path, "has no MCAP summary section")
+        counts = summary.statistics.channel_message_counts if summary.statistics else {}
+        out = []
+        for channel_id, channel in sorted(summary.channels.items()):
+            schema = summary.schemas.get(channel.schema_id)
+            out.append(
+                ChannelInfo(
+                    topic=channel.topic,
+                    msgtype=schema.name if schema is not None else "",
+                    count=int(counts.get(channel_id, 0)),
+                )
+            )
+        return out
+
+
+# -- metadata -----------------------------------------------------------------------------------
+
+
+def _floats(values: list[Any]) -> np.ndarray:
+    """Floats from the metadata's JSON lists (non-finite values stored as strings)."""
+    return np.array([float(v) for v in values], dtype=np.float64)
+
+
+def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> LogMeta:
+    """Rebuild :class:`LogMeta` from the ``dynarm`` metadata record.
+
+    Raises:
+        LogFormatError: a key is missing or malformed.
+    """
+    key = ""
+    kwargs: dict[str, Any] = {}
+    try:
+        for key in ("joint_names", "skeleton_joints", "vectoring_joints", "rotor_names"):
+            kwargs[key] = tuple(str(n) for n in json.loads(data[key]))
+        for key in (*JOINT_LIMIT_FIELDS, *ROTOR_LIMIT_FIELDS):
+            kwargs[key] = _floats(json.loads(data[key]))
+        for key in ("versions", "settings"):
+            kwargs[key] = dict(json.loads(data[key]))
+        for key in ("kind", "robot_name", "scenario_name", "scenario_hash"):
+            kwargs[key] = data[key]
+        key = "rate_hz"
+        kwargs["rate_hz"] = float(data["rate_hz"])
+    except KeyError as exc:
+        raise _fail(path, f"'{METADATA_NAME}' metadata lacks key {key!r}") from exc
+    except (ValueError, TypeError) as exc:
+        raise _fail(path, f"'{METADATA_NAME}' metadata has a bad {key!r}: {exc}") from exc
+    try:
+        return LogMeta(scenario_yaml=scenario_yaml, **kwargs)
+    except ValueError as exc:
+        raise _fail(path, f"'{METADATA_NAME}' metadata is inconsistent: {exc}") from exc
+
+
+# -- messages -----------------------------------------------------------------------------------
+
+
+@dataclass
+class _Series:
+    """Decoded messages of one channel."""
+
+    channel: Channel
+    stamps: list[int]
+    log_times: list[int]
+    messages: list[Any]
+
+
+def _iter_decoded(
+    path: Path, reader: McapReader, topics: list[str]
+) -> Iterator[tuple[str, int, Any]]:
+    """``(topic, log_time, decoded message)`` in log-time order."""
+    try:
+        for _schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
+            yield channel.topic, message.log_time, decoded
+    except LogFormatError:
+        raise
+    except Exception as exc:
+        raise _corrupt(path, exc) from exc
+
+
+def _stamp_ns(msg: Any) -> int:
+    """``header.stamp`` of a message in ns."""
+    stamp = msg.header.stamp
+    return int(stamp.sec) * _NS + int(stamp.nanosec)
+
+
+def _stack(path: Path, series: _Series, attr: str, width: int, what: str) -> np.ndarray:
+    """Stack one array field of every message into ``(N, width)``.
+
+    Raises:
+        LogFormatError: some message has another length.
+    """
+    rows = [getattr(m, attr) for m in series.messages]
+    bad = next((i for i, r in enumerate(rows) if len(r) != width), None)
+    if bad is not None:
+        raise _fail(
+            path,
+            f"channel {series.channel.topic} message {bad} has {len(rows[bad])} {attr} values, "
+            f"expected {width} ({what})",
+        )
+    return np.array(rows, dtype=np.float64).reshape(len(rows), width)
+
+
+def _read_joint_state(path: Path, series: _Series, meta: LogMeta, out: dict[str, Any]) -> None:
+    """Fill ``out`` with the StepRecord fields of a ``JointState`` channel."""
+    channel = series.channel
+    names = list(meta.joint_names if channel.names == "joints" else meta.rotor_names)
+    for i, msg in enumerate(series.messages):
+        if list(msg.name) != names:
+            raise _fail(
+                path,
+                f"channel {channel.topic} message {i} names {list(msg.name)} differ from the "
+                f"metadata's {channel.names} {names}",
+            )
+    for msg_field, rec_field in channel.fields:
+        if rec_field in OPTIONAL_FIELDS and all(
+            len(getattr(m, msg_field)) == 0 for m in series.messages
+        ):
+            out[rec_field] = None
+            continue
+        out[rec_field] = _stack(path, series, msg_field, len(names), str(channel.names))
+
+
+def _read_xyz(path: Path, series: _Series, out: dict[str, Any]) -> None:
+    """Fill ``out`` from a ``PointStamped`` / ``Vector3Stamped`` channel."""
+    msg_field, rec_field = series.channel.fields[0]
+    out[rec_field] = np.array(
+        [
+            (getattr(m, msg_field).x, getattr(m, msg_field).y, getattr(m, msg_field).z)
+            for m in series.messages
+        ],
+        dtype=np.float64,
+    ).reshape(len(series.messages), 3)
+
+
+def _read_status(series: _Series, out: dict[str, Any]) -> None:
+    """Fill ``status``, ``flagged`` and ``active_limits`` from the ``DiagnosticStatus`` channel."""
+    status: list[str] = []
+    flagged: list[bool] = []
+    limits: list[tuple[str, ...]] = []
+    for msg in series.messages:
+        values = [(kv.key, kv.value) for kv in msg.values]
+        if values and values[0][0] == FLAGGED_KEY:
+            flagged.append(values[0][1] == "true")
+            values = values[1:]
+        else:  # not written by dynarm: fall back on the level
+            flagged.append(int(msg.level) == 1)
+        status.append(str(msg.message))
+        limits.append(tuple(join_limit(k, v) for k, v in values))
+    out["status"] = status
+    out["flagged"] = np.array(flagged, dtype=bool)
+    out["active_limits"] = limits
+
+
+def read_log(path: Path) -> LogData:
+    """Read a whole dynarm log.
+
+    Args:
+        path: ``.mcap`` file written by :class:`~dynarm_cli.log.mcap_writer.McapLogWriter`.
+
+    Returns:
+        :class:`LogData` with one row per control step; optional simulator fields are ``None``
+        when the log has no such channel; ``complete`` is ``False`` for a log kept after a
+        failure.
+
+    Raises:
+        LogFormatError: missing, not MCAP, truncated or corrupt file; no ``dynarm`` metadata or
+            scenario attachment; a required channel is missing; channels disagree in length,
+            time stamps or names with each other or with the metadata.
+    """
+    path = Path(path)
+    with _OpenLog(path) as reader:
+        try:
+            summary = reader.get_summary()
+            metadata = [m for m in reader.iter_metadata() if m.name == METADATA_NAME]
+            attachments = [a for a in reader.iter_attachments() if a.name == SCENARIO_ATTACHMENT]
+        except Exception as exc:
+            raise _corrupt(path, exc) from exc
+        if summary is None:
+            raise _fail(path, "has no MCAP summary section")
+        if not metadata:
+            raise _fail(path, f"has no '{METADATA_NAME}' metadata record (not a dynarm log?)")
+        data = dict(metadata[-1].metadata)
+        try:
+            version = int(data.get("format_version", ""))
+        except ValueError:
+            raise _fail(path, "has no valid format_version in its metadata") from None
+        if version > FORMAT_VERSION:
+            raise _fail(
+                path, f"has log format version {version}, this dynarm reads up to {FORMAT_VERSION}"
+            )
+        if not attachments:
+            raise _fail(path, f"has no '{SCENARIO_ATTACHMENT}' attachment")
+        try:
+            scenario_yaml = attachments[-1].data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise _fail(path, f"'{SCENARIO_ATTACHMENT}' attachment is not UTF-8") from exc
+        meta = metadata_to_meta(path, data, scenario_yaml)
+
+        topics_in_file = {c.topic: c for c in summary.channels.values()}
+        types_in_file = {
+            c.topic: (summary.schemas[c.schema_id].name if c.schema_id in summary.schemas else "")
+            for c in summary.channels.values()
+        }
+        wanted: list[Channel] = []
+        for channel in CHANNELS:
+            if channel.topic not in topics_in_file:
+                if channel.optional:
+                    continue
+                raise _fail(path, f"lacks required channel {channel.topic}")
+            if types_in_file[channel.topic] != channel.msgtype:
+                raise _fail(
+                    path,
+                    f"channel {channel.topic} has type {types_in_file[channel.topic]!r}, "
+                    f"expected {channel.msgtype}",
+                )
+            wanted.append(channel)
+
+        series = {c.topic: _Series(c, [], [], []) for c in wanted}
+        for topic, log_time, msg in _iter_decoded(path, reader, [c.topic for c in wanted]):
+            s = series[topic]
+            s.log_times.append(log_time)
+            s.messages.append(msg)
+            if s.channel.msgtype != FLOAT64 and s.channel.msgtype != DIAGNOSTIC_STATUS:
+                s.stamps.append(_stamp_ns(msg))
+
+    return _assemble(path, meta, data, series)
+
+
+def _assemble(
+    path: Path, meta: LogMeta, data: dict[str, str], series: dict[str, _Series]
+) -> LogData:
+    """Check lengths and stamps across channels and build :class:`LogData`."""
+    reference = series[CHANNELS[0].topic]
+    n = len(reference.messages)
+    try:
+        steps = int(data.get("steps", n))
+    except ValueError:
+        raise _fail(path, "has a bad 'steps' in its metadata") from None
+    for s in series.values():
+        if len(s.messages) != n:
+            raise _fail(
+                path,
+                f"has inconsistent lengths: {s.channel.topic} has {len(s.messages)} messages, "
+                f"{reference.channel.topic} has {n}",
+            )
+    if steps != n:
+        raise _fail(path, f"has {n} steps but its metadata says {steps}")
+    t_ns = np.array(reference.log_times, dtype=np.int64)
+    for s in series.values():
+        if not np.array_equal(np.array(s.log_times, dtype=np.int64), t_ns) or (
+            s.stamps and not np.array_equal(np.array(s.stamps, dtype=np.int64), t_ns)
+        ):
+            raise _fail(
+                path, f"channel {s.channel.topic} time stamps differ from {reference.channel.topic}"
+            )
+
+    out: dict[str, Any] = dict.fromkeys(OPTIONAL_FIELDS)
+    for s in series.values():
+        msgtype = s.channel.msgtype
+        if msgtype == JOINT_STATE:
+            _read_joint_state(path, s, meta, out)
+        elif msgtype in (POINT_STAMPED, VECTOR3_STAMPED):
+            _read_xyz(path, s, out)
+        elif msgtype == FLOAT64:
+            out[s.channel.fields[0][1]] = np.array(
+                [m.data for m in s.messages], dtype=np.float64
+            ).reshape(n)
+        elif msgtype == DIAGNOSTIC_STATUS:
+            _read_status(s, out)
+
+    return LogData(
+        meta=meta,
+        t=t_ns.astype(np.float64) / 1e9,
+        complete=data.get("complete", "true") == "true",
+        error=data.get("error", ""),
+        format_version=int(data.get("format_version", FORMAT_VERSION)),
+        path=str(path),
+        **out,
+    )

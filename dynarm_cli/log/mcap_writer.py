@@ -1,0 +1,434 @@
+"""Write a dynarm log: one MCAP file, ROS 2 (CDR) messages on the topics of :data:`CHANNELS`.
+
+The file uses the ``ros2`` MCAP profile with ``ros2msg`` schemas taken from rosbags' ROS 2 Humble
+typestore and CDR message encoding, which is what ``mcap_ros2.writer.Writer`` produces, so
+Foxglove, PlotJuggler, rosbags and ``mcap_ros2`` open it. The records are written with
+``mcap.writer.Writer`` directly (the same writer ``mcap_ros2`` wraps) because the per-message
+encoder of ``mcap_ros2`` is too slow for 1 kHz logs; the messages are encoded by the precompiled
+templates of :mod:`dynarm_cli.log.cdr`, byte-identical to ``mcap_ros2``'s encoder.
+
+The output is atomic: everything goes to a temporary file in the target directory that is renamed
+to the target on :meth:`McapLogWriter.close`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Iterable
+from functools import cache
+from pathlib import Path
+from types import TracebackType
+from typing import IO
+
+import numpy as np
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+
+from dynarm_cli.log import cdr
+from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.channels import (
+    CHANNELS,
+    DIAGNOSTIC_STATUS,
+    ERROR_STATUSES,
+    FLAGGED_KEY,
+    FLOAT64,
+    FORMAT_VERSION,
+    ID_STATUS_NAME,
+    JOINT_STATE,
+    MESSAGE_TYPES,
+    METADATA_NAME,
+    POINT_STAMPED,
+    SCENARIO_ATTACHMENT,
+    SCENARIO_MEDIA_TYPE,
+    VECTOR3_STAMPED,
+    Channel,
+)
+from dynarm_cli.log.records import (
+    JOINT_LIMIT_FIELDS,
+    OPTIONAL_FIELDS,
+    ROTOR_LIMIT_FIELDS,
+    VECTOR_FIELDS,
+    LogMeta,
+    StepRecord,
+)
+
+_LIBRARY = "dynarm-log"
+_JOINT_STATE_ARRAYS = ("position", "velocity", "effort")
+_COMPRESSION = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+}
+
+#: ``(stamp bytes, record) -> message bytes`` for one channel.
+_Emit = Callable[[bytes, StepRecord], bytes]
+
+
+@cache
+def ros2_msgdef(msgtype: str) -> str:
+    """Concatenated ROS 2 ``.msg`` definition of ``msgtype`` (rosbags' ROS 2 Humble typestore)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    text: str = get_typestore(Stores.ROS2_HUMBLE).generate_msgdef(msgtype, ros_version=2)[0]
+    return text
+
+
+def _json_floats(values: np.ndarray) -> str:
+    """JSON list of floats; non-finite values as the strings ``"inf"``, ``"-inf"``, ``"nan"``."""
+    out: list[float | str] = []
+    for v in values.tolist():
+        out.append(v if math.isfinite(v) else repr(v))
+    return json.dumps(out)
+
+
+def meta_to_metadata(
+    meta: LogMeta, *, complete: bool, error: str, steps: int, optional: tuple[str, ...]
+) -> dict[str, str]:
+    """The ``dynarm`` MCAP metadata record (every value a string; lists/dicts as JSON).
+
+    Args:
+        meta: run description.
+        complete: ``False`` when the run stopped early and the log holds what was written.
+        error: error text of an incomplete log.
+        steps: number of control steps written.
+        optional: optional StepRecord fields the log carries.
+    """
+    data: dict[str, str] = {
+        "format_version": str(FORMAT_VERSION),
+        "complete": "true" if complete else "false",
+        "error": error,
+        "steps": str(steps),
+        "optional_fields": json.dumps(list(optional)),
+        "kind": meta.kind,
+        "robot_name": meta.robot_name,
+        "joint_names": json.dumps(list(meta.joint_names)),
+        "skeleton_joints": json.dumps(list(meta.skeleton_joints)),
+        "vectoring_joints": json.dumps(list(meta.vectoring_joints)),
+        "rotor_names": json.dumps(list(meta.rotor_names)),
+        "rate_hz": repr(meta.rate_hz),
+        "scenario_name": meta.scenario_name,
+        "scenario_hash": meta.scenario_hash,
+        "versions": json.dumps(meta.versions, sort_keys=True),
+        "settings": json.dumps(meta.settings, sort_keys=True),
+    }
+    for name in (*JOINT_LIMIT_FIELDS, *ROTOR_LIMIT_FIELDS):
+        data[name] = _json_floats(getattr(meta, name))
+    return data
+
+
+def status_level(status: str, flagged: bool) -> int:
+    """``DiagnosticStatus.level`` of a step: 2 error status, 1 flagged, 0 otherwise."""
+    if status in ERROR_STATUSES:
+        return cdr.LEVEL_ERROR
+    return cdr.LEVEL_WARN if flagged else cdr.LEVEL_OK
+
+
+def split_limit(label: str) -> tuple[str, str]:
+    """``"thrust.thrust2:max"`` → ``("thrust.thrust2", "max")``; lossless (:func:`join_limit`)."""
+    head, sep, tail = label.rpartition(":")
+    if sep and head and tail:
+        return head, tail
+    return label, ""
+
+
+def join_limit(key: str, value: str) -> str:
+    """Inverse of :func:`split_limit`."""
+    return f"{key}:{value}" if value else key
+
+
+class McapLogWriter:
+    """Context manager writing one dynarm log (MCAP, ROS 2 messages).
+
+    Usage::
+
+        with McapLogWriter(path, meta) as log:
+            for rec in steps:
+                log.write_step(rec)
+
+    The file appears at ``path`` only when the log is closed (temporary file + rename). On an
+    exception inside the ``with`` block the temporary file is removed, unless ``keep_partial`` is
+    set: then the steps written so far are finalised into a valid log whose ``dynarm`` metadata
+    says ``complete: false`` with the error text (e.g. a diverged simulation).
+
+    Args:
+        path: log file to create (``.mcap`` suffix recommended; rosbags needs it).
+        meta: run description; fixes the joint and rotor order of every step.
+        keep_partial: on an exception, keep the steps written so far as a closed log.
+        compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
+        chunk_size: MCAP chunk size [bytes].
+
+    Raises:
+        ValueError: unknown compression.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        meta: LogMeta,
+        *,
+        keep_partial: bool = False,
+        compression: str = "zstd",
+        chunk_size: int = 1024 * 1024,
+    ) -> None:
+        if compression not in _COMPRESSION:
+            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}")
+        self.path = Path(path)
+        self.meta = meta
+        self.keep_partial = keep_partial
+        self._steps = 0
+        self._last_ns = -1
+        self._closed = False
+        self._optional: tuple[str, ...] | None = None
+        self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
+        self._emitters: list[tuple[int, _Emit]] = []
+        self._atomic = atomic_write(self.path)
+        self._tmp = self._atomic.__enter__()
+        try:
+            self._file: IO[bytes] = open(self._tmp, "wb")  # noqa: SIM115 - closed in close()
+            self._writer = McapWriter(
+                self._file,
+                chunk_size=chunk_size,
+                compression=_COMPRESSION[compression],
+                enable_crcs=True,
+            )
+            self._writer.start(profile="ros2", library=_LIBRARY)
+            self._schemas = {
+                # schema name = ROS 2 type ``pkg/msg/Name``, as ``ros2 bag`` writes it
+                t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
+                for t in MESSAGE_TYPES
+            }
+            self._writer.add_attachment(
+                create_time=0,
+                log_time=0,
+                name=SCENARIO_ATTACHMENT,
+                media_type=SCENARIO_MEDIA_TYPE,
+                data=meta.scenario_yaml.encode("utf-8"),
+            )
+            for channel in CHANNELS:
+                if not channel.optional:
+                    self._add_channel(channel, frozenset())
+        except BaseException as exc:
+            self._discard(exc)
+            raise
+
+    # -- setup ---------------------------------------------------------------------------------
+
+    def _add_channel(self, channel: Channel, present: frozenset[str]) -> None:
+        """Register ``channel`` and its precompiled encoder."""
+        channel_id = self._writer.register_channel(
+            topic=channel.topic,
+            message_encoding="cdr",
+            schema_id=self._schemas[channel.msgtype],
+        )
+        self._emitters.append((channel_id, self._make_emit(channel, present)))
+
+    def _make_emit(self, channel: Channel, present: frozenset[str]) -> _Emit:
+        """Encoder ``(stamp, record) -> bytes`` of ``channel``.
+
+        ``present``: optional StepRecord fields the log carries (others written as empty arrays).
+        """
+        if channel.msgtype == JOINT_STATE:
+            names = self.meta.joint_names if channel.names == "joints" else self.meta.rotor_names
+            by_pos = dict(channel.fields)
+            carried = [
+                by_pos[p]
+                if p in by_pos and (by_pos[p] not in OPTIONAL_FIELDS or by_pos[p] in present)
+                else None
+                for p in _JOINT_STATE_ARRAYS
+            ]
+            lengths = (
+                len(names) if carried[0] else 0,
+                len(names) if carried[1] else 0,
+                len(names) if carried[2] else 0,
+            )
+            encode_js = cdr.joint_state_encoder(names, lengths, channel.frame_id)
+            attrs = [a for a in carried if a is not None]
+            f64 = cdr.f64_bytes
+
+            def emit_js(stamp: bytes, rec: StepRecord) -> bytes:
+                return encode_js(stamp, [f64(getattr(rec, a)) for a in attrs])
+
+            return emit_js
+        if channel.msgtype in (POINT_STAMPED, VECTOR3_STAMPED):
+            encode_xyz = cdr.xyz_stamped_encoder(channel.frame_id)
+            attr = channel.fields[0][1]
+            f64 = cdr.f64_bytes
+
+            def emit_xyz(stamp: bytes, rec: StepRecord) -> bytes:
+                return encode_xyz(stamp, f64(getattr(rec, attr)))
+
+            return emit_xyz
+        if channel.msgtype == FLOAT64:
+            attr = channel.fields[0][1]
+
+            def emit_f64(stamp: bytes, rec: StepRecord) -> bytes:
+                return cdr.encode_float64(float(getattr(rec, attr)))
+
+            return emit_f64
+        if channel.msgtype == DIAGNOSTIC_STATUS:
+            hardware_id = self.meta.robot_name
+
+            def emit_status(stamp: bytes, rec: StepRecord) -> bytes:
+                values = [(FLAGGED_KEY, "true" if rec.flagged else "false")]
+                values.extend(split_limit(label) for label in rec.active_limits)
+                return cdr.encode_diagnostic_status(
+                    status_level(rec.status, bool(rec.flagged)),
+                    ID_STATUS_NAME,
+                    rec.status,
+                    hardware_id,
+                    values,
+                )
+
+            return emit_status
+        raise ValueError(f"no encoder for message type {channel.msgtype}")  # pragma: no cover
+
+    def _start_optional(self, rec: StepRecord) -> None:
+        """Fix the optional channels from the first step and register them."""
+        present = frozenset(f for f in OPTIONAL_FIELDS if getattr(rec, f) is not None)
+        self._optional = tuple(f for f in OPTIONAL_FIELDS if f in present)
+        for channel in CHANNELS:
+            if channel.optional and present.intersection(channel.record_fields):
+                self._add_channel(channel, present)
+
+    # -- writing -------------------------------------------------------------------------------
+
+    @property
+    def steps(self) -> int:
+        """Number of steps written so far."""
+        return self._steps
+
+    def _check(self, rec: StepRecord) -> None:
+        """Validate a record against the meta; normalise nothing (the record is not modified).
+
+        Raises:
+            ValueError: wrong vector size, non-finite or decreasing time, or a change in which
+                optional fields are set.
+        """
+        for name, size_class in VECTOR_FIELDS.items():
+            value = getattr(rec, name)
+            if value is None:
+                if name in OPTIONAL_FIELDS:
+                    continue
+                raise ValueError(f"StepRecord.{name} is None")
+            shape = np.shape(value)
+            if shape != (self._sizes[size_class],):
+                raise ValueError(
+                    f"StepRecord.{name} at t={rec.t} has shape {shape}, "
+                    f"expected ({self._sizes[size_class]},)"
+                )
+        assert self._optional is not None
+        present = tuple(f for f in OPTIONAL_FIELDS if getattr(rec, f) is not None)
+        if present != self._optional:
+            raise ValueError(
+                f"StepRecord at t={rec.t} sets optional fields {present}, the log started "
+                f"with {self._optional}"
+            )
+
+    def write_step(self, rec: StepRecord) -> None:
+        """Append one control step (one message on every channel, stamped ``rec.t``).
+
+        Time is stored in nanoseconds (header stamp and MCAP log time), so ``t`` is kept to
+        1 ns; ``t = k / rate_hz`` round-trips exactly.
+
+        Raises:
+            ValueError: the writer is closed, ``t`` is not after the previous step's, or the
+                record does not match the meta.
+        """
+        if self._closed:
+            raise ValueError(f"log {self.path} is closed")
+        t = float(rec.t)
+        if not math.isfinite(t) or t < 0.0:
+            raise ValueError(f"StepRecord.t must be finite and >= 0, got {rec.t!r}")
+        t_ns = round(t * 1e9)
+        if t_ns <= self._last_ns:
+            raise ValueError(
+                f"StepRecord.t={t} does not advance past the previous step "
+                f"({self._last_ns / 1e9} s); steps need increasing times (1 ns resolution)"
+            )
+        if self._optional is None:
+            self._start_optional(rec)
+        self._check(rec)
+        stamp = cdr.stamp_bytes(t_ns)
+        # Encode every message before writing any, so a failure never leaves half a step.
+        encoded = [(channel_id, emit(stamp, rec)) for channel_id, emit in self._emitters]
+        add = self._writer.add_message
+        seq = self._steps
+        for channel_id, data in encoded:
+            add(channel_id, t_ns, data, t_ns, seq)
+        self._steps += 1
+        self._last_ns = t_ns
+
+    # -- closing -------------------------------------------------------------------------------
+
+    def _finalise(self, *, complete: bool, error: str) -> None:
+        """Write the metadata, finish the MCAP file and rename it into place."""
+        self._closed = True
+        try:
+            self._writer.add_metadata(
+                METADATA_NAME,
+                meta_to_metadata(
+                    self.meta,
+                    complete=complete,
+                    error=error,
+                    steps=self._steps,
+                    optional=self._optional or (),
+                ),
+            )
+            self._writer.finish()
+            self._file.close()
+        except BaseException as exc:
+            self._discard(exc)
+            raise
+        self._atomic.__exit__(None, None, None)
+
+    def _discard(self, exc: BaseException) -> None:
+        """Close and remove the temporary file."""
+        self._closed = True
+        file = getattr(self, "_file", None)
+        if file is not None:
+            file.close()
+        self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+
+    def close(self) -> None:
+        """Finalise a complete log and move it to :attr:`path` (idempotent)."""
+        if not self._closed:
+            self._finalise(complete=True, error="")
+
+    def abort(self, error: BaseException) -> None:
+        """End the log after a failure (what ``__exit__`` does on an exception).
+
+        With ``keep_partial`` the steps so far become a closed log marked ``complete: false``
+        with ``error``'s text; otherwise the temporary file is removed and nothing is written.
+        """
+        if self._closed:
+            return
+        if self.keep_partial:
+            self._finalise(complete=False, error=f"{type(error).__name__}: {error}")
+        else:
+            self._discard(error)
+
+    def __enter__(self) -> McapLogWriter:
+        """Return the writer."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close on success, :meth:`abort` on an exception (which propagates)."""
+        if exc is None:
+            self.close()
+        else:
+            self.abort(exc)
+
+
+def write_log(
+    path: Path, meta: LogMeta, records: Iterable[StepRecord], *, keep_partial: bool = False
+) -> None:
+    """Write an iterable of :class:`StepRecord` to ``path`` in one go."""
+    with McapLogWriter(path, meta, keep_partial=keep_partial) as log:
+        for rec in records:
+            log.write_step(rec)

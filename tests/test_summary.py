@@ -1,0 +1,203 @@
+"""Tests of the log summary on a hand-made log with known peaks, saturations and timings."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynarm_cli.analysis import LIMIT_TOL, summarize, write_summary
+from dynarm_cli.log import LogData, LogMeta, McapLogWriter, StepRecord, read_log
+
+INF = math.inf
+
+
+def hand_meta() -> LogMeta:
+    """2 joints (j1 skeleton, j2 vectoring), 2 rotors; r2 has no upper thrust limit."""
+    return LogMeta(
+        kind="plan",
+        robot_name="hand",
+        joint_names=("j1", "j2"),
+        skeleton_joints=("j1",),
+        vectoring_joints=("j2",),
+        rotor_names=("r1", "r2"),
+        torque_min=np.array([-20.0, -2.0]),
+        torque_max=np.array([20.0, 2.0]),
+        torque_rated=np.array([20.0, 2.0]),
+        torque_peak=np.array([60.0, 6.0]),
+        velocity_max=np.array([3.0, 5.0]),
+        thrust_min=np.array([0.0, 0.0]),
+        thrust_max=np.array([38.0, INF]),
+        rate_hz=1000.0,
+        scenario_name="hand",
+        scenario_yaml="name: hand\n",
+        scenario_hash="sha256:x",
+        settings={"torque_limits": "rated"},
+    )
+
+
+def hand_records() -> list[StepRecord]:
+    """Five steps whose peaks and limit hits are known by construction."""
+    tau = [[5.0, 0.0], [-20.0, 1.0], [20.0 - 0.5 * LIMIT_TOL, -1.0], [19.99, 2.0], [-25.0, 0.5]]
+    tau_by_thrust = [[0.0, 0.0], [-30.0, 0.0], [10.0, 0.0], [40.0, 0.0], [0.0, 0.0]]
+    qd = [[0.0, 0.0], [1.0, -0.5], [-3.5, 0.0], [2.0, 0.0], [0.0, 0.1]]
+    thrust = [[0.0, 1e-7], [10.0, 2.0], [38.0, 3.0], [38.0, 4.0], [5.0, 5.0]]
+    residual = [1e-12, 3e-9, 0.0, 1e-10, 2e-12]
+    solve_us = [10.0, 20.0, 30.0, 40.0, 100.0]
+    status = ["optimal", "least_violation", "optimal", "least_violation", "unconstrained"]
+    flagged = [False, True, False, True, False]
+    ee_vel = [[0.0, 0.0, 0.0], [3.0, 4.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]
+    ee_err = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0], [0.03, 0.04, 0.0], [0.0, 0.0, 0.0]]
+    records = []
+    for k in range(5):
+        target = np.array([1.5, 0.0, 0.15]) + 0.01 * k
+        records.append(
+            StepRecord(
+                t=k / 1000.0,
+                q=np.array([0.1 * k, -0.1 * k]),
+                qd=np.array(qd[k]),
+                qdd=np.zeros(2),
+                q_des=np.zeros(2),
+                qd_des=np.zeros(2),
+                tau=np.array(tau[k]),
+                tau_by_thrust=np.array(tau_by_thrust[k]),
+                rnea=np.array(tau[k]) + np.array(tau_by_thrust[k]),
+                thrust=np.array(thrust[k]),
+                ee_pos=target + np.array(ee_err[k]),
+                ee_vel=np.array(ee_vel[k]),
+                ee_pos_target=target,
+                ee_vel_target=np.zeros(3),
+                ee_acc_target=np.zeros(3),
+                status=status[k],
+                solve_time=solve_us[k] * 1e-6,
+                residual=residual[k],
+                active_limits=(),
+                flagged=flagged[k],
+            )
+        )
+    return records
+
+
+@pytest.fixture
+def hand_log() -> LogData:
+    return LogData.from_records(hand_meta(), hand_records())
+
+
+def test_joint_peaks_and_limits(hand_log: LogData) -> None:
+    s = summarize(hand_log)
+    j1 = s["joints"]["j1"]
+    assert j1["group"] == "skeleton"
+    assert j1["peak_abs_tau"] == 25.0
+    assert j1["t_peak_abs_tau"] == 0.004
+    assert j1["peak_abs_tau_by_thrust"] == 40.0
+    assert j1["peak_abs_qd"] == 3.5
+    assert j1["limit"] == {
+        "tau_min": -20.0,
+        "tau_max": 20.0,
+        "tau_rated": 20.0,
+        "tau_peak": 60.0,
+        "velocity_max": 3.0,
+    }
+    assert j1["ratio_to_rated"] == 1.25
+    assert j1["ratio_to_peak"] == pytest.approx(25.0 / 60.0, abs=0, rel=1e-15)
+    # -20 (at min), 20 - 5e-7 (within tolerance of max), -25 (over min); 19.99 is not
+    assert j1["steps_at_limit"] == 3
+    assert j1["steps_at_max"] == 1
+    assert j1["steps_at_min"] == 2
+    assert j1["steps_over_rated"] == 1
+    assert j1["steps_over_peak"] == 0
+    assert j1["steps_over_velocity_max"] == 1
+    j2 = s["joints"]["j2"]
+    assert j2["group"] == "vectoring"
+    assert j2["peak_abs_tau"] == 2.0
+    assert j2["peak_abs_tau_by_thrust"] == 0.0
+    assert j2["ratio_to_rated"] == 1.0
+    assert j2["steps_at_limit"] == 1
+    assert (j2["steps_at_max"], j2["steps_at_min"]) == (1, 0)
+    assert j2["steps_over_rated"] == 0
+
+
+def test_rotor_range_and_saturation(hand_log: LogData) -> None:
+    s = summarize(hand_log)
+    r1 = s["rotors"]["r1"]
+    assert (r1["max_thrust"], r1["min_thrust"]) == (38.0, 0.0)
+    assert r1["t_max_thrust"] == 0.002
+    assert (r1["steps_at_max"], r1["steps_at_min"]) == (2, 1)
+    assert r1["limit"] == {"thrust_min": 0.0, "thrust_max": 38.0}
+    r2 = s["rotors"]["r2"]
+    assert (r2["max_thrust"], r2["min_thrust"]) == (5.0, 1e-7)
+    assert (r2["steps_at_max"], r2["steps_at_min"]) == (0, 1)
+    assert r2["limit"]["thrust_max"] is None  # unbounded -> null, not Infinity
+
+
+def test_totals(hand_log: LogData) -> None:
+    totals = summarize(hand_log)["totals"]
+    assert totals["steps"] == 5
+    assert totals["duration"] == 0.004
+    assert totals["max_residual"] == 3e-9
+    st = totals["solve_time_us"]
+    assert st["median"] == pytest.approx(30.0, rel=1e-12)
+    assert st["p95"] == pytest.approx(88.0, rel=1e-12)  # 40 + 0.8 * (100 - 40)
+    assert st["max"] == pytest.approx(100.0, rel=1e-12)
+    assert totals["flagged_steps"] == 2
+    assert totals["first_flagged_t"] == 0.001
+    assert totals["status_counts"] == {"least_violation": 2, "optimal": 2, "unconstrained": 1}
+    assert totals["peak_ee_speed"] == 5.0
+    assert totals["max_ee_pos_error"] == pytest.approx(0.1, rel=1e-12)
+    assert totals["peak_abs_tau"] == 25.0
+    assert totals["max_thrust"] == 38.0
+
+
+def test_run_identification(hand_log: LogData) -> None:
+    s = summarize(hand_log)
+    assert s["robot_name"] == "hand"
+    assert s["kind"] == "plan"
+    assert s["complete"] is True
+    assert s["settings"] == {"torque_limits": "rated"}
+
+
+def test_no_flagged_steps_and_zero_rated() -> None:
+    meta = dataclasses.replace(hand_meta(), torque_rated=np.array([0.0, 2.0]))
+    records = hand_records()
+    for r in records:
+        r.flagged = False
+    s = summarize(LogData.from_records(meta, records))
+    assert s["totals"]["flagged_steps"] == 0
+    assert s["totals"]["first_flagged_t"] is None
+    assert s["joints"]["j1"]["ratio_to_rated"] is None
+
+
+def test_empty_log_summary() -> None:
+    s = summarize(LogData.from_records(hand_meta(), []))
+    assert s["totals"]["steps"] == 0
+    assert s["totals"]["solve_time_us"] == {"median": None, "p95": None, "max": None}
+    assert s["joints"]["j1"]["peak_abs_tau"] is None
+    assert s["rotors"]["r1"]["max_thrust"] is None
+    json.dumps(s, allow_nan=False)
+
+
+def test_summary_of_file_equals_in_memory(tmp_path: Path, hand_log: LogData) -> None:
+    path = tmp_path / "hand.mcap"
+    with McapLogWriter(path, hand_meta()) as log:
+        for rec in hand_records():
+            log.write_step(rec)
+    assert summarize(read_log(path)) == summarize(hand_log)
+
+
+def test_write_summary_json(tmp_path: Path, hand_log: LogData) -> None:
+    summary = summarize(hand_log)
+    summary["extra"] = {"nan": float("nan"), "inf": np.float64(np.inf), "n": np.int64(3)}
+    out = tmp_path / "reports" / "summary.json"
+    write_summary(summary, out)
+    text = out.read_text()
+    assert text.startswith('{\n  "summary_version": 1,')
+    assert "NaN" not in text and "Infinity" not in text
+    data = json.loads(text)
+    assert data["extra"] == {"nan": None, "inf": None, "n": 3}
+    assert data["joints"]["j1"]["peak_abs_tau"] == 25.0
+    assert data["rotors"]["r2"]["limit"]["thrust_max"] is None
+    assert [p.name for p in out.parent.iterdir()] == ["summary.json"]
