@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,3 +168,11 @@ def test_infeasible_least_violation_flags_steps() -> None:
     assert max(r.residual for r in flagged) > 0.5
     tau = _stack(tuple(recs), "tau")
     assert np.abs(tau).max() <= 20.0 + 1e-6
+
+
+@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_scenario_duration_matches_its_trajectory(path: Path) -> None:
+    from dynarm_cli.pipeline.build import build_trajectory
+
+    s = load_scenario(path)
+    assert s.duration == pytest.approx(build_trajectory(s).duration + s.task.hold_after, abs=1e-12)

@@ -103,6 +103,7 @@ def plan(
 
     from dynarm_cli.analysis.summary import summarize, write_summary
     from dynarm_cli.log import McapLogWriter, read_log
+    from dynarm_cli.pipeline.build import build_trajectory
     from dynarm_cli.pipeline.plan import prepare_plan, run_plan, step_times
 
     s = _load(
@@ -116,7 +117,7 @@ def plan(
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / "plan.mcap"
     err = Console(stderr=True)
-    n = len(step_times(s))
+    n = len(step_times(s, build_trajectory(s)))
     with (
         Progress(
             TextColumn("[bold]plan[/] {task.description}"),

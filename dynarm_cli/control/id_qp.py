@@ -231,10 +231,15 @@ class TorqueThrustID:
         )
         sol = qpsolvers.solve_problem(problem, solver=self.solver, **self.options)
         if not sol.found or sol.x is None:
-            sol = qpsolvers.solve_problem(
-                problem, solver="quadprog" if self.solver != "quadprog" else "daqp"
+            # A box-constrained QP always has a solution: fall back to an exact active-set solver.
+            for fallback in ("daqp", "quadprog"):
+                if fallback in qpsolvers.available_solvers and fallback != self.solver:
+                    sol = qpsolvers.solve_problem(problem, solver=fallback)
+                    break
+        if sol.x is None:
+            raise InfeasibleIDError(
+                f"no backend solved the least-violation problem (solver {self.solver})"
             )
-        assert sol.x is not None
         x = np.clip(sol.x, self._lo, self._hi)
         nq = self.robot.nq
         return x[:nq], x[nq:]

@@ -17,7 +17,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
-from dynarm_cli.model.robot_spec import JointEntry, RobotSpec, load_robot_spec
+from dynarm_cli.model.robot_spec import JointEntry, RobotSpec, RotorEntry, load_robot_spec
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -112,10 +112,7 @@ class RobotModel:
             raise RobotModelError(f"{self.spec_path}: {key}: frame '{name}' not in the URDF")
         return int(self.model.getFrameId(name))
 
-    def _rotor(self, r: object) -> Rotor:
-        from dynarm_cli.model.robot_spec import RotorEntry
-
-        assert isinstance(r, RotorEntry)
+    def _rotor(self, r: RotorEntry) -> Rotor:
         m = self.model
         fid = self._frame_id(r.frame, f"rotors.{r.name}.frame")
         axes: list[str] = []

@@ -24,7 +24,7 @@ from dynarm_cli.pipeline.build import (
 )
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
-from dynarm_cli.trajectory import EEReference
+from dynarm_cli.trajectory import EEReference, Trajectory
 
 StepSink = Callable[[StepRecord], None]
 Progress = Callable[[int, int], None]
@@ -39,9 +39,10 @@ class PlanOutcome:
     flagged_steps: int
 
 
-def step_times(s: Scenario) -> np.ndarray:
-    """Control instants 0, dt, …, duration [s] (the last one at or just past the duration)."""
-    n = int(np.ceil(s.duration * s.rate_hz - 1e-9)) + 1
+def step_times(s: Scenario, traj: Trajectory) -> np.ndarray:
+    """Control instants 0, dt, …, T [s] with T = trajectory duration + ``task.hold_after``."""
+    duration = traj.duration + s.task.hold_after
+    n = int(np.ceil(duration * s.rate_hz - 1e-9)) + 1
     return np.arange(n) / s.rate_hz
 
 
@@ -66,7 +67,7 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
     planner = JointPlanner(robot, planner_settings(s, robot), initial_posture(s, robot))
     traj = build_trajectory(s)
     meta = log_meta(s, robot, "plan")
-    times = step_times(s)
+    times = step_times(s, traj)
     pos, vel, acc = traj.sample_many(times)
     data = robot.model.createData()
     model, fid = robot.model, robot.ee_frame_id
