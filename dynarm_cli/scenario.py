@@ -62,6 +62,10 @@ __all__ = [
     "GainSpec",
     "IDConfig",
     "IKConfig",
+    "JointPD",
+    "ModelMismatch",
+    "SensorNoise",
+    "SimConfig",
     "MinJerkTask",
     "PlannerConfig",
     "Scenario",
@@ -556,6 +560,71 @@ class IDConfig(_Frozen):
 
 
 # --------------------------------------------------------------------------------------------
+# Closed-loop simulation
+# --------------------------------------------------------------------------------------------
+
+
+class JointPD(_Frozen):
+    """Joint torque PD added to the feed-forward command (paper Sec. IV-B)."""
+
+    kp: GainField = Field(description="number >= 0 or mapping joint -> number >= 0 [N·m/rad]")
+    kd: GainField = Field(description="number >= 0 or mapping joint -> number >= 0 [N·m·s/rad]")
+
+
+class SensorNoise(_Frozen):
+    """Gaussian noise on the measured joint state (standard deviations)."""
+
+    q: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad]")
+    qd: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad/s]")
+
+
+class ModelMismatch(_Frozen):
+    """Scale of the simulated robot's link masses and inertias vs the controller's model."""
+
+    mass_scale: PositiveReal = Field(default=1.0, description="number > 0")
+    inertia_scale: PositiveReal = Field(default=1.0, description="number > 0")
+
+
+class SimConfig(_Frozen):
+    """Closed-loop dynamics simulation in DART (paper Sec. IV-B, V-C)."""
+
+    step_hz: PositiveReal = Field(
+        default=1000.0,
+        le=1_000_000.0,
+        description="physics rate, an integer multiple of rate_hz [Hz]",
+    )
+    controller: Literal["integrated", "separated", "quasi_static"] = Field(
+        default="integrated",
+        description="integrated (torque-thrust ID), separated or quasi_static (Table I baselines)",
+    )
+    joint_pd: JointPD = Field(
+        default_factory=lambda: JointPD(kp=200.0, kd=20.0), description="mapping with kp, kd"
+    )
+    gimbal_pd: JointPD = Field(
+        default_factory=lambda: JointPD(kp=5.0, kd=0.1), description="mapping with kp, kd"
+    )
+    gimbal_feedforward: StrictBool = Field(
+        default=False, description="add the ID torque of the thrust-vectoring joints"
+    )
+    actuator_limits: Literal["peak", "rated"] = Field(
+        default="peak", description="joint-torque saturation of the commands: peak or rated"
+    )
+    rotor_time_constant: NonNegativeReal = Field(
+        default=0.0, description="first-order thrust lag, 0 = none [s]"
+    )
+    thrust_noise: NonNegativeReal = Field(default=0.0, description="thrust noise std [N]")
+    sensor_noise: SensorNoise = Field(default_factory=SensorNoise, description="mapping")
+    model_mismatch: ModelMismatch = Field(default_factory=ModelMismatch, description="mapping")
+    seed: StrictInt = Field(default=0, ge=0, description="integer >= 0")
+    max_flagged_steps: StrictInt = Field(
+        default=50, ge=1, description="consecutive least-violation steps before stopping"
+    )
+    joint_limit_margin: NonNegativeReal = Field(
+        default=0.1, description="overshoot of a joint limit that counts as divergence [rad]"
+    )
+
+
+# --------------------------------------------------------------------------------------------
 # Scenario
 # --------------------------------------------------------------------------------------------
 
@@ -576,6 +645,7 @@ class ScenarioSpec(_Frozen):
     )
     planner: PlannerConfig = Field(default_factory=PlannerConfig, description="mapping")
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
+    sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
 
 
 class Scenario(ScenarioSpec):
