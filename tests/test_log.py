@@ -781,16 +781,19 @@ def test_csv_sim_columns_come_last(tmp_path: Path) -> None:
     log = read_log(write(tmp_path / "sim.mcap", meta, records))
     cols = csv_columns(log)
     j = meta.joint_names
-    assert cols[-7:] == [
+    assert cols[-10:] == [
         f"q_meas.{j[0]}",
         f"q_meas.{j[1]}",
         f"qd_meas.{j[0]}",
         f"qd_meas.{j[1]}",
+        f"tau_cmd.{j[0]}",
+        f"tau_cmd.{j[1]}",
+        "thrust_cmd.thrust1",
         f"tau_applied.{j[0]}",
         f"tau_applied.{j[1]}",
         "thrust_applied.thrust1",
     ]
-    assert cols.index("ee_vel_target.z") == len(cols) - 8
+    assert cols.index("ee_vel_target.z") == len(cols) - 11
     export_csv(log, tmp_path / "sim.csv")
     with open(tmp_path / "sim.csv", newline="") as f:
         rows = list(csv.reader(f))

@@ -177,6 +177,22 @@ CHANNELS: tuple[Channel, ...] = (
         description="measured joint state [rad], [rad/s] (simulator)",
     ),
     Channel(
+        "/dynarm/joints_cmd",
+        JOINT_STATE,
+        (("effort", "tau_cmd"),),
+        names="joints",
+        optional=True,
+        description="joint torque command before saturation (feed-forward + PD) [N·m]",
+    ),
+    Channel(
+        "/dynarm/thrust_cmd",
+        JOINT_STATE,
+        (("effort", "thrust_cmd"),),
+        names="rotors",
+        optional=True,
+        description="thrust command before saturation and rotor lag [N]",
+    ),
+    Channel(
         "/dynarm/joints_applied",
         JOINT_STATE,
         (("effort", "tau_applied"),),

@@ -28,6 +28,8 @@ CSV_GROUPS: tuple[tuple[str, str], ...] = (
 CSV_OPTIONAL_GROUPS: tuple[tuple[str, str], ...] = (
     ("q_meas", "joints"),
     ("qd_meas", "joints"),
+    ("tau_cmd", "joints"),
+    ("thrust_cmd", "rotors"),
     ("tau_applied", "joints"),
     ("thrust_applied", "rotors"),
 )

@@ -151,6 +151,7 @@ class StepRecord:
         active_limits: limits at their bound, e.g. ``("thrust.thrust2:max",)``.
         flagged: ``True`` for a least-violation step (not every limit could be met).
         q_meas, qd_meas: measured joint state [rad], [rad/s] (simulator only, else ``None``).
+        tau_cmd, thrust_cmd: commands before saturation [N·m], [N] (simulator only).
         tau_applied: joint torque the simulator applied [N·m] (``None`` when not written).
         thrust_applied: thrust the simulator applied [N] (``None`` when not written).
     """
@@ -177,6 +178,8 @@ class StepRecord:
     flagged: bool
     q_meas: np.ndarray | None = None
     qd_meas: np.ndarray | None = None
+    tau_cmd: np.ndarray | None = None
+    thrust_cmd: np.ndarray | None = None
     tau_applied: np.ndarray | None = None
     thrust_applied: np.ndarray | None = None
 
@@ -200,11 +203,20 @@ VECTOR_FIELDS: dict[str, str] = {
     "ee_acc_target": "xyz",
     "q_meas": "joints",
     "qd_meas": "joints",
+    "tau_cmd": "joints",
+    "thrust_cmd": "rotors",
     "tau_applied": "joints",
     "thrust_applied": "rotors",
 }
 #: Vector fields that may be ``None`` (written by the simulator only).
-OPTIONAL_FIELDS: tuple[str, ...] = ("q_meas", "qd_meas", "tau_applied", "thrust_applied")
+OPTIONAL_FIELDS: tuple[str, ...] = (
+    "q_meas",
+    "qd_meas",
+    "tau_cmd",
+    "thrust_cmd",
+    "tau_applied",
+    "thrust_applied",
+)
 
 
 @dataclass
@@ -246,6 +258,8 @@ class LogData:
     flagged: np.ndarray
     q_meas: np.ndarray | None = None
     qd_meas: np.ndarray | None = None
+    tau_cmd: np.ndarray | None = None
+    thrust_cmd: np.ndarray | None = None
     tau_applied: np.ndarray | None = None
     thrust_applied: np.ndarray | None = None
     complete: bool = True

@@ -1,0 +1,1 @@
+"""Physics engines. ``dart_sim`` is the only module that imports dartpy."""

@@ -1,0 +1,135 @@
+"""The robot in DART (``dartpy``), built from the same URDF as the Pinocchio model.
+
+* The root is welded to the world (``DartLoaderRootJointType.FIXED``; dartpy's default would be a
+  floating joint). Gravity is (0, 0, −9.81) m/s², as in the Pinocchio model.
+* Joints are mapped to DART degrees of freedom **by name**, never by index; vectors in and out
+  of this class use the Pinocchio joint order of :class:`~dynarm_cli.model.robot.RobotModel`.
+* Rotor i acts on the body of its rotor frame as an external wrench expressed in that body frame:
+  force (0, 0, λ_i) at the frame origin and torque (0, 0, σ_i λ_i) (paper eq. 1).
+* ``World.step()`` clears joint forces and external forces, so :meth:`DartArm.apply` must be
+  called before every step. DART clips joint forces to the URDF effort limits; position limits are
+  not enforced (divergence is detected by the caller).
+* Joint damping and Coulomb friction come from the URDF ``<dynamics>`` tags (dartpy reads them).
+"""
+
+from __future__ import annotations
+
+import dartpy as dart
+import numpy as np
+from numpy.typing import NDArray
+
+from dynarm_cli.errors import RobotModelError
+from dynarm_cli.model.robot import RobotModel
+
+FloatArray = NDArray[np.float64]
+
+
+class DartArm:
+    """A DART world holding one fixed-base robot; state and commands in Pinocchio order."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        step_hz: float,
+        mass_scale: float = 1.0,
+        inertia_scale: float = 1.0,
+    ) -> None:
+        loader = dart.utils.DartLoader()
+        options = dart.utils.DartLoaderOptions()
+        options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FIXED
+        loader.setOptions(options)
+        skel = loader.parseSkeleton(str(robot.urdf_path))
+        if skel is None:
+            raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
+        self.robot = robot
+        self.skeleton = skel
+        self.world = dart.simulation.World()
+        self.world.setGravity(np.array(robot.gravity_world, dtype=float))
+        self.world.setTimeStep(1.0 / step_hz)
+        self.world.addSkeleton(skel)
+        self.dt = 1.0 / step_hz
+        try:
+            self._dof = np.array(
+                [skel.getDof(name).getIndexInSkeleton() for name in robot.joint_names],
+                dtype=np.intp,
+            )
+        except AttributeError as exc:  # getDof returned None
+            raise RobotModelError(f"{robot.urdf_path}: DART and Pinocchio joints differ") from exc
+        if skel.getNumDofs() != robot.nq:
+            raise RobotModelError(f"{robot.urdf_path}: DART has {skel.getNumDofs()} DoFs")
+        model = robot.model
+        self._rotor_bodies = []
+        for rotor in robot.rotors:
+            frame = model.frames[rotor.frame_id]
+            body = skel.getBodyNode(frame.name)
+            if body is None or not frame.placement.isIdentity():
+                raise RobotModelError(
+                    f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
+                )
+            self._rotor_bodies.append(body)
+        self._sigma = robot.sigma.copy()
+        if mass_scale != 1.0 or inertia_scale != 1.0:
+            self._scale_inertia(mass_scale, inertia_scale)
+        self._forces = np.zeros(robot.nq)
+        self._zero3 = np.zeros(3)
+        self._f = np.zeros(3)
+        self._m = np.zeros(3)
+
+    def _scale_inertia(self, mass_scale: float, inertia_scale: float) -> None:
+        for i in range(self.skeleton.getNumBodyNodes()):
+            body = self.skeleton.getBodyNode(i)
+            inertia = body.getInertia()
+            inertia.setMass(inertia.getMass() * mass_scale)
+            inertia.setMoment(inertia.getMoment() * inertia_scale)
+            body.setInertia(inertia)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.world.getTime())
+
+    def set_state(self, q: FloatArray, qd: FloatArray) -> None:
+        """Joint positions [rad] and velocities [rad/s], Pinocchio order."""
+        pos = np.zeros(self.robot.nq)
+        vel = np.zeros(self.robot.nq)
+        pos[self._dof] = q
+        vel[self._dof] = qd
+        self.skeleton.setPositions(pos)
+        self.skeleton.setVelocities(vel)
+
+    def state(self) -> tuple[FloatArray, FloatArray]:
+        """(q [rad], q̇ [rad/s]) in Pinocchio order."""
+        return (
+            np.asarray(self.skeleton.getPositions())[self._dof],
+            np.asarray(self.skeleton.getVelocities())[self._dof],
+        )
+
+    def apply(self, tau: FloatArray, thrust: FloatArray) -> None:
+        """Joint torques [N·m] and rotor thrusts [N] for the next step (cleared by the step)."""
+        self._forces[self._dof] = tau
+        self.skeleton.setForces(self._forces)
+        f, m = self._f, self._m
+        for body, lam, sigma in zip(self._rotor_bodies, thrust, self._sigma, strict=True):
+            f[2] = lam
+            m[2] = sigma * lam
+            body.setExtForce(f, self._zero3, True, True)
+            body.setExtTorque(m, True)
+
+    def step(self) -> None:
+        """Advance one physics step."""
+        self.world.step()
+
+    # -- quantities for engine cross-checks ------------------------------------------------------
+
+    def mass_matrix(self) -> FloatArray:
+        """M(q) [kg·m²] in Pinocchio order."""
+        M = np.asarray(self.skeleton.getMassMatrix())
+        return M[np.ix_(self._dof, self._dof)]
+
+    def bias_forces(self) -> FloatArray:
+        """C(q, q̇) q̇ + g(q) [N·m] in Pinocchio order."""
+        return np.asarray(self.skeleton.getCoriolisAndGravityForces())[self._dof]
+
+    def external_generalized_forces(self) -> FloatArray:
+        """Generalised force of the external (rotor) wrenches set by :meth:`apply` [N·m]."""
+        return np.asarray(self.skeleton.getExternalForces())[self._dof]
