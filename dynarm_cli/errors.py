@@ -36,3 +36,7 @@ class InfeasibleIDError(DynarmError):
 
 class LogFormatError(DynarmError):
     """A log file is missing, truncated, corrupt, or lacks a required channel."""
+
+
+class SimulationDivergedError(DynarmError):
+    """The closed-loop simulation diverged (non-finite state, joint limits blown, ID failing)."""

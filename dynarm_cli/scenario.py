@@ -63,13 +63,13 @@ __all__ = [
     "IDConfig",
     "IKConfig",
     "JointPD",
-    "ModelMismatch",
-    "SensorNoise",
-    "SimConfig",
     "MinJerkTask",
+    "ModelMismatch",
     "PlannerConfig",
     "Scenario",
     "ScenarioSpec",
+    "SensorNoise",
+    "SimConfig",
     "Task",
     "Vec3",
     "WaypointsTask",
@@ -598,7 +598,7 @@ class SimConfig(_Frozen):
         description="integrated (torque-thrust ID), separated or quasi_static (Table I baselines)",
     )
     joint_pd: JointPD = Field(
-        default_factory=lambda: JointPD(kp=200.0, kd=20.0), description="mapping with kp, kd"
+        default_factory=lambda: JointPD(kp=100.0, kd=3.0), description="mapping with kp, kd"
     )
     gimbal_pd: JointPD = Field(
         default_factory=lambda: JointPD(kp=5.0, kd=0.1), description="mapping with kp, kd"
@@ -1110,8 +1110,11 @@ def with_overrides(
     solver: str | None = None,
     case: str | None = None,
     form: str | None = None,
+    controller: str | None = None,
 ) -> Scenario:
-    """Apply CLI overrides of ``id.solver``, ``id.case`` and ``id.form`` and re-validate.
+    """Apply CLI overrides of ``id.solver``, ``id.case``, ``id.form``, ``sim.controller``.
+
+    The result is re-validated.
 
     A ``case`` given on the command line replaces explicit ``id.weights`` from the file (the CLI is
     the more specific request). When anything changes, ``scenario_hash`` becomes the sha256 of the
@@ -1120,7 +1123,7 @@ def with_overrides(
     Raises:
         ScenarioError: an override value is invalid; the message names ``<source> (CLI override)``.
     """
-    if solver is None and case is None and form is None:
+    if solver is None and case is None and form is None and controller is None:
         return s
     data = s.spec_dict()
     ident: dict[str, Any] = dict(data["id"])
@@ -1132,6 +1135,8 @@ def with_overrides(
         ident["case"] = case
         ident["weights"] = None
     data["id"] = ident
+    if controller is not None:
+        data["sim"] = {**data["sim"], "controller": controller}
     result = _build(
         data,
         f"{s.source} (CLI override)",

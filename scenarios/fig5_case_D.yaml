@@ -10,6 +10,8 @@ task:
   goal: [1.5, 0.0, 0.8]
   duration: 1.0
 planner:
+  kp: 100.0                 # eq. (7) acceleration PD [1/s^2] (closed loop only)
+  kd: 20.0                  # [1/s]
   # IK seed at t = 0 (docs/model.md, "Initial posture"): link 1 hanging ~68 deg below the
   # horizontal, links 2-3 near horizontal. The swing-up from here saturates rotor 2 in case D.
   initial_posture: {joint1_pitch: 1.19, joint2_pitch: -1.19, joint3_pitch: 0.0}
@@ -21,3 +23,10 @@ id:
   case: D
   torque_limits: peak
   on_infeasible: stop
+sim:
+  controller: integrated    # integrated | separated | quasi_static (Table I baselines)
+  step_hz: 1000             # DART step [Hz]
+  joint_pd: {kp: 100.0, kd: 3.0}     # Sec. IV-B joint torque PD [N m/rad], [N m s/rad]
+  gimbal_pd: {kp: 5.0, kd: 0.1}      # thrust-vectoring servos, PD only as in the paper
+  gimbal_feedforward: false
+  actuator_limits: peak

@@ -96,8 +96,65 @@ def _joints(log: LogData) -> dict[str, Any]:
         if log.tau_applied is not None:
             entry["peak_abs_tau_applied"] = _peak_abs(log.tau_applied[:, j])
         if log.q_meas is not None:
-            entry["max_abs_q_meas_error"] = _peak_abs(log.q_meas[:, j] - log.q[:, j])
+            entry["max_abs_q_error"] = _peak_abs(log.q_meas[:, j] - log.q_des[:, j])
+        if log.qd_meas is not None:
+            entry["max_abs_qd_error"] = _peak_abs(log.qd_meas[:, j] - log.qd_des[:, j])
+        if log.tau_cmd is not None:
+            over = np.abs(log.tau_cmd[:, j]) > (peak if _uses_peak(log) else rated) + LIMIT_TOL
+            entry["steps_saturated"] = int(np.count_nonzero(over))
         out[name] = entry
+    return out
+
+
+def _uses_peak(log: LogData) -> bool:
+    """Whether the simulator saturated joint commands at the peak (else rated) limits."""
+    return log.meta.settings.get("actuator_limits", "peak") != "rated"
+
+
+def _tracking(log: LogData) -> dict[str, Any]:
+    """Closed-loop tracking errors and saturation counts (sim logs).
+
+    End-effector errors compare the simulated ``ee_pos``/``ee_vel`` with the targets; joint errors
+    compare the simulator's joint state with ``q_des``/``q̇_des``, split into skeleton and
+    thrust-vectoring joints; saturation counts steps where a command exceeded its limit.
+    """
+    if log.q_meas is None or log.qd_meas is None or log.n_steps == 0:
+        return {}
+    meta = log.meta
+    pos_err = np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1)
+    vel_err = np.linalg.norm(log.ee_vel - log.ee_vel_target, axis=1)
+    index = {n: i for i, n in enumerate(meta.joint_names)}
+    sk = [index[n] for n in meta.skeleton_joints]
+    vi = [index[n] for n in meta.vectoring_joints]
+    q_err = np.abs(log.q_meas - log.q_des)
+    qd_err = np.abs(log.qd_meas - log.qd_des)
+    out: dict[str, Any] = {
+        "ee_pos_error_max": _num(np.max(pos_err)),
+        "ee_pos_error_rms": _num(np.sqrt(np.mean(pos_err**2))),
+        "ee_pos_error_max_xyz": [
+            _num(v) for v in np.max(np.abs(log.ee_pos - log.ee_pos_target), axis=0)
+        ],
+        "ee_vel_error_max": _num(np.max(vel_err)),
+        "ee_vel_error_rms": _num(np.sqrt(np.mean(vel_err**2))),
+        "t_ee_pos_error_max": _num(log.t[int(np.argmax(pos_err))]),
+        "skeleton_q_error_max": _peak_abs(q_err[:, sk]) if sk else None,
+        "skeleton_qd_error_max": _peak_abs(qd_err[:, sk]) if sk else None,
+        "vectoring_q_error_max": _peak_abs(q_err[:, vi]) if vi else None,
+        "vectoring_qd_error_max": _peak_abs(qd_err[:, vi]) if vi else None,
+    }
+    if log.tau_cmd is not None:
+        limit = meta.torque_peak if _uses_peak(log) else meta.torque_rated
+        over = np.abs(log.tau_cmd) > limit + LIMIT_TOL
+        out["torque_saturated_steps"] = int(np.count_nonzero(np.any(over, axis=1)))
+    if log.thrust_cmd is not None:
+        over = (log.thrust_cmd > meta.thrust_max + LIMIT_TOL) | (
+            log.thrust_cmd < meta.thrust_min - LIMIT_TOL
+        )
+        out["thrust_saturated_steps"] = int(np.count_nonzero(np.any(over, axis=1)))
+    if log.tau_applied is not None:
+        out["peak_abs_tau_applied_skeleton"] = _peak_abs(log.tau_applied[:, sk]) if sk else None
+    if log.thrust_applied is not None:
+        out["max_thrust_applied"] = _num(np.max(log.thrust_applied))
     return out
 
 
@@ -167,7 +224,10 @@ def summarize(log: LogData) -> dict[str, Any]:
     :data:`LIMIT_TOL`), ``rotors`` (per rotor: max/min ``λ`` [N], steps at max/min) and
     ``totals`` (``steps``, ``duration`` [s], ``max_residual`` [N·m], ``solve_time_us``
     median/p95/max [µs], ``flagged_steps``, ``first_flagged_t`` [s], ``status_counts``,
-    ``peak_ee_speed`` [m/s], ``max_ee_pos_error`` ``max ‖ee_pos − ee_pos_target‖`` [m]).
+    ``peak_ee_speed`` [m/s], ``max_ee_pos_error`` ``max ‖ee_pos − ee_pos_target‖`` [m]) and
+    ``tracking`` (sim logs only, else empty: end-effector position/velocity error max and RMS
+    [m], [m/s], skeleton/vectoring joint angle and velocity error max [rad], [rad/s], saturation
+    counts; see :func:`_tracking`).
     """
     meta = log.meta
     return {
@@ -182,6 +242,7 @@ def summarize(log: LogData) -> dict[str, Any]:
         "joints": _joints(log),
         "rotors": _rotors(log),
         "totals": _totals(log),
+        "tracking": _tracking(log),
     }
 
 

@@ -84,6 +84,22 @@ ScenarioArg = Annotated[
 ]
 
 
+def _progress(label: str) -> Any:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    console = Console(stderr=True)
+    return Progress(
+        TextColumn(f"[bold]{label}[/] {{task.description}}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    )
+
+
 @app.command()
 def plan(
     scenario: ScenarioArg = None,
@@ -98,9 +114,6 @@ def plan(
     form: Annotated[Form | None, typer.Option("--form", help="ID QP form.")] = None,
 ) -> None:
     """Plan joint torque and thrust for the scenario's task; write plan.mcap and summary.json."""
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
     from dynarm_cli.analysis.summary import summarize, write_summary
     from dynarm_cli.log import McapLogWriter, read_log
     from dynarm_cli.pipeline.build import build_trajectory
@@ -116,24 +129,91 @@ def plan(
     out_dir = out if out is not None else Path("out") / s.name
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / "plan.mcap"
-    err = Console(stderr=True)
     n = len(step_times(s, build_trajectory(s)))
-    with (
-        Progress(
-            TextColumn("[bold]plan[/] {task.description}"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total} steps"),
-            TimeRemainingColumn(),
-            console=err,
-            transient=True,
-        ) as bar,
-        McapLogWriter(log_path, meta) as writer,
-    ):
+    with _progress("plan") as bar, McapLogWriter(log_path, meta) as writer:
         task = bar.add_task(s.name, total=n)
         run_plan(s, writer.write_step, lambda k, _n: bar.update(task, completed=k))
     summary = summarize(read_log(log_path))
     write_summary(summary, out_dir / "summary.json")
     _print_plan_summary(summary, log_path, out_dir / "summary.json")
+
+
+class Controller(str, enum.Enum):
+    """Controllers of the paper's Table I."""
+
+    integrated = "integrated"
+    separated = "separated"
+    quasi_static = "quasi_static"
+
+
+@app.command()
+def simulate(
+    scenario: ScenarioArg = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>]."),
+    ] = None,
+    controller: Annotated[
+        Controller | None, typer.Option("--controller", help="Override sim.controller.")
+    ] = None,
+    solver: Annotated[str | None, typer.Option("--solver", help="QP backend.")] = None,
+    case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
+) -> None:
+    """Closed-loop simulation in DART; write sim.mcap and summary.json."""
+    from dynarm_cli.analysis.summary import summarize, write_summary
+    from dynarm_cli.log import McapLogWriter, read_log
+    from dynarm_cli.pipeline.build import build_trajectory
+    from dynarm_cli.pipeline.plan import step_times
+    from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+
+    s = _load(
+        scenario,
+        solver=solver,
+        case=case.value if case else None,
+        controller=controller.value if controller else None,
+    )
+    meta = prepare_simulation(s)
+    out_dir = out if out is not None else Path("out") / s.name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / "sim.mcap"
+    summary_path = out_dir / "summary.json"
+    n = len(step_times(s, build_trajectory(s)))
+    outcome: SimOutcome | None = None
+    try:
+        with (
+            _progress("simulate") as bar,
+            McapLogWriter(log_path, meta, keep_partial=True) as writer,
+        ):
+            task = bar.add_task(s.name, total=n)
+            outcome = run_simulation(
+                s, writer.write_step, lambda k, _n: bar.update(task, completed=k)
+            )
+    finally:
+        if log_path.exists():
+            summary = summarize(read_log(log_path))
+            if outcome is not None:
+                summary["totals"]["real_time_factor"] = outcome.real_time_factor
+                summary["totals"]["wall_time"] = outcome.wall_time
+            write_summary(summary, summary_path)
+    _print_sim_summary(summary, log_path, summary_path)
+
+
+def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:
+    from rich.console import Console
+
+    con = Console()
+    tr, totals = summary["tracking"], summary["totals"]
+    con.print(
+        f"[bold]{summary['scenario_name']}[/] ({summary['settings'].get('controller')}): "
+        f"ee error max {1e3 * tr['ee_pos_error_max']:.2f} mm, RMS "
+        f"{1e3 * tr['ee_pos_error_rms']:.2f} mm; joint error max "
+        f"{tr['skeleton_q_error_max']:.4f} rad (skeleton), "
+        f"{tr['vectoring_q_error_max'] or 0:.4f} rad (gimbals); peak skeleton torque "
+        f"{tr['peak_abs_tau_applied_skeleton']:.2f} N·m; max thrust {tr['max_thrust_applied']:.2f} N; "
+        f"saturated steps: torque {tr.get('torque_saturated_steps')}, thrust "
+        f"{tr.get('thrust_saturated_steps')}; real-time factor {totals['real_time_factor']:.2f}"
+    )
+    con.print(f"log: {log_path}\nsummary: {summary_path}")
 
 
 def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:

@@ -12,6 +12,8 @@ task:
   duration: 1.0             # [s]
   hold_after: 0.0           # [s]
 planner:
+  kp: 100.0                 # eq. (7) acceleration PD [1/s^2] (closed loop only)
+  kd: 20.0                  # [1/s]
   initial_posture:          # IK seed at t = 0 [rad]; link 1 hanging, links 2-3 near horizontal
     joint1_pitch: 1.19
     joint2_pitch: -1.19
@@ -24,3 +26,10 @@ id:
   case: C
   torque_limits: peak
   on_infeasible: stop
+sim:
+  controller: integrated    # integrated | separated | quasi_static (Table I baselines)
+  step_hz: 1000             # DART step [Hz]
+  joint_pd: {kp: 100.0, kd: 3.0}     # Sec. IV-B joint torque PD [N m/rad], [N m s/rad]
+  gimbal_pd: {kp: 5.0, kd: 0.1}      # thrust-vectoring servos, PD only as in the paper
+  gimbal_feedforward: false
+  actuator_limits: peak

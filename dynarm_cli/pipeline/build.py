@@ -164,7 +164,7 @@ def build_id(s: Scenario, robot: RobotModel) -> TorqueThrustID:
     )
 
 
-def software_versions(solver: str) -> dict[str, str]:
+def software_versions(solver: str, kind: str = "plan") -> dict[str, str]:
     """Versions of dynarm and the libraries a result depends on."""
 
     def version(dist: str) -> str:
@@ -181,7 +181,7 @@ def software_versions(solver: str) -> dict[str, str]:
         "clarabel": "clarabel",
         "highs": "highspy",
     }.get(solver, solver)
-    return {
+    versions = {
         "dynarm": __version__,
         "pinocchio": str(pin.__version__),
         "qpsolvers": str(qpsolvers.__version__),
@@ -189,6 +189,9 @@ def software_versions(solver: str) -> dict[str, str]:
         "numpy": np.__version__,
         "python": platform.python_version(),
     }
+    if kind == "sim":
+        versions["dartpy"] = version("dartpy")
+    return versions
 
 
 def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
@@ -213,7 +216,7 @@ def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
         scenario_name=s.name,
         scenario_yaml=scenario_to_yaml(s),
         scenario_hash=s.scenario_hash,
-        versions=software_versions(s.id.solver),
+        versions=software_versions(s.id.solver, kind),
         settings={
             "solver": s.id.solver,
             "form": s.id.form,
@@ -226,5 +229,27 @@ def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
             "vectoring": s.planner.vectoring,
             "robot_file": str(s.robot_file),
             "source": s.source,
+            **(_sim_settings(s) if kind == "sim" else {}),
         },
     )
+
+
+def _sim_settings(s: Scenario) -> dict[str, str]:
+    c = s.sim
+    return {
+        "engine": "dart",
+        "controller": c.controller,
+        "step_hz": f"{c.step_hz:g}",
+        "actuator_limits": c.actuator_limits,
+        "gimbal_feedforward": str(c.gimbal_feedforward).lower(),
+        "joint_pd": f"kp={c.joint_pd.kp!r} kd={c.joint_pd.kd!r}",
+        "gimbal_pd": f"kp={c.gimbal_pd.kp!r} kd={c.gimbal_pd.kd!r}",
+        "eq7_gains": f"kp={s.planner.kp!r} kd={s.planner.kd!r}",
+        "rotor_time_constant": f"{c.rotor_time_constant:g}",
+        "thrust_noise": f"{c.thrust_noise:g}",
+        "sensor_noise": f"q={c.sensor_noise.q:g} qd={c.sensor_noise.qd:g}",
+        "model_mismatch": (
+            f"mass={c.model_mismatch.mass_scale:g} inertia={c.model_mismatch.inertia_scale:g}"
+        ),
+        "seed": str(c.seed),
+    }

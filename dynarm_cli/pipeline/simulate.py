@@ -1,0 +1,221 @@
+"""`dynarm simulate`: the control system of Fig. 3 against DART (paper Sec. IV-B, V-C).
+
+Every control cycle, from the measured state (optionally noisy):
+IK / joint references → eq. (7) → feed-forward (ID QP or a Table I baseline) → joint PD →
+saturation → rotor lag and noise → DART steps until the next cycle. The same planner and ID code
+as ``dynarm plan`` run online; nothing is replayed from a precomputed plan.
+
+Divergence (non-finite state, a joint beyond its limit by ``sim.joint_limit_margin``, more than
+``sim.max_flagged_steps`` consecutive least-violation steps) raises
+:class:`SimulationDivergedError`; the steps logged so far stay in the sink's log.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from dynarm_cli.control.controllers import (
+    FeedforwardPolicy,
+    JointPDGains,
+    JointTorqueController,
+    ee_state,
+)
+from dynarm_cli.errors import ScenarioError, SimulationDivergedError
+from dynarm_cli.log.records import LogMeta, StepRecord
+from dynarm_cli.model.dynamics import compute_dynamics_terms
+from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.pipeline.build import (
+    build_id,
+    build_trajectory,
+    initial_posture,
+    load_robot,
+    log_meta,
+    per_name_vector,
+    planner_settings,
+)
+from dynarm_cli.pipeline.plan import step_times
+from dynarm_cli.planning.joint_planner import JointPlanner
+from dynarm_cli.scenario import Scenario
+from dynarm_cli.trajectory import EEReference
+
+StepSink = Callable[[StepRecord], None]
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class SimOutcome:
+    """What a simulation did."""
+
+    meta: LogMeta
+    steps: int
+    wall_time: float  # [s] controller + engine, excluding set-up
+    sim_time: float  # [s]
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+def _pd_gains(s: Scenario, robot: RobotModel) -> JointPDGains:
+    names = robot.joint_names
+    kp = per_name_vector(s, "sim.joint_pd.kp", s.sim.joint_pd.kp, names, 0.0)
+    kd = per_name_vector(s, "sim.joint_pd.kd", s.sim.joint_pd.kd, names, 0.0)
+    gkp = per_name_vector(s, "sim.gimbal_pd.kp", s.sim.gimbal_pd.kp, names, 0.0)
+    gkd = per_name_vector(s, "sim.gimbal_pd.kd", s.sim.gimbal_pd.kd, names, 0.0)
+    vi = robot.vectoring_idx
+    kp[vi], kd[vi] = gkp[vi], gkd[vi]
+    return JointPDGains(kp=kp, kd=kd)
+
+
+def substeps(s: Scenario) -> int:
+    """Physics steps per control cycle (``sim.step_hz / rate_hz``, an integer)."""
+    ratio = s.sim.step_hz / s.rate_hz
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise ScenarioError(
+            f"{s.source}: sim.step_hz: {s.sim.step_hz:g} Hz must be an integer multiple of "
+            f"rate_hz {s.rate_hz:g} Hz"
+        )
+    return n
+
+
+def prepare_simulation(s: Scenario) -> LogMeta:
+    """Check everything a simulation needs without running it."""
+    robot = load_robot(s)
+    build_id(s, robot)
+    planner_settings(s, robot)
+    initial_posture(s, robot)
+    build_trajectory(s)
+    _pd_gains(s, robot)
+    substeps(s)
+    return log_meta(s, robot, "sim")
+
+
+def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None) -> SimOutcome:
+    """Simulate the scenario in closed loop; one :class:`StepRecord` per control cycle."""
+    from dynarm_cli.sim.dart_sim import DartArm
+
+    robot = load_robot(s)
+    cfg = s.sim
+    ident = build_id(s, robot)
+    settings = planner_settings(s, robot)
+    traj = build_trajectory(s)
+    n_sub = substeps(s)
+    meta = log_meta(s, robot, "sim")
+    times = step_times(s, traj)
+    pos, vel, acc = traj.sample_many(times)
+
+    # Initial state: the planned state at t = 0 (IK from the seed, eq. (8) gimbals).
+    seed = initial_posture(s, robot)
+    start = JointPlanner(robot, settings, seed).step(EEReference(pos[0], vel[0], acc[0]), 0.0)
+    arm = DartArm(
+        robot,
+        cfg.step_hz,
+        mass_scale=cfg.model_mismatch.mass_scale,
+        inertia_scale=cfg.model_mismatch.inertia_scale,
+    )
+    arm.set_state(start.q_des, start.qd_des)
+    planner = JointPlanner(robot, settings, start.q_des)
+    policy = FeedforwardPolicy(robot, cfg.controller, ident)
+    limit = robot.torque_peak if cfg.actuator_limits == "peak" else robot.torque_rated
+    joints = JointTorqueController(robot, _pd_gains(s, robot), limit, cfg.gimbal_feedforward)
+    rng = np.random.default_rng(cfg.seed)
+    data = robot.model.createData()
+    ee_data = robot.model.createData()
+    lam_lo, lam_hi = robot.thrust_min, robot.thrust_max
+    ctrl_dt = 1.0 / s.rate_hz
+    lag = cfg.rotor_time_constant
+    alpha = 1.0 if lag == 0.0 else (1.0 / s.sim.step_hz) / (lag + 1.0 / s.sim.step_hz)
+    q_lo = robot.q_lower - cfg.joint_limit_margin
+    q_hi = robot.q_upper + cfg.joint_limit_margin
+    lam_state: np.ndarray | None = None
+    flagged_run = 0
+    wall = 0.0
+    for k, t in enumerate(times):
+        t0 = time.perf_counter()
+        q_true, qd_true = arm.state()
+        if not (np.all(np.isfinite(q_true)) and np.all(np.isfinite(qd_true))):
+            raise SimulationDivergedError(f"t={t:.4f} s: the simulated state is not finite")
+        beyond = (q_true < q_lo) | (q_true > q_hi)
+        if np.any(beyond):
+            name = robot.joint_names[int(np.argmax(beyond))]
+            i = robot.index[name]
+            raise SimulationDivergedError(
+                f"t={t:.4f} s: joint {name} at {q_true[i]:.3f} rad is beyond its limits "
+                f"[{robot.q_lower[i]:.3f}, {robot.q_upper[i]:.3f}] rad by more than "
+                f"sim.joint_limit_margin {cfg.joint_limit_margin:g} rad"
+            )
+        q_m, qd_m = q_true, qd_true
+        if cfg.sensor_noise.q > 0.0:
+            q_m = q_true + rng.normal(0.0, cfg.sensor_noise.q, robot.nq)
+        if cfg.sensor_noise.qd > 0.0:
+            qd_m = qd_true + rng.normal(0.0, cfg.sensor_noise.qd, robot.nq)
+        ref = EEReference(pos[k], vel[k], acc[k])
+        jr = planner.step(ref, float(t), q=q_m, qd=qd_m)
+        terms = compute_dynamics_terms(robot, data, q_m, qd_m, jr.qdd_des)
+        ff = policy.compute(terms, q_m, float(t))
+        flagged_run = flagged_run + 1 if ff.result.flagged else 0
+        if flagged_run > cfg.max_flagged_steps:
+            raise SimulationDivergedError(
+                f"t={t:.4f} s: the ID found no solution within the limits for "
+                f"{flagged_run} consecutive steps (sim.max_flagged_steps {cfg.max_flagged_steps}); "
+                f"binding limits: {', '.join(ff.result.active_limits)}"
+            )
+        tau_cmd, tau_applied = joints.command(ff.tau, jr.q_des, jr.qd_des, q_m, qd_m)
+        thrust_cmd = ff.thrust
+        target = np.clip(thrust_cmd, lam_lo, lam_hi)
+        if lam_state is None:
+            lam_state = target.copy()
+        thrust_applied = np.zeros(robot.nr)
+        for _ in range(n_sub):
+            lam_state = lam_state + alpha * (target - lam_state)
+            applied = lam_state
+            if cfg.thrust_noise > 0.0:
+                applied = np.clip(
+                    lam_state + rng.normal(0.0, cfg.thrust_noise, robot.nr), lam_lo, lam_hi
+                )
+            arm.apply(tau_applied, applied)
+            arm.step()
+            thrust_applied += applied
+        thrust_applied /= n_sub
+        wall += time.perf_counter() - t0
+        ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
+        res = ff.result
+        sink(
+            StepRecord(
+                t=float(t),
+                q=q_m,
+                qd=qd_m,
+                qdd=jr.qdd_des,
+                q_des=jr.q_des,
+                qd_des=jr.qd_des,
+                tau=res.tau,
+                tau_by_thrust=res.tau_by_thrust,
+                rnea=res.rnea,
+                thrust=res.thrust,
+                ee_pos=ee_pos,
+                ee_vel=ee_vel,
+                ee_pos_target=pos[k],
+                ee_vel_target=vel[k],
+                ee_acc_target=acc[k],
+                status=res.status,
+                solve_time=res.solve_time,
+                residual=res.residual,
+                active_limits=res.active_limits,
+                flagged=res.flagged,
+                q_meas=q_true,
+                qd_meas=qd_true,
+                tau_cmd=tau_cmd,
+                thrust_cmd=thrust_cmd,
+                tau_applied=tau_applied,
+                thrust_applied=thrust_applied,
+            )
+        )
+        if progress is not None:
+            progress(k + 1, len(times))
+    return SimOutcome(meta=meta, steps=len(times), wall_time=wall, sim_time=len(times) * ctrl_dt)
