@@ -72,6 +72,7 @@ class JointPlanner:
         self._q_hold = q_seed[robot.vectoring_idx].copy()
         self._first = True
         self._eye3 = np.eye(3)
+        self._eye_skeleton = np.eye(robot.skeleton_idx.size)
 
     def step(
         self,
@@ -104,7 +105,7 @@ class JointPlanner:
         qdd_ff = np.zeros(robot.nq)
         qdd_ff[sk] = J_pinv @ (ref.acc_world - Jdot @ qd_act[sk])
         if s.acceleration == "consistent":
-            null = np.eye(sk.size) - J_pinv @ J
+            null = self._eye_skeleton - J_pinv @ J
             qdd_ff[sk] += null @ (Jdot.T @ (JJt_inv @ ref.vel_world))
         # Thrust-vectoring joints: eq. (8) at the target skeleton motion.
         if vi.size:
