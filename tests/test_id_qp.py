@@ -144,3 +144,30 @@ def test_duals_reported(dynarm3: RobotModel) -> None:
     # stationarity of the full form: 2 W x + Aᵀ y + z_box = 0 for the torque block
     assert out.dual_box is not None
     np.testing.assert_allclose(2 * out.tau + out.dual_eq + out.dual_box[: dynarm3.nq], 0, atol=1e-6)
+
+
+def test_polish_certifies_the_exact_optimum(dynarm3: RobotModel) -> None:
+    """A point 1e-4 off the optimum is polished onto it; a wrong active set is not certified."""
+    import qpsolvers
+
+    from dynarm_cli.control.id_qp import build_id_problem
+    from dynarm_cli.control.polish import polish
+
+    rng = np.random.default_rng(21)
+    weights, limits = _weights(dynarm3, 1.0, 0.01), _limits(dynarm3)
+    certified = 0
+    for terms in _random_terms(dynarm3, seed=22, n=10):
+        problem = build_id_problem(terms, weights, limits, "reduced")  # type: ignore[arg-type]
+        exact = qpsolvers.solve_problem(problem, solver="daqp").x
+        if exact is None:
+            continue
+        x, ok = polish(problem, exact + rng.normal(scale=1e-4, size=exact.size))
+        assert ok
+        np.testing.assert_allclose(x, exact, atol=1e-9)
+        certified += 1
+        # all thrusts forced onto their upper bound: not a KKT point unless it is the optimum
+        wrong = limits.thrust_max.copy()
+        x_wrong, ok_wrong = polish(problem, wrong, active_tols=(1e-6,))
+        if not np.allclose(exact, wrong, atol=1e-6):
+            assert not ok_wrong and np.array_equal(x_wrong, wrong)
+    assert certified >= 5

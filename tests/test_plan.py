@@ -113,7 +113,7 @@ def test_backends_agree_at_every_step(case: str) -> None:
     robot = load_robot(s)
     w, lim = id_weights(s, robot), id_limits(s, robot)
     ref = _stack(recs, "thrust")
-    steps = range(0, len(recs), 4)
+    steps = range(len(recs))  # every planned step
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for solver in installed_solvers():

@@ -37,30 +37,68 @@ def _inequalities(problem: qpsolvers.Problem, n: int) -> tuple[FloatArray, Float
     return np.vstack(rows), np.concatenate(rhs)
 
 
+#: Active-set guesses tried in turn: a row is active when its slack is below tol·(1 + |d|).
+#: Tolerance-based solvers stop short of weakly active rows (slack ~1e-4), hence the larger ones.
+ACTIVE_TOLERANCES = (1e-6, 1e-4, 1e-3, 1e-2)
+
+
 def polish(
-    problem: qpsolvers.Problem, x: FloatArray, active_tol: float = 1e-6, feas_tol: float = 1e-9
+    problem: qpsolvers.Problem,
+    x: FloatArray,
+    active_tols: tuple[float, ...] = ACTIVE_TOLERANCES,
+    feas_tol: float = 1e-9,
 ) -> tuple[FloatArray, bool]:
-    """Return (x_polished, True) when the active-set KKT solve certifies optimality, else (x, False)."""
+    """Return (x_polished, True) when an active-set KKT solve certifies optimality, else (x, False).
+
+    Each tolerance of ``active_tols`` gives one active-set guess; the first certified one wins.
+    """
     P = np.asarray(problem.P, dtype=float)
     q = np.asarray(problem.q, dtype=float)
     n = q.size
     C, d = _inequalities(problem, n)
-    active = C @ x >= d - active_tol * (1.0 + np.abs(d))
     A = np.zeros((0, n)) if problem.A is None else np.asarray(problem.A, dtype=float)
     b = np.zeros(0) if problem.b is None else np.asarray(problem.b, dtype=float)
-    E = np.vstack([A, C[active]])
-    f = np.concatenate([b, d[active]])
+    slack = d - C @ x
+    scale = 1.0 + np.abs(d)
+    tried: set[bytes] = set()
+    for tol in active_tols:
+        active = slack <= tol * scale
+        key = active.tobytes()
+        if key in tried:
+            continue
+        tried.add(key)
+        xp = _kkt_point(P, q, A, b, C[active], d[active], C, d, feas_tol)
+        if xp is not None:
+            return xp, True
+    return x, False
+
+
+def _kkt_point(
+    P: FloatArray,
+    q: FloatArray,
+    A: FloatArray,
+    b: FloatArray,
+    C_act: FloatArray,
+    d_act: FloatArray,
+    C: FloatArray,
+    d: FloatArray,
+    feas_tol: float,
+) -> FloatArray | None:
+    """Solution of the equality-constrained QP on the guessed active set, if it is a KKT point."""
+    n = q.size
+    E = np.vstack([A, C_act])
+    f = np.concatenate([b, d_act])
     m = E.shape[0]
     kkt = np.block([[P, E.T], [E, np.zeros((m, m))]])
-    rhs = np.concatenate([-q, f])
     try:
-        sol = np.linalg.solve(kkt, rhs)
+        sol = np.linalg.solve(kkt, np.concatenate([-q, f]))
     except np.linalg.LinAlgError:
-        return x, False
+        return None
     xp, mult = sol[:n], sol[n + A.shape[0] :]
-    feasible = bool(np.all(C @ xp <= d + feas_tol * (1.0 + np.abs(d))))
-    if A.shape[0]:
-        feasible &= bool(np.all(np.abs(A @ xp - b) <= feas_tol * (1.0 + np.abs(b))))
-    if not feasible or np.any(mult < -1e-9):
-        return x, False
-    return xp, True
+    if not np.all(np.isfinite(sol)) or np.any(mult < -1e-9):
+        return None
+    if np.any(C @ xp > d + feas_tol * (1.0 + np.abs(d))):
+        return None
+    if A.shape[0] and np.any(np.abs(A @ xp - b) > feas_tol * (1.0 + np.abs(b))):
+        return None
+    return xp
