@@ -622,6 +622,9 @@ class SimConfig(_Frozen):
     joint_limit_margin: NonNegativeReal = Field(
         default=0.1, description="overshoot of a joint limit that counts as divergence [rad]"
     )
+    max_ee_error: PositiveReal = Field(
+        default=0.5, description="end-effector tracking error that counts as divergence [m]"
+    )
 
 
 # --------------------------------------------------------------------------------------------

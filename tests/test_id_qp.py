@@ -43,7 +43,14 @@ def test_one_link_holding_still_closed_form(one_link: RobotModel, solver: str, f
     B = -ONE_LINK_L
     assert terms.rnea[0] == pytest.approx(r, rel=1e-6)
     assert terms.thrust_map[0, 0] == pytest.approx(B, rel=1e-12)
-    idq = TorqueThrustID(one_link, _weights(one_link, w1, w2), _limits(one_link), form, solver)
+    idq = TorqueThrustID(
+        one_link,
+        _weights(one_link, w1, w2),
+        _limits(one_link),
+        form,
+        solver,
+        skip_qp_when_inactive=False,
+    )
     out = idq.solve(terms)
     lam = w1 * B * r / (w1 * B * B + w2)
     tau = w2 * r / (w1 * B * B + w2)
@@ -120,7 +127,14 @@ def test_backends_and_forms_agree(robot: RobotModel, w2: float) -> None:
             continue
         for solver in SOLVERS:
             for form in ("reduced", "full"):
-                out = TorqueThrustID(robot, weights, limits, form, solver).solve(terms)  # type: ignore[arg-type]
+                out = TorqueThrustID(
+                    robot,
+                    weights,
+                    limits,
+                    form,
+                    solver,
+                    skip_qp_when_inactive=False,  # type: ignore[arg-type]
+                ).solve(terms)
                 # HiGHS ends the full form in kSolveError with a correct point (see solvers.py)
                 ok = ("optimal", "unverified") if solver == "highs" else ("optimal",)
                 assert out.status in ok, (solver, form, out.status)
@@ -171,3 +185,40 @@ def test_polish_certifies_the_exact_optimum(dynarm3: RobotModel) -> None:
         if not np.allclose(exact, wrong, atol=1e-6):
             assert not ok_wrong and np.array_equal(x_wrong, wrong)
     assert certified >= 5
+
+
+@pytest.mark.parametrize("w2", [10.0, 0.01])
+def test_fast_paths_match_the_qpsolvers_path(robot: RobotModel, w2: float) -> None:
+    """Unconstrained shortcut and daqp's own API give the qpsolvers result, with the same duals."""
+    weights, limits = _weights(robot, 1.0, w2), _limits(robot)
+    kinds = {"unconstrained": 0, "optimal": 0}
+    for terms in _random_terms(robot, seed=31, n=12):
+        ref_id = TorqueThrustID(
+            robot,
+            weights,
+            limits,
+            "reduced",
+            "daqp",
+            on_infeasible="least_violation",
+            skip_qp_when_inactive=False,
+            direct_api=False,
+        )
+        ref = ref_id.solve(terms)
+        if ref.flagged:
+            continue
+        fast = TorqueThrustID(robot, weights, limits, "reduced", "daqp").solve(terms)
+        direct = TorqueThrustID(
+            robot, weights, limits, "reduced", "daqp", skip_qp_when_inactive=False
+        ).solve(terms)
+        kinds[fast.status] += 1
+        for out in (fast, direct):
+            np.testing.assert_allclose(out.thrust, ref.thrust, atol=1e-9)
+            np.testing.assert_allclose(out.tau, ref.tau, atol=1e-9)
+        assert direct.dual_box is not None and ref.dual_box is not None
+        np.testing.assert_allclose(direct.dual_box, ref.dual_box, atol=1e-7)
+        assert direct.dual_ineq is not None and ref.dual_ineq is not None
+        np.testing.assert_allclose(direct.dual_ineq, ref.dual_ineq, atol=1e-7)
+        if fast.status == "unconstrained":
+            assert fast.active_limits == ()
+    assert kinds["unconstrained"] > 0 or w2 < 0.1
+    assert sum(kinds.values()) >= 4

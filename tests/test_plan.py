@@ -118,7 +118,15 @@ def test_backends_agree_at_every_step(case: str) -> None:
         warnings.simplefilter("ignore")
         for solver in installed_solvers():
             for form in ("reduced", "full"):
-                ident = TorqueThrustID(robot, w, lim, form, solver)  # type: ignore[arg-type]
+                ident = TorqueThrustID(
+                    robot,
+                    w,
+                    lim,
+                    form,
+                    solver,
+                    skip_qp_when_inactive=False,
+                    direct_api=False,  # type: ignore[arg-type]
+                )
                 worst = 0.0
                 for k in steps:
                     r = recs[k]

@@ -182,10 +182,23 @@ def test_divergence_stops_with_an_error() -> None:
     s = _scenario("fig8_figure_eight", sim__controller="separated", sim__actuator_limits="rated")
     records: list[StepRecord] = []
     with pytest.raises(
-        SimulationDivergedError, match=r"t=1\.\d+ s: joint \w+ at .* beyond its limits"
+        SimulationDivergedError,
+        match=r"t=\d\.\d+ s: (joint \w+ at .* beyond its limits|end-effector error)",
     ):
         run_simulation(s, records.append)
-    assert 1000 < len(records) < 2500
+    assert 100 < len(records) < 2500
+
+
+def test_joint_limit_divergence() -> None:
+    s = _scenario(
+        "fig8_figure_eight",
+        sim__controller="separated",
+        sim__actuator_limits="rated",
+        sim__max_ee_error=10.0,
+        sim__joint_limit_margin=0.0,
+    )
+    with pytest.raises(SimulationDivergedError, match=r"joint \w+ at .* beyond its limits"):
+        run_simulation(s, lambda r: None)
 
 
 def test_cli_simulate_writes_log_and_summary(
@@ -214,11 +227,12 @@ def test_cli_diverged_simulation_keeps_a_closed_partial_log(
     scen.write_text(text)
     code = main(["simulate", str(scen), "-o", str(tmp_path / "out")])
     err = capsys.readouterr().err
-    assert code != 0 and len(err.strip().splitlines()) == 1 and "beyond its limits" in err
+    assert code != 0 and len(err.strip().splitlines()) == 1
+    assert "beyond its limits" in err or "end-effector error" in err
     assert err.startswith("dynarm: error: ")
     log = read_log(tmp_path / "out" / "sim.mcap")
     assert not log.complete and "SimulationDivergedError" in log.error
-    assert 1000 < log.n_steps < 2500
+    assert 100 < log.n_steps < 2500
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["complete"] is False
 

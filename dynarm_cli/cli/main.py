@@ -132,7 +132,7 @@ def plan(
     n = len(step_times(s, build_trajectory(s)))
     with _progress("plan") as bar, McapLogWriter(log_path, meta) as writer:
         task = bar.add_task(s.name, total=n)
-        run_plan(s, writer.write_step, lambda k, _n: bar.update(task, completed=k))
+        run_plan(s, writer.write_step, lambda k, total: bar.update(task, completed=k, total=total))
     summary = summarize(read_log(log_path))
     write_summary(summary, out_dir / "summary.json")
     _print_plan_summary(summary, log_path, out_dir / "summary.json")

@@ -19,13 +19,16 @@ names the binding limits; the scenario decides whether that stops the run or is 
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import daqp
 import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv
 
 from dynarm_cli.control.polish import polish
 from dynarm_cli.control.solvers import EXACT_SOLVERS, check_solver, solver_options
@@ -41,8 +44,6 @@ InfeasiblePolicy = Literal["stop", "least_violation"]
 LEAST_VIOLATION_PENALTY = 1e6
 #: A limit counts as active when the value is within this of it [N·m] or [N].
 ACTIVE_TOL = 1e-6
-#: Equality residual above which a backend's "solution" is rejected [N·m].
-RESIDUAL_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class IDLimits:
     thrust_max: FloatArray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class IDResult:
     """Solution of one ID QP with diagnostics."""
 
@@ -71,8 +72,9 @@ class IDResult:
     thrust: FloatArray  # λ [N] (Nr,)
     tau_by_thrust: FloatArray  # B λ, moment on each joint by thrust [N·m] (Nq,)
     rnea: FloatArray  # M q̈ + C q̇ + g [N·m] (Nq,)
-    status: str  # "optimal"; "unverified": backend reported failure but its point passes the
-    # limit and residual checks; "least_violation": limits could not all be met
+    status: str  # "unconstrained": the unconstrained optimum meets every limit (QP skipped);
+    # "optimal"; "unverified": the backend reported failure but its point passes the limit
+    # checks; "least_violation": the limits could not all be met
     flagged: bool  # True when the limits could not all be met
     active_limits: tuple[str, ...]  # e.g. "tau.joint1_pitch:max", "thrust.thrust2:max"
     residual: float  # ‖rnea − τ − Bλ‖∞ [N·m]
@@ -144,6 +146,8 @@ class TorqueThrustID:
         options: dict[str, Any] | None = None,
         on_infeasible: InfeasiblePolicy = "stop",
         polish_solution: bool | None = None,
+        skip_qp_when_inactive: bool = True,
+        direct_api: bool = True,
     ) -> None:
         check_solver(solver)
         if weights.torque.shape != (robot.nq,) or weights.thrust.shape != (robot.nr,):
@@ -162,6 +166,26 @@ class TorqueThrustID:
         )
         self._lo = np.concatenate([limits.tau_min, limits.thrust_min])
         self._hi = np.concatenate([limits.tau_max, limits.thrust_max])
+        #: Return the unconstrained optimum (one Nr×Nr solve) when it meets every limit: it is
+        #: then the QP's optimum too, and the QP is skipped (status "unconstrained").
+        self.skip_qp_when_inactive = skip_qp_when_inactive
+        #: Solve the reduced form through daqp's own API (no qpsolvers conversion per step).
+        self.direct_api = direct_api and solver == "daqp" and form == "reduced"
+        nq, nr = robot.nq, robot.nr
+        self._w1 = weights.torque
+        w1 = weights.torque
+        self._w1_scalar: float | None = float(w1[0]) if np.all(w1 == w1[0]) else None
+        self._x = np.empty(nq + nr)
+        self._w_all = np.concatenate([weights.torque, weights.thrust])
+        self._w2_diag = np.diag(weights.thrust)
+        self._w1b = np.empty((nq, nr))
+        self._bupper = np.empty(nr + nq)
+        self._blower = np.empty(nr + nq)
+        self._bupper[:nr] = limits.thrust_max
+        self._blower[:nr] = limits.thrust_min
+        self._sense = np.zeros(nr + nq, dtype=np.intc)
+        self._zeros_box = np.zeros(nq + nr if form == "full" else nr)
+        self._zeros_ineq = np.zeros(0 if form == "full" else 2 * nq)
 
     def solve(self, terms: DynamicsTerms, t: float = 0.0) -> IDResult:
         """Joint torque and thrust realising ``terms`` (the desired motion) at time ``t`` [s].
@@ -169,42 +193,162 @@ class TorqueThrustID:
         Raises :class:`InfeasibleIDError` when the limits cannot be met and the policy is "stop".
         """
         start = time.perf_counter()
+        if self.skip_qp_when_inactive:
+            fast = self._unconstrained(terms)
+            if fast is not None:
+                tau, thrust = fast
+                return self._result(
+                    terms, tau, thrust, "unconstrained", start, *self._free_duals(tau)
+                )
+        if self.direct_api:
+            direct = self._solve_daqp(terms)
+            if direct is not None:
+                thrust, lam = direct
+                tau = terms.rnea - terms.thrust_map @ thrust
+                nr = self.robot.nr
+                # daqp: lam > 0 at an upper bound, < 0 at a lower one; qpsolvers' reduced form
+                # has G = [B; −B], so the upper rows are the first block.
+                ineq = lam[nr:]
+                duals = (
+                    None,
+                    np.concatenate([np.maximum(ineq, 0.0), np.maximum(-ineq, 0.0)]),
+                    lam[:nr],
+                )
+                return self._result(terms, tau, thrust, "optimal", start, *duals)
+            return self._infeasible(terms, t, start)
         problem = build_id_problem(terms, self.weights, self.limits, self.form)
         sol = qpsolvers.solve_problem(problem, solver=self.solver, **self.options)
-        nq = self.robot.nq
-        tau = thrust = None
-        status, flagged = ("optimal" if sol.found else "unverified"), False
-        if sol.x is not None and sol.x.size and np.all(np.isfinite(sol.x)):
-            if self.polish:
-                x_polished, certified = polish(problem, sol.x)
-                if certified:
-                    sol.x, status = x_polished, "optimal"
-            # Both forms take τ = rnea − Bλ from the solver's λ: in the full form this removes
-            # the backend's equality error (up to ~1e-4 N·m for HiGHS) at a τ change of that size.
-            thrust = sol.x[nq:] if self.form == "full" else sol.x
-            tau = terms.rnea - terms.thrust_map @ thrust
-            x = np.concatenate([tau, thrust])
-            slack = 1e-6 + 1e-6 * np.abs(self._hi - self._lo)
-            if np.any(x < self._lo - slack) or np.any(x > self._hi + slack):
-                tau = thrust = None  # the backend's point lies outside the limits
-        if tau is None or thrust is None:
-            tau, thrust = self._least_violation(terms)
-            status, flagged = "least_violation", True
-        tau_by_thrust = terms.thrust_map @ thrust
-        residual = float(np.max(np.abs(terms.rnea - tau - tau_by_thrust)))
-        if not flagged and residual > RESIDUAL_TOL * max(1.0, float(np.max(np.abs(terms.rnea)))):
-            tau, thrust = self._least_violation(terms)
-            status, flagged = "least_violation", True
-            tau_by_thrust = terms.thrust_map @ thrust
-            residual = float(np.max(np.abs(terms.rnea - tau - tau_by_thrust)))
-        active = self._active(np.concatenate([tau, thrust]))
-        if flagged and self.on_infeasible == "stop":
+        status = "optimal" if sol.found else "unverified"
+        if sol.x is None or not sol.x.size or not np.all(np.isfinite(sol.x)):
+            return self._infeasible(terms, t, start)
+        if self.polish:
+            x_polished, certified = polish(problem, sol.x)
+            if certified:
+                sol.x, status = x_polished, "optimal"
+        # Both forms take τ = rnea − Bλ from the solver's λ: in the full form this removes the
+        # backend's equality error (up to ~1e-4 N·m for HiGHS) at a τ change of that size.
+        thrust = sol.x[self.robot.nq :] if self.form == "full" else sol.x
+        tau = terms.rnea - terms.thrust_map @ thrust
+        x = np.concatenate([tau, thrust])
+        slack = 1e-6 + 1e-6 * np.abs(self._hi - self._lo)
+        if np.any(x < self._lo - slack) or np.any(x > self._hi + slack):
+            return self._infeasible(terms, t, start)  # the backend's point is outside the limits
+        return self._result(terms, tau, thrust, status, start, sol.y, sol.z, sol.z_box)
+
+    def solve_batch(
+        self, rnea: FloatArray, thrust_map: FloatArray, times: FloatArray
+    ) -> list[IDResult]:
+        """Solve many steps known in advance (planning): ``rnea`` (N, Nq), ``thrust_map`` (N, Nq, Nr).
+
+        The unconstrained optima of all steps come from one vectorised solve; the QP runs only at
+        steps where one of them violates a limit. Results equal :meth:`solve` step by step; the
+        ``solve_time`` of an unconstrained step is the batch's amortised time per step.
+        """
+        start = time.perf_counter()
+        n = rnea.shape[0]
+        W1B = self._w1[None, :, None] * thrust_map
+        H = np.einsum("kji,kjl->kil", thrust_map, W1B) + self._w2_diag
+        g = np.einsum("kji,kj->ki", W1B, rnea)
+        thrust = np.linalg.solve(H, g[..., None])[..., 0]
+        tau = rnea - np.einsum("kij,kj->ki", thrust_map, thrust)
+        lim = self.limits
+        inside = (
+            (tau >= lim.tau_min).all(axis=1)
+            & (tau <= lim.tau_max).all(axis=1)
+            & (thrust >= lim.thrust_min).all(axis=1)
+            & (thrust <= lim.thrust_max).all(axis=1)
+        )
+        if not self.skip_qp_when_inactive:
+            inside[:] = False
+        per_step = (time.perf_counter() - start) / max(n, 1)
+        results: list[IDResult] = []
+        for k in range(n):
+            terms = DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k])
+            if inside[k]:
+                res = self._result(
+                    terms, tau[k], thrust[k], "unconstrained", 0.0, *self._free_duals(tau[k])
+                )
+                results.append(dataclasses.replace(res, solve_time=per_step))
+            else:
+                results.append(self.solve(terms, float(times[k])))
+        return results
+
+    def _unconstrained(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
+        """The optimum of (3)-(4) without (5)-(6), if it satisfies (5)-(6); else None.
+
+        λ* = (Bᵀ W1 B + W2)⁻¹ Bᵀ W1 rnea (one Nr×Nr Cholesky solve), τ* = rnea − B λ*.
+        """
+        B, rnea = terms.thrust_map, terms.rnea
+        if self._w1_scalar is not None:
+            H = B.T @ B
+            H *= self._w1_scalar
+            g = B.T @ rnea
+            g *= self._w1_scalar
+        else:
+            W1B = np.multiply(self._w1[:, None], B, out=self._w1b)
+            H = B.T @ W1B
+            g = W1B.T @ rnea
+        H += self._w2_diag
+        _, thrust, info = dposv(H, g, overwrite_a=True, overwrite_b=True)
+        if info != 0:
+            return None
+        x = self._x
+        np.subtract(rnea, B @ thrust, out=x[: self.robot.nq])
+        x[self.robot.nq :] = thrust
+        if (x < self._lo).any() or (x > self._hi).any():
+            return None
+        return x[: self.robot.nq].copy(), thrust
+
+    def _free_duals(self, tau: FloatArray) -> tuple[FloatArray | None, ...]:
+        """Multipliers of the unconstrained optimum: only the equality of the full form."""
+        if self.form == "full":
+            return (-2.0 * self._w1 * tau, None, self._zeros_box)
+        return (None, self._zeros_ineq, self._zeros_box)
+
+    def _solve_daqp(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
+        """Reduced form through daqp's own API: (λ, multipliers) or None when infeasible."""
+        B, rnea, nr = terms.thrust_map, terms.rnea, self.robot.nr
+        W1B = np.multiply(self._w1[:, None], B, out=self._w1b)
+        H = B.T @ W1B
+        H += self._w2_diag
+        H *= 2.0
+        f = -2.0 * (W1B.T @ rnea)
+        np.subtract(rnea, self.limits.tau_min, out=self._bupper[nr:])
+        np.subtract(rnea, self.limits.tau_max, out=self._blower[nr:])
+        x, _, exitflag, info = daqp.solve(H, f, B, self._bupper, self._blower, self._sense)
+        if exitflag <= 0:
+            return None
+        return np.asarray(x), np.asarray(info["lam"])
+
+    def _infeasible(self, terms: DynamicsTerms, t: float, start: float) -> IDResult:
+        """Least-violation solution; raises under the "stop" policy."""
+        tau, thrust = self._least_violation(terms)
+        result = self._result(terms, tau, thrust, "least_violation", start, None, None, None)
+        if self.on_infeasible == "stop":
             raise InfeasibleIDError(
                 f"t={t:.4f} s: no joint torque and thrust within the limits realise the motion "
-                f"(least-violation residual {residual:.3g} N·m; binding limits: "
-                f"{', '.join(active) or 'none'}); relax id.torque_limits, the task speed or the "
-                "weights, or set id.on_infeasible: least_violation"
+                f"(least-violation residual {result.residual:.3g} N·m; binding limits: "
+                f"{', '.join(result.active_limits) or 'none'}); relax id.torque_limits, the task "
+                "speed or the weights, or set id.on_infeasible: least_violation"
             )
+        return result
+
+    def _result(
+        self,
+        terms: DynamicsTerms,
+        tau: FloatArray,
+        thrust: FloatArray,
+        status: str,
+        start: float,
+        dual_eq: FloatArray | None,
+        dual_ineq: FloatArray | None,
+        dual_box: FloatArray | None,
+    ) -> IDResult:
+        flagged = status == "least_violation"
+        tau_by_thrust = terms.thrust_map @ thrust
+        residual = float(np.abs(terms.rnea - tau - tau_by_thrust).max())
+        x = np.concatenate([tau, thrust])
+        active = () if status == "unconstrained" else self._active(x)
         return IDResult(
             tau=tau,
             thrust=thrust,
@@ -215,12 +359,10 @@ class TorqueThrustID:
             active_limits=active,
             residual=residual,
             solve_time=time.perf_counter() - start,
-            objective=float(
-                tau @ (self.weights.torque * tau) + thrust @ (self.weights.thrust * thrust)
-            ),
-            dual_eq=None if flagged else sol.y,
-            dual_ineq=None if flagged else sol.z,
-            dual_box=None if flagged else sol.z_box,
+            objective=float(x @ (self._w_all * x)),
+            dual_eq=dual_eq,
+            dual_ineq=dual_ineq,
+            dual_box=dual_box,
             form=self.form,
             solver=self.solver,
         )

@@ -28,18 +28,17 @@ class DynamicsTerms:
     thrust_map: FloatArray  # B(q) [N·m/N], (Nq, Nr)
 
 
-def thrust_map(robot: RobotModel, data: pin.Data, out: FloatArray | None = None) -> FloatArray:
+def thrust_map(robot: RobotModel, data: pin.Data) -> FloatArray:
     """B(q) from the joint Jacobians already in ``data`` (after ``computeJointJacobians``).
 
     Column i is the generalized force produced by 1 N of thrust of rotor i together with its
-    counter-torque σ_i [N·m] about the rotor's +z axis.
+    counter-torque σ_i [N·m] about the rotor's +z axis: ``J_i[2] + σ_i J_i[5]`` with J_i the
+    rotor frame's Jacobian in that frame. All rotors are combined in one vectorised operation.
     """
-    B = np.empty((robot.nq, robot.nr)) if out is None else out
-    model = robot.model
-    for i, rotor in enumerate(robot.rotors):
-        J = pin.getFrameJacobian(model, data, rotor.frame_id, pin.ReferenceFrame.LOCAL)
-        B[:, i] = J[2] + rotor.sigma * J[5]
-    return B
+    model, local = robot.model, pin.ReferenceFrame.LOCAL
+    J = np.array([pin.getFrameJacobian(model, data, fid, local) for fid in robot.rotor_frame_ids])
+    J = J.reshape(robot.nr, 6, robot.nq)  # Pinocchio returns (6,) for a single-DoF model
+    return (J[:, 2, :] + robot.sigma[:, None] * J[:, 5, :]).T
 
 
 def compute_dynamics_terms(

@@ -72,19 +72,28 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
     data = robot.model.createData()
     model, fid = robot.model, robot.ee_frame_id
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    flagged = 0
+    nq, nr, n = robot.nq, robot.nr, len(times)
+    refs, rnea, thrust_map = [], np.empty((n, nq)), np.empty((n, nq, nr))
+    ee_pos, ee_vel = np.empty((n, 3)), np.empty((n, 3))
+    # Pass 1: joint references and dynamics terms of every step (sequential: warm-started IK).
     for k, t in enumerate(times):
-        ref = EEReference(pos[k], vel[k], acc[k])
-        jr = planner.step(ref, float(t))
+        jr = planner.step(EEReference(pos[k], vel[k], acc[k]), float(t))
         terms = compute_dynamics_terms(robot, data, jr.q, jr.qd, jr.qdd_des)
-        out = ident.solve(terms, float(t))
-        flagged += out.flagged
+        rnea[k], thrust_map[k] = terms.rnea, terms.thrust_map
         # Actual end-effector state of the planned motion (kinematics already in ``data``).
-        ee_pos = pin.updateFramePlacement(model, data, fid).translation.copy()
-        ee_vel = pin.getFrameJacobian(model, data, fid, lwa)[:3] @ jr.qd
+        ee_pos[k] = pin.updateFramePlacement(model, data, fid).translation
+        ee_vel[k] = pin.getFrameJacobian(model, data, fid, lwa)[:3] @ jr.qd
+        refs.append(jr)
+        if progress is not None:
+            progress(k + 1, 2 * n)
+    # Pass 2: the ID of all steps at once (QP only where a limit binds).
+    results = ident.solve_batch(rnea, thrust_map, times)
+    flagged = 0
+    for k, (jr, out) in enumerate(zip(refs, results, strict=True)):
+        flagged += out.flagged
         sink(
             StepRecord(
-                t=float(t),
+                t=float(times[k]),
                 q=jr.q,
                 qd=jr.qd,
                 qdd=jr.qdd_des,
@@ -94,8 +103,8 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
                 tau_by_thrust=out.tau_by_thrust,
                 rnea=out.rnea,
                 thrust=out.thrust,
-                ee_pos=ee_pos,
-                ee_vel=ee_vel,
+                ee_pos=ee_pos[k],
+                ee_vel=ee_vel[k],
                 ee_pos_target=pos[k],
                 ee_vel_target=vel[k],
                 ee_acc_target=acc[k],
@@ -107,5 +116,5 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
             )
         )
         if progress is not None:
-            progress(k + 1, len(times))
+            progress(n + k + 1, 2 * n)
     return PlanOutcome(meta=meta, steps=len(times), flagged_steps=flagged)

@@ -5,8 +5,9 @@ IK / joint references → eq. (7) → feed-forward (ID QP or a Table I baseline)
 saturation → rotor lag and noise → DART steps until the next cycle. The same planner and ID code
 as ``dynarm plan`` run online; nothing is replayed from a precomputed plan.
 
-Divergence (non-finite state, a joint beyond its limit by ``sim.joint_limit_margin``, more than
-``sim.max_flagged_steps`` consecutive least-violation steps) raises
+Divergence (non-finite state, a joint beyond its limit by ``sim.joint_limit_margin``, the end
+effector farther than ``sim.max_ee_error`` from its target, more than ``sim.max_flagged_steps``
+consecutive least-violation steps) raises
 :class:`SimulationDivergedError`; the steps logged so far stay in the sink's log.
 """
 
@@ -185,6 +186,12 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         thrust_applied /= n_sub
         wall += time.perf_counter() - t0
         ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
+        ee_err = float(np.linalg.norm(ee_pos - pos[k]))
+        if ee_err > cfg.max_ee_error:
+            raise SimulationDivergedError(
+                f"t={t:.4f} s: end-effector error {ee_err:.3f} m exceeds sim.max_ee_error "
+                f"{cfg.max_ee_error:g} m"
+            )
         res = ff.result
         sink(
             StepRecord(

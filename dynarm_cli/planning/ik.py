@@ -8,11 +8,13 @@ the ``max_step`` trust region. Thrust-vectoring joints are untouched.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv
 from scipy.optimize import lsq_linear
 
 from dynarm_cli.errors import UnreachableTargetError
@@ -39,6 +41,7 @@ class IKResult:
     error: float  # final ‖p_target − p(q)‖ [m]
     iterations: int
     at_limit: tuple[str, ...]  # skeleton joints clamped at a position limit
+    jacobian: FloatArray  # (3, Ns) world-frame linear Jacobian of the end effector at ``q``
 
 
 class PositionIK:
@@ -76,36 +79,39 @@ class PositionIK:
         r, s = self.robot, self.settings
         model, data, fid = r.model, self.data, r.ee_frame_id
         sk = r.skeleton_idx
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         q = q_seed.copy()
         n_iter = s.max_iterations if max_iterations is None else max_iterations
-        err = np.inf
+        tol2 = s.tolerance * s.tolerance
+        err2 = np.inf
         for it in range(n_iter + 1):
-            pin.forwardKinematics(model, data, q)
-            p = pin.updateFramePlacement(model, data, fid).translation
-            e = target_world - p
-            err = float(np.linalg.norm(e))
-            if err <= s.tolerance:
-                return IKResult(q, err, it, self._at_limit(q))
+            # One call: forward kinematics and the Jacobian at q.
+            J = pin.computeFrameJacobian(model, data, q, fid, lwa)[:3, sk]
+            e = target_world - pin.updateFramePlacement(model, data, fid).translation
+            err2 = float(e @ e)
+            if err2 <= tol2:
+                return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J)
             if it == n_iter:
                 break
-            J = pin.computeFrameJacobian(
-                model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            )[:3, sk]
-            dq = J.T @ np.linalg.solve(J @ J.T + s.damping * self._eye3, e)
-            norm = float(np.max(np.abs(dq)))
+            A = J @ J.T
+            A.flat[::4] += s.damping
+            _, y, info = dposv(A, e)
+            dq = J.T @ y if info == 0 else J.T @ np.linalg.lstsq(A, e, rcond=None)[0]
+            norm = float(np.abs(dq).max())
             if norm > s.max_step:
                 dq *= s.max_step / norm
             q_new = q[sk] + dq
-            if np.any(q_new < self._lo) or np.any(q_new > self._hi):
+            if (q_new < self._lo).any() or (q_new > self._hi).any():
                 # Bounded damped least squares: the step stays inside the joint limits and the
                 # max_step trust region.
                 lo = np.maximum(self._lo - q[sk], -s.max_step)
                 hi = np.minimum(self._hi - q[sk], s.max_step)
-                A = np.vstack([J, np.sqrt(max(s.damping, 1e-12)) * self._eye_n])
-                b = np.concatenate([e, np.zeros(sk.size)])
-                dq = lsq_linear(A, b, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
-                q_new = q[sk] + dq
-            q[sk] = np.clip(q_new, self._lo, self._hi)
+                A_ls = np.vstack([J, np.sqrt(max(s.damping, 1e-12)) * self._eye_n])
+                b_ls = np.concatenate([e, np.zeros(sk.size)])
+                dq = lsq_linear(A_ls, b_ls, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
+                q_new = np.clip(q[sk] + dq, self._lo, self._hi)
+            q[sk] = q_new
+        err = math.sqrt(err2)
         raise UnreachableTargetError(
             f"t={t:.4f} s: end-effector target [{', '.join(f'{v:.4g}' for v in target_world)}] m "
             f"not reached by IK (residual {err:.3g} m > tolerance {s.tolerance:g} m after "
@@ -116,4 +122,6 @@ class PositionIK:
     def _at_limit(self, q: FloatArray) -> tuple[str, ...]:
         qs = q[self.robot.skeleton_idx]
         hit = (qs <= self._lo + 1e-9) | (qs >= self._hi - 1e-9)
+        if not hit.any():
+            return ()
         return tuple(n for n, h in zip(self.robot.skeleton_joints, hit, strict=True) if h)

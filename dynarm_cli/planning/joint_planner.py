@@ -21,6 +21,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dposv
 
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import IKSettings, PositionIK
@@ -71,8 +72,11 @@ class JointPlanner:
         self._q_prev: FloatArray = q_seed.copy()
         self._q_hold = q_seed[robot.vectoring_idx].copy()
         self._first = True
-        self._eye3 = np.eye(3)
         self._eye_skeleton = np.eye(robot.skeleton_idx.size)
+        self._rhs = np.empty((3, robot.skeleton_idx.size + 1))
+        self._zeros = np.zeros(robot.nq)
+        self._qd_prev: FloatArray | None = None
+        self._t_prev = 0.0
 
     def step(
         self,
@@ -87,26 +91,48 @@ class JointPlanner:
         sk, vi = robot.skeleton_idx, robot.vectoring_idx
         fid = robot.ee_frame_id
         iters = s.first_ik_iterations if self._first else None
-        ik = self.ik.solve(ref.pos_world, self._q_prev, t=t, max_iterations=iters)
+        seed = self._q_prev
+        if self._qd_prev is not None:
+            # Predictor: advance the previous target along its velocity, so one Newton step of
+            # the IK usually reaches the tolerance.
+            seed = seed + self._qd_prev * (t - self._t_prev)
+        ik = self.ik.solve(ref.pos_world, seed, t=t, max_iterations=iters)
         self._first = False
         q_des = ik.q
         planning = q is None
         q_act = q_des if q is None else q
         # Skeleton velocity and feed-forward acceleration at the actual joints.
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        J = pin.computeFrameJacobian(model, data, q_act, fid, lwa)[:3, sk]
-        JJt_inv = np.linalg.inv(J @ J.T + s.ik.damping * self._eye3)
-        J_pinv = J.T @ JJt_inv
+        J = (
+            ik.jacobian
+            if planning
+            else pin.computeFrameJacobian(model, data, q_act, fid, lwa)[:3, sk]
+        )
+        A = J @ J.T
+        A.flat[::4] += s.ik.damping
+        # One Cholesky solve gives (J Jᵀ)⁻¹ [J | v]: J⁺ = Jᵀ (J Jᵀ)⁻¹ and (J Jᵀ)⁻¹ v.
+        rhs = self._rhs
+        rhs[:, :-1] = J
+        rhs[:, -1] = ref.vel_world
+        _, X, info = dposv(A, rhs)
+        if info != 0:
+            X = np.linalg.lstsq(A, rhs, rcond=None)[0]
+        J_pinv = X[:, :-1].T
+        y = X[:, -1]
         qd_des = np.zeros(robot.nq)
-        qd_des[sk] = J_pinv @ ref.vel_world
+        qd_des[sk] = J.T @ y
         qd_act = qd_des if qd is None else qd
-        pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
-        Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)[:3, sk]
         qdd_ff = np.zeros(robot.nq)
-        qdd_ff[sk] = J_pinv @ (ref.acc_world - Jdot @ qd_act[sk])
         if s.acceleration == "consistent":
-            null = self._eye_skeleton - J_pinv @ J
-            qdd_ff[sk] += null @ (Jdot.T @ (JJt_inv @ ref.vel_world))
+            pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
+            Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)[:3, sk]
+            qdd_ff[sk] = J_pinv @ (ref.acc_world - Jdot @ qd_act[sk])
+            qdd_ff[sk] += (self._eye_skeleton - J_pinv @ J) @ (Jdot.T @ y)
+        else:
+            # J̇ q̇ is the end effector's classical acceleration at q̈ = 0.
+            pin.forwardKinematics(model, data, q_act, qd_act, self._zeros)
+            drift = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
+            qdd_ff[sk] = J_pinv @ (ref.acc_world - drift)
         # Thrust-vectoring joints: eq. (8) at the target skeleton motion.
         if vi.size:
             if s.vectoring == "vertical":
@@ -114,10 +140,11 @@ class JointPlanner:
                 qv, qdv, qddv = self.vectoring.targets(data)
             else:
                 qv, qdv, qddv = self._q_hold, np.zeros(vi.size), np.zeros(vi.size)
-            q_des = q_des.copy()
             q_des[vi] = qv
             qd_des[vi] = qdv
             qdd_ff[vi] = qddv
+        self._qd_prev = qd_des
+        self._t_prev = t
         self._q_prev = q_des
         if planning:
             q_act, qd_act = q_des, qd_des

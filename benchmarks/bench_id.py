@@ -1,0 +1,211 @@
+"""ID-step benchmark (issue: performance): dynarm's ID vs the authors' formulation, side by side.
+
+Run: ``python benchmarks/bench_id.py [--repeat N]``. For both robots (dynarm3: 12 joints / 3
+rotors; dynarm4x2: 16 / 8) on the planned states of a real task (Fig. 5/6 swing-up, case C / the
+dynarm4x2 swing), per control step, prints median and p95 [µs] of
+
+* ``terms``: Pinocchio RNEA + all rotor Jacobians → B(q) (dynarm's ``compute_dynamics_terms``);
+* ``dynarm <solver>/<form>``: terms + :class:`TorqueThrustID` ``solve`` (online, one step at a
+  time: unconstrained shortcut, daqp's own API for the reduced form, qpsolvers otherwise);
+* ``authors (OSQP)``: terms + the authors' formulation as their C++ code runs it — the full QP
+  over [τ; λ] with box rows plus the RNEA equality rows, OSQP through its own API, set up once and
+  only updated each step (B values, bounds), warm start on, polish off, eps_abs = eps_rel = 1e-8,
+  max_iter 1000;
+
+the ratio of each to the authors' time, and max |Δλ| [N] against an exact reference (daqp through
+qpsolvers, no shortcut). A second table times planning: the whole 1 s task (IK + references +
+batched ID) and the ID amortised per step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from dynarm_cli.control.id_qp import TorqueThrustID
+from dynarm_cli.control.solvers import installed_solvers
+from dynarm_cli.log.records import StepRecord
+from dynarm_cli.model.dynamics import DynamicsTerms, compute_dynamics_terms
+from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.pipeline.build import id_limits, id_weights, load_robot
+from dynarm_cli.pipeline.plan import run_plan
+from dynarm_cli.scenario import Scenario, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+TASKS = {"dynarm3": "fig5_case_C", "dynarm4x2": "dynarm4x2_swing"}
+
+
+class AuthorsOSQP:
+    """The authors' full QP in OSQP, set up once; :meth:`solve` only updates values."""
+
+    def __init__(self, robot: RobotModel, s: Scenario) -> None:
+        w, lim = id_weights(s, robot), id_limits(s, robot)
+        nq, nr = robot.nq, robot.nr
+        n = nq + nr
+        self.nq, self.nr = nq, nr
+        P = sp.diags(2.0 * np.concatenate([w.torque, w.thrust])).tocsc()
+        # A = [I_n (box rows); [I_nq  B] (equality rows)], B dense: build CSC by hand so the
+        # positions of B's values in A.data are known.
+        data, indices, indptr = [], [], [0]
+        self.b_pos = np.empty((nq, nr), dtype=np.intp)
+        for j in range(nq):  # τ_j columns: box row j, equality row n + j
+            data += [1.0, 1.0]
+            indices += [j, n + j]
+            indptr.append(len(data))
+        for i in range(nr):  # λ_i columns: box row nq + i, equality rows n .. n + nq - 1
+            data.append(1.0)
+            indices.append(nq + i)
+            for j in range(nq):
+                self.b_pos[j, i] = len(data)
+                data.append(1.0)
+                indices.append(n + j)
+            indptr.append(len(data))
+        A = sp.csc_matrix((np.array(data), np.array(indices), np.array(indptr)), shape=(n + nq, n))
+        self.Ax = A.data.copy()
+        self.lower = np.concatenate([lim.tau_min, lim.thrust_min, np.zeros(nq)])
+        self.upper = np.concatenate([lim.tau_max, lim.thrust_max, np.zeros(nq)])
+        self.solver = osqp.OSQP()
+        self.solver.setup(
+            P,
+            np.zeros(n),
+            A,
+            self.lower,
+            self.upper,
+            warm_starting=True,
+            polishing=False,
+            eps_abs=1e-8,
+            eps_rel=1e-8,
+            max_iter=1000,
+            verbose=False,
+        )
+
+    def solve(self, terms: DynamicsTerms) -> np.ndarray:
+        """λ [N] for one step."""
+        self.Ax[self.b_pos] = terms.thrust_map
+        self.lower[-self.nq :] = terms.rnea
+        self.upper[-self.nq :] = terms.rnea
+        self.solver.update(Ax=self.Ax, l=self.lower, u=self.upper)
+        res = self.solver.solve()
+        return np.asarray(res.x[self.nq :])
+
+
+def _states(s: Scenario) -> list[StepRecord]:
+    recs: list[StepRecord] = []
+    run_plan(s, recs.append)
+    return recs
+
+
+def _time_steps(fn, states: list[StepRecord], repeat: int) -> tuple[list[float], list[np.ndarray]]:  # type: ignore[no-untyped-def]
+    per_step: list[float] = []
+    out: list[np.ndarray] = []
+    for r in range(repeat):
+        for rec in states:
+            t0 = time.perf_counter()
+            lam = fn(rec)
+            per_step.append(time.perf_counter() - t0)
+            if r == 0:
+                out.append(lam)
+    return per_step, out
+
+
+def _fmt(samples: list[float]) -> tuple[float, float]:
+    us = np.array(samples) * 1e6
+    return float(np.median(us)), float(np.percentile(us, 95))
+
+
+def bench_id(repeat: int) -> None:
+    print("ID step, per control step [µs] (median, p95); ratio = authors' median / this median")
+    print(
+        f"{'robot':10s} {'method':26s} {'median':>8s} {'p95':>8s} {'ratio':>7s} {'max|Δλ| [N]':>12s}"
+    )
+    for robot_name, task in TASKS.items():
+        s = load_scenario(ROOT / "scenarios" / f"{task}.yaml")
+        robot = load_robot(s)
+        states = _states(s)
+        data = robot.model.createData()
+        w, lim = id_weights(s, robot), id_limits(s, robot)
+
+        def terms_of(
+            rec: StepRecord, robot: RobotModel = robot, data: object = data
+        ) -> DynamicsTerms:
+            return compute_dynamics_terms(robot, data, rec.q, rec.qd, rec.qdd)
+
+        exact = TorqueThrustID(
+            robot, w, lim, "reduced", "daqp", skip_qp_when_inactive=False, direct_api=False
+        )
+        ref = [exact.solve(terms_of(rec)).thrust for rec in states]
+        authors = AuthorsOSQP(robot, s)
+        rows: list[tuple[str, list[float], list[np.ndarray]]] = []
+        t_auth, lam_auth = _time_steps(
+            lambda rec, a=authors: a.solve(terms_of(rec)), states, repeat
+        )
+        rows.append(("authors (OSQP, full)", t_auth, lam_auth))
+        t_terms, _ = _time_steps(lambda rec: terms_of(rec).rnea[:0], states, repeat)
+        rows.append(("terms only (Pinocchio)", t_terms, []))
+        for solver in installed_solvers():
+            for form in ("reduced", "full"):
+                ident = TorqueThrustID(robot, w, lim, form, solver)  # type: ignore[arg-type]
+                t, lam = _time_steps(
+                    lambda rec, i=ident: i.solve(terms_of(rec)).thrust, states, repeat
+                )
+                rows.append((f"dynarm {solver}/{form}", t, lam))
+        auth_med = _fmt(t_auth)[0]
+        for name, t, lam in rows:
+            med, p95 = _fmt(t)
+            dl = (
+                max(float(np.abs(a - b).max()) for a, b in zip(lam, ref, strict=True))
+                if lam
+                else float("nan")
+            )
+            print(
+                f"{robot_name:10s} {name:26s} {med:8.1f} {p95:8.1f} {auth_med / med:7.2f} {dl:12.2e}"
+            )
+
+
+def bench_plan(repeat: int) -> None:
+    print("\nPlanning the 1 s Fig. 5 task at 1 kHz (1001 steps), daqp reduced, no log I/O")
+    s = load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml")
+    totals, id_amortised = [], []
+    for _ in range(repeat):
+        recs: list[StepRecord] = []
+        t0 = time.perf_counter()
+        run_plan(s, recs.append)
+        totals.append(time.perf_counter() - t0)
+        id_amortised.append(statistics.fmean(r.solve_time for r in recs))
+    print(f"  end to end: {1e3 * statistics.median(totals):.1f} ms (median of {repeat})")
+    print(f"  ID amortised per step: {1e6 * statistics.median(id_amortised):.2f} µs")
+
+
+def bench_cli_startup(repeat: int) -> None:
+    import subprocess
+    import sys
+
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "dynarm_cli.cli", "--help"], capture_output=True, check=True
+        )
+        times.append(time.perf_counter() - t0)
+    print(f"\n`dynarm --help`: {1e3 * statistics.median(times):.0f} ms (median of {repeat})")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    bench_id(args.repeat)
+    bench_plan(args.repeat)
+    bench_cli_startup(max(args.repeat, 5))
+
+
+if __name__ == "__main__":
+    main()
