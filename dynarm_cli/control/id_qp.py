@@ -177,7 +177,10 @@ class TorqueThrustID:
         self._w1_scalar: float | None = float(w1[0]) if np.all(w1 == w1[0]) else None
         self._x = np.empty(nq + nr)
         self._w_all = np.concatenate([weights.torque, weights.thrust])
-        self._w2_diag = np.diag(weights.thrust)
+        self._w2_diag: FloatArray = np.diag(weights.thrust)
+        self._w2_over_w1: FloatArray = self._w2_diag / (self._w1_scalar or 1.0)
+        self._mid = 0.5 * (self._hi + self._lo)
+        self._half = 0.5 * (self._hi - self._lo)
         self._w1b = np.empty((nq, nr))
         self._bupper = np.empty(nr + nq)
         self._blower = np.empty(nr + nq)
@@ -194,12 +197,9 @@ class TorqueThrustID:
         """
         start = time.perf_counter()
         if self.skip_qp_when_inactive:
-            fast = self._unconstrained(terms)
+            fast = self._unconstrained(terms, start)
             if fast is not None:
-                tau, thrust = fast
-                return self._result(
-                    terms, tau, thrust, "unconstrained", start, *self._free_duals(tau)
-                )
+                return fast
         if self.direct_api:
             direct = self._solve_daqp(terms)
             if direct is not None:
@@ -273,31 +273,53 @@ class TorqueThrustID:
                 results.append(self.solve(terms, float(times[k])))
         return results
 
-    def _unconstrained(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
-        """The optimum of (3)-(4) without (5)-(6), if it satisfies (5)-(6); else None.
+    def _unconstrained(self, terms: DynamicsTerms, start: float) -> IDResult | None:
+        """The optimum of (3)-(4) without (5)-(6) if it satisfies (5)-(6), else None.
 
-        λ* = (Bᵀ W1 B + W2)⁻¹ Bᵀ W1 rnea (one Nr×Nr Cholesky solve), τ* = rnea − B λ*.
+        λ* = (Bᵀ W1 B + W2)⁻¹ Bᵀ W1 rnea (one Nr×Nr Cholesky solve), τ* = rnea − B λ*. This is the
+        hot path of the online controller: every numpy call is counted.
         """
         B, rnea = terms.thrust_map, terms.rnea
+        Bt = B.T
         if self._w1_scalar is not None:
-            H = B.T @ B
-            H *= self._w1_scalar
-            g = B.T @ rnea
-            g *= self._w1_scalar
+            # (w1 BᵀB + W2) λ = w1 Bᵀ rnea  ⇔  (BᵀB + W2 / w1) λ = Bᵀ rnea
+            H = Bt @ B
+            H += self._w2_over_w1
+            g = Bt @ rnea
         else:
             W1B = np.multiply(self._w1[:, None], B, out=self._w1b)
-            H = B.T @ W1B
+            H = Bt @ W1B
+            H += self._w2_diag
             g = W1B.T @ rnea
-        H += self._w2_diag
         _, thrust, info = dposv(H, g, overwrite_a=True, overwrite_b=True)
         if info != 0:
             return None
+        tau_by_thrust = B @ thrust
         x = self._x
-        np.subtract(rnea, B @ thrust, out=x[: self.robot.nq])
-        x[self.robot.nq :] = thrust
-        if (x < self._lo).any() or (x > self._hi).any():
+        nq = self.robot.nq
+        np.subtract(rnea, tau_by_thrust, out=x[:nq])
+        x[nq:] = thrust
+        # inside the limits  ⇔  |x − mid| ≤ half-range everywhere
+        if (np.abs(x - self._mid) - self._half).max() > 0.0:
             return None
-        return x[: self.robot.nq].copy(), thrust
+        tau = x[:nq].copy()
+        return IDResult(
+            tau=tau,
+            thrust=thrust,
+            tau_by_thrust=tau_by_thrust,
+            rnea=rnea,
+            status="unconstrained",
+            flagged=False,
+            active_limits=(),
+            residual=float(np.abs(rnea - tau - tau_by_thrust).max()),
+            solve_time=time.perf_counter() - start,
+            objective=float(x @ (self._w_all * x)),
+            dual_eq=-2.0 * self._w1 * tau if self.form == "full" else None,
+            dual_ineq=None if self.form == "full" else self._zeros_ineq,
+            dual_box=self._zeros_box,
+            form=self.form,
+            solver=self.solver,
+        )
 
     def _free_duals(self, tau: FloatArray) -> tuple[FloatArray | None, ...]:
         """Multipliers of the unconstrained optimum: only the equality of the full form."""
