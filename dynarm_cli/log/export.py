@@ -77,3 +77,31 @@ def export_csv(log: LogData, out: Path) -> None:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(columns)
         writer.writerows([repr(v) for v in row] for row in matrix.tolist())
+
+
+def export_parquet(log: LogData, out: Path) -> None:
+    """Write ``log`` as Parquet to ``out`` atomically: the CSV columns as float64 columns.
+
+    The run metadata (robot, scenario name and hash, versions) is stored as JSON under the schema
+    metadata key ``dynarm``.
+    """
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    columns = csv_columns(log)
+    matrix = csv_matrix(log)
+    meta = log.meta
+    info = {
+        "kind": meta.kind,
+        "robot_name": meta.robot_name,
+        "scenario_name": meta.scenario_name,
+        "scenario_hash": meta.scenario_hash,
+        "versions": meta.versions,
+        "complete": log.complete,
+    }
+    table = pa.table({name: matrix[:, i] for i, name in enumerate(columns)})
+    table = table.replace_schema_metadata({"dynarm": json.dumps(info)})
+    with atomic_write(Path(out)) as tmp:
+        pq.write_table(table, tmp)

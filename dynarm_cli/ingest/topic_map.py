@@ -1,0 +1,329 @@
+"""Topic maps: which bag topic and message field holds which dynarm quantity.
+
+A topic map is a YAML file (schema in ``docs/robot-logs.md``); dynarm ships the map of the
+authors' ROS system as :data:`DEFAULT_TOPIC_MAP` (``jsk_dynarm``). ``{ns}`` in a topic name is the
+robot namespace (the map's ``namespace``, or the one the user passes).
+
+Every problem with a map file is a :class:`~dynarm_cli.ingest.errors.TopicMapError` with one line::
+
+    <file>: <dotted.key>: <problem> (allowed: <what is allowed>)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from dynarm_cli.ingest.errors import TopicMapError
+
+#: The map of the authors' ROS system, shipped with dynarm.
+DEFAULT_TOPIC_MAP = Path(__file__).resolve().parents[1] / "data" / "topic_maps" / "jsk_dynarm.yaml"
+
+Group = Literal["joints", "rotors", "xyz", "scalar"]
+Interp = Literal["linear", "hold"]
+
+
+@dataclass(frozen=True)
+class QuantitySpec:
+    """One quantity dynarm knows: its element group, SI unit, default resampling, meaning."""
+
+    group: Group
+    unit: str
+    interp: Interp
+    description: str
+
+
+#: Every quantity a topic map can fill. ``hold`` (zero-order hold) for commands, per-cycle
+#: controller outputs and booleans; ``linear`` for continuous measured or target signals.
+QUANTITIES: dict[str, QuantitySpec] = {
+    "q_meas": QuantitySpec("joints", "rad", "linear", "measured joint angle"),
+    "qd_meas": QuantitySpec("joints", "rad/s", "linear", "measured joint velocity"),
+    "tau_meas": QuantitySpec("joints", "N·m", "linear", "measured joint effort"),
+    "q_des": QuantitySpec("joints", "rad", "hold", "joint position command"),
+    "qd_des": QuantitySpec("joints", "rad/s", "hold", "joint velocity command"),
+    "tau_ff": QuantitySpec("joints", "N·m", "hold", "feed-forward joint torque command"),
+    "q_id": QuantitySpec("joints", "rad", "hold", "joint angle the ID used"),
+    "qd_id": QuantitySpec("joints", "rad/s", "hold", "joint velocity the ID used"),
+    "qdd": QuantitySpec("joints", "rad/s²", "hold", "joint acceleration the ID used"),
+    "tau": QuantitySpec("joints", "N·m", "hold", "ID joint torque τ"),
+    "tau_by_thrust": QuantitySpec("joints", "N·m", "hold", "moment of the thrust B(q)λ"),
+    "rnea": QuantitySpec("joints", "N·m", "hold", "RNEA torque M q̈ + h"),
+    "thrust": QuantitySpec("rotors", "N", "hold", "rotor thrust command after clamping"),
+    "thrust_requested": QuantitySpec("rotors", "N", "hold", "rotor thrust before clamping"),
+    "solve_time": QuantitySpec("scalar", "s", "hold", "ID solve time"),
+    "ee_pos_target": QuantitySpec("xyz", "m", "linear", "end-effector target position"),
+    "ee_vel_target": QuantitySpec("xyz", "m/s", "linear", "end-effector target velocity"),
+    "ee_acc_target": QuantitySpec("xyz", "m/s²", "linear", "end-effector target acceleration"),
+    "ee_pos_gt": QuantitySpec("xyz", "m", "linear", "end-effector ground-truth position"),
+    "ee_vel_gt": QuantitySpec("xyz", "m/s", "linear", "end-effector ground-truth velocity"),
+    "is_transforming": QuantitySpec("scalar", "bool", "hold", "the robot is deforming"),
+}
+
+
+def _field_spec(value: object) -> object:
+    """Accept the short form ``field: quantity``."""
+    return {"quantity": value} if isinstance(value, str) else value
+
+
+class FieldSpec(BaseModel):
+    """One message field → one quantity."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    quantity: str
+    scale: float = 1.0
+    interp: Interp | None = None
+
+    @field_validator("quantity")
+    @classmethod
+    def _known(cls, value: str) -> str:
+        if value not in QUANTITIES:
+            raise ValueError(f"unknown quantity {value!r} (allowed: {', '.join(QUANTITIES)})")
+        return value
+
+
+class TopicSpec(BaseModel):
+    """One topic of the map.
+
+    Attributes:
+        topic: topic name; ``{ns}`` is replaced by the namespace.
+        type: expected message type (``pkg/msg/Name``; ``pkg/Name`` accepted); a bag topic of
+            another type is skipped with a reason.
+        time: ``header`` (``header.stamp``; the default for messages with a header) or
+            ``receive`` (the bag's receive time; always used for headerless messages and for
+            messages whose stamp is zero).
+        names: element names of array fields: ``null`` (the message's ``name`` list, e.g.
+            ``JointState``), a list, or a pattern with ``{i}`` (1-based index), e.g.
+            ``"thrust{i}"``.
+        demux: ``frame_id``: each message carries one element, named by the last ``/`` part of
+            ``header.frame_id`` (or by ``frame_names``).
+        frame_names: ``frame_id`` → element name, for ``demux``.
+        fields: message field path (dotted; ``""`` = the whole message) → quantity.
+        use: ``false`` lists a topic that is known but not decoded.
+        note: free text (docs, ``dynarm info``).
+    """
+
+    model_config = ConfigDict(extra="forbid")
+
+    topic: str = Field(min_length=1)
+    type: str | None = None
+    time: Literal["header", "receive"] | None = None
+    names: str | list[str] | None = None
+    demux: Literal["frame_id"] | None = None
+    frame_names: dict[str, str] = Field(default_factory=dict)
+    fields: dict[str, Annotated[FieldSpec, BeforeValidator(_field_spec)]] = Field(
+        default_factory=dict
+    )
+    use: bool = True
+    note: str = ""
+
+    @field_validator("type")
+    @classmethod
+    def _normalise_type(cls, value: str | None) -> str | None:
+        if value is None:
+            return None
+        parts = value.strip("/").split("/")
+        if len(parts) == 2:
+            parts = [parts[0], "msg", parts[1]]
+        if len(parts) != 3 or not all(parts):
+            raise ValueError(f"bad message type {value!r} (allowed: pkg/msg/Name or pkg/Name)")
+        return "/".join(parts)
+
+    @field_validator("names")
+    @classmethod
+    def _pattern(cls, value: str | list[str] | None) -> str | list[str] | None:
+        if isinstance(value, str) and "{i}" not in value:
+            raise ValueError(
+                f"names pattern {value!r} has no {{i}} (allowed: null, a list of names, or a "
+                "pattern such as 'thrust{i}')"
+            )
+        return value
+
+    @model_validator(mode="after")
+    def _needs_fields(self) -> TopicSpec:
+        if self.use and not self.fields:
+            raise ValueError(
+                "a used topic needs at least one entry in fields (allowed: field: quantity, or "
+                "use: false)"
+            )
+        return self
+
+
+class TopicMap(BaseModel):
+    """A whole topic map (see the module docstring)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    version: Literal[1] = 1
+    name: str = Field(min_length=1)
+    description: str = ""
+    namespace: str = ""
+    grid_topic: str | None = None
+    rename: dict[str, str] = Field(default_factory=dict)
+    topics: list[TopicSpec] = Field(min_length=1)
+
+    _source: str = PrivateAttr(default="")
+
+    @property
+    def source(self) -> str:
+        """File the map was read from."""
+        return self._source
+
+    def resolved(self, namespace: str | None = None) -> TopicMap:
+        """Copy with ``{ns}`` replaced by ``namespace`` (default: the map's own)."""
+        ns = self.namespace if namespace is None else namespace
+        ns = "/" + ns.strip("/") if ns.strip("/") else ""
+
+        def sub(text: str) -> str:
+            out = text.replace("{ns}", ns)
+            return "/" + out.lstrip("/") if out else out
+
+        topics = [
+            t.model_copy(
+                update={
+                    "topic": sub(t.topic),
+                    "frame_names": {
+                        k.replace("{ns}", ns.strip("/")): v for k, v in t.frame_names.items()
+                    },
+                }
+            )
+            for t in self.topics
+        ]
+        out = self.model_copy(
+            update={
+                "namespace": ns,
+                "topics": topics,
+                "grid_topic": sub(self.grid_topic) if self.grid_topic else None,
+            }
+        )
+        out._source = self._source
+        return out
+
+    def topic(self, name: str) -> TopicSpec | None:
+        """The entry of topic ``name`` (after :meth:`resolved`)."""
+        return next((t for t in self.topics if t.topic == name), None)
+
+
+# -- errors -------------------------------------------------------------------------------------
+
+_MODELS: dict[str, type[BaseModel]] = {
+    "map": TopicMap,
+    "topic": TopicSpec,
+    "field": FieldSpec,
+}
+
+
+def _model_at(loc: tuple[int | str, ...]) -> type[BaseModel]:
+    """The model class that owns the last key of ``loc``."""
+    if len(loc) >= 5 and loc[0] == "topics" and loc[2] == "fields":
+        return FieldSpec
+    if len(loc) >= 3 and loc[0] == "topics":
+        return TopicSpec
+    return TopicMap
+
+
+def _dotted(loc: tuple[int | str, ...], data: object) -> str:
+    """``topics[2](/dynarm/joint_states).fields.position`` style key."""
+    out = ""
+    node: Any = data
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+            node = node[part] if isinstance(node, list) and part < len(node) else None
+            if isinstance(node, Mapping) and isinstance(node.get("topic"), str):
+                out += f"({node['topic']})"
+        else:
+            out += f".{part}" if out else str(part)
+            node = node.get(part) if isinstance(node, Mapping) else None
+    return out or "(top level)"
+
+
+def _describe(error: Mapping[str, Any], data: object) -> str:
+    """``key: problem (allowed: ...)`` for one pydantic error."""
+    loc = tuple(error.get("loc", ()))
+    kind = str(error.get("type", ""))
+    msg = str(error.get("msg", "")).removeprefix("Value error, ")
+    if kind == "extra_forbidden":
+        model = _model_at(loc)
+        allowed = ", ".join(model.model_fields)
+        return f"{_dotted(loc, data)}: unknown key (allowed: {allowed})"
+    if kind == "missing":
+        return f"{_dotted(loc, data)}: missing required key"
+    if kind == "literal_error":
+        expected = str(error.get("ctx", {}).get("expected", "")).replace("'", "")
+        expected = expected.replace(" or ", ", ")
+        return f"{_dotted(loc, data)}: bad value {error.get('input')!r} (allowed: {expected})"
+    if kind.endswith("_type") or kind.endswith("_parsing"):
+        return f"{_dotted(loc, data)}: {msg} (got {error.get('input')!r})"
+    return f"{_dotted(loc, data)}: {msg}"
+
+
+def _fail(source: str, message: str) -> TopicMapError:
+    return TopicMapError(f"{source}: {message}".replace("\n", " "))
+
+
+def parse_topic_map(data: object, source: str) -> TopicMap:
+    """Validate parsed YAML as a topic map.
+
+    Raises:
+        TopicMapError: one line naming the file, the key and the problem.
+    """
+    if not isinstance(data, Mapping):
+        raise _fail(source, f"(top level): expected a mapping, got {type(data).__name__}")
+    try:
+        out = TopicMap.model_validate(data)
+    except ValidationError as exc:
+        # An unknown key usually also makes the intended key "missing": report the typo first.
+        errors = sorted(exc.errors(), key=lambda e: e.get("type") != "extra_forbidden")
+        first = _describe(errors[0], data)
+        more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise _fail(source, first + more) from None
+    out._source = source
+    seen: set[str] = set()
+    for i, t in enumerate(out.topics):
+        if t.topic in seen:
+            raise _fail(source, f"topics[{i}]({t.topic}).topic: duplicate topic")
+        seen.add(t.topic)
+    return out
+
+
+def load_topic_map(path: Path | None = None, namespace: str | None = None) -> TopicMap:
+    """Read, validate and resolve a topic map (default: :data:`DEFAULT_TOPIC_MAP`).
+
+    Args:
+        path: topic-map YAML, or ``None`` for the shipped authors' map.
+        namespace: robot namespace replacing ``{ns}`` (default: the map's ``namespace``).
+
+    Raises:
+        TopicMapError: missing file, YAML syntax error or a schema violation.
+    """
+    path = DEFAULT_TOPIC_MAP if path is None else Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise _fail(source, "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise _fail(source, f"cannot read: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise _fail(source, f"YAML syntax error: {where}{problem}") from None
+    return parse_topic_map(data, source).resolved(namespace)

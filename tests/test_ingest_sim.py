@@ -1,0 +1,237 @@
+"""A dynarm simulation written as authors'-format bags: analysis gives back τ, λ, ee error and
+solve times; dynarm MCAP input, multi-run table, export and ``dynarm info``."""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from dynarm_cli.analysis.summary import summarize
+from dynarm_cli.ingest import (
+    BagWriteError,
+    analyze,
+    bag_info,
+    compare_runs,
+    dataset_to_log,
+    dynarm_log_to_bag,
+    export_dataset,
+    format_info,
+    load_dataset,
+)
+from dynarm_cli.log.records import LogData, StepRecord
+from dynarm_cli.model.robot import RobotModel
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def sim() -> tuple[LogData, list[StepRecord]]:
+    """Paper Fig. 5 case C in closed loop (1 s at 1 kHz)."""
+    from dynarm_cli.pipeline.simulate import run_simulation
+    from dynarm_cli.scenario import load_scenario
+
+    records: list[StepRecord] = []
+    outcome = run_simulation(load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml"), records.append)
+    return LogData.from_records(outcome.meta, records), records
+
+
+@pytest.fixture(scope="module")
+def converted(
+    sim: tuple[LogData, list[StepRecord]], tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, Path]:
+    log = sim[0]
+    root = tmp_path_factory.mktemp("converted")
+    return {
+        "ros1": dynarm_log_to_bag(log, root / "sim.bag", 1),
+        "ros2": dynarm_log_to_bag(log, root / "sim_ros2", 2, storage="mcap"),
+        "ros2_fk": dynarm_log_to_bag(
+            log, root / "sim_fk", 2, ground_truth=False, embed_definitions=False
+        ),
+    }
+
+
+@pytest.fixture(scope="module")
+def loaded(converted: dict[str, Path]) -> dict[str, Any]:
+    return {name: load_dataset([path]) for name, path in converted.items()}
+
+
+@pytest.fixture(scope="module")
+def results(loaded: dict[str, Any], dynarm3: RobotModel) -> dict[str, dict[str, Any]]:
+    return {name: analyze(ds, dynarm3) for name, ds in loaded.items()}
+
+
+@pytest.mark.parametrize("kind", ["ros1", "ros2", "ros2_fk"])
+def test_converted_simulation_round_trips(
+    sim: tuple[LogData, list[StepRecord]],
+    loaded: dict[str, Any],
+    results: dict[str, dict[str, Any]],
+    kind: str,
+) -> None:
+    log = sim[0]
+    ds = loaded[kind]
+    names, rotors = log.meta.joint_names, log.meta.rotor_names
+    assert ds.n_steps == log.n_steps
+    np.testing.assert_allclose(ds.t, log.t, atol=1e-9)
+    np.testing.assert_array_equal(ds.get("tau", names), log.tau)
+    np.testing.assert_array_equal(ds.get("qdd", names), log.qdd)
+    np.testing.assert_array_equal(ds.get("rnea", names), log.rnea)
+    for r, rotor in enumerate(rotors):
+        raw = ds.raw[f"thrust_requested.{rotor}"]
+        np.testing.assert_array_equal(raw.values, log.thrust[r :: len(rotors), r])
+    res = results[kind]
+    expected = summarize(log)
+    # End-effector error: ground truth (ros1, ros2) or FK of joint_states (ros2_fk).
+    assert res["ee"]["source"] == ("fk" if kind == "ros2_fk" else "ground_truth")
+    ee = res["ee"]["pos_error"]["norm"]
+    assert ee["max"] == pytest.approx(expected["tracking"]["ee_pos_error_max"], rel=1e-9, abs=1e-12)
+    assert ee["rms"] == pytest.approx(expected["tracking"]["ee_pos_error_rms"], rel=1e-9, abs=1e-12)
+    # Solve times (Float32 µs on the wire).
+    for key in ("median", "p95", "max"):
+        assert res["solve_time_us"][key] == pytest.approx(
+            expected["totals"]["solve_time_us"][key], rel=1e-6
+        )
+    # The ID check re-solves dynarm's QP on the logged targets and finds the logged τ and λ.
+    check = res["id_check"]
+    assert check["steps_checked"] == log.n_steps
+    assert check["settings"]["case"] == "C"
+    assert check["consistent"] is True
+    assert check["tau_diff_max"] < 1e-9
+    assert check["thrust_diff_max"] < 1e-5  # float32 thrust of four_axes/command
+    assert check["rnea_diff_max"] < 1e-9
+    assert check["flagged_steps"] == 0
+    # dynarm's own summary of the bag matches the simulation's.
+    summary = res["dynarm_summary"]
+    for joint in names:
+        assert summary["joints"][joint]["peak_abs_tau"] == pytest.approx(
+            expected["joints"][joint]["peak_abs_tau"], rel=1e-12
+        )
+    assert summary["rotors"]["thrust2"]["max_thrust"] == pytest.approx(
+        expected["rotors"]["thrust2"]["max_thrust"], rel=1e-6
+    )
+    assert res["rotor_totals"]["max_thrust"] == pytest.approx(float(np.max(log.thrust)), rel=1e-6)
+
+
+def test_id_check_detects_other_weights(loaded: dict[str, Any], dynarm3: RobotModel) -> None:
+    check = analyze(loaded["ros1"], dynarm3, id_case="A", id_max_steps=50)["id_check"]
+    assert check["settings"]["case"] == "A"
+    assert check["consistent"] is False
+    assert check["tau_diff_max"] > 1.0
+
+
+def test_decimated_joint_states(
+    sim: tuple[LogData, list[StepRecord]], tmp_path: Path, dynarm3: RobotModel
+) -> None:
+    log = sim[0]
+    path = dynarm_log_to_bag(
+        log, tmp_path / "js50.bag", 1, joint_states_hz=50.0, ground_truth=False
+    )
+    ds = load_dataset([path])
+    assert ds.topics["/dynarm/joint_states"].count == 51
+    res = analyze(ds, dynarm3, id_check=False)
+    expected = summarize(log)["tracking"]["ee_pos_error_max"]
+    assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(expected, rel=0.05)
+
+
+def test_dynarm_mcap_log_input(
+    sim: tuple[LogData, list[StepRecord]],
+    tmp_path: Path,
+    results: dict[str, dict[str, Any]],
+    dynarm3: RobotModel,
+) -> None:
+    from dynarm_cli.log import write_log
+
+    log, records = sim
+    path = tmp_path / "sim.mcap"
+    write_log(path, log.meta, records)
+    ds = load_dataset([path])
+    assert ds.source_format == "dynarm"
+    assert ds.log is not None
+    assert dataset_to_log(ds, dynarm3) is ds.log
+    res = analyze(ds, dynarm3)
+    assert res["id_check"]["consistent"] is True
+    assert res["id_check"]["thrust_diff_max"] < 1e-9  # float64 thrust in dynarm logs
+    assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(
+        results["ros1"]["ee"]["pos_error"]["norm"]["max"], rel=1e-9
+    )
+    assert res["dynarm_summary"] == json.loads(
+        json.dumps(summarize(log), allow_nan=True).replace("NaN", "null")
+    )
+    # Multi-run table: two bags and the log.
+    rows = compare_runs([results["ros1"], results["ros2"], res, results["ros1"]])
+    assert [r["run"] for r in rows] == ["sim", "sim_ros2", "sim#2", "sim#3"]
+    for row in rows:
+        assert row["id_consistent"] is True
+        assert row["ee_pos_error_max"] == pytest.approx(rows[0]["ee_pos_error_max"], rel=1e-9)
+        assert row["solve_time_median_us"] == pytest.approx(
+            rows[0]["solve_time_median_us"], rel=1e-6
+        )
+        assert set(row) >= {"run", "files", "duration", "max_thrust", "id_tau_diff_max", "skipped"}
+
+
+def test_export_csv_and_parquet(
+    loaded: dict[str, Any], sim: tuple[LogData, list[StepRecord]], tmp_path: Path
+) -> None:
+    log = sim[0]
+    ds = loaded["ros1"]
+    out_csv = export_dataset(ds, tmp_path / "run.csv", "csv")
+    with open(out_csv, encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    assert header[0] == "t"
+    assert "q_meas.joint1_yaw" in header and "tau.gimbal3_pitch" in header
+    assert "thrust.thrust2" in header and "thrust_requested.thrust3" in header
+    assert "solve_time" in header and "is_transforming" in header and "ee_pos_target.z" in header
+    assert len(rows) == log.n_steps + 1
+    col = header.index("tau.joint1_pitch")
+    np.testing.assert_array_equal([float(r[col]) for r in rows[1:]], log.tau[:, 1])
+    table = pq.read_table(tmp_path / export_dataset(ds, tmp_path / "run.parquet", "parquet").name)
+    assert table.column_names == header
+    np.testing.assert_array_equal(table.column("tau.joint1_pitch").to_numpy(), log.tau[:, 1])
+    meta = json.loads(table.schema.metadata[b"dynarm"])
+    assert meta["units"]["tau.joint1_pitch"] == "N·m"
+    assert "id_debug/torque" in meta["provenance"]["grid"]
+
+
+def test_info_is_fast_and_complete(
+    converted: dict[str, Path], sim: tuple[LogData, list[StepRecord]], tmp_path: Path
+) -> None:
+    from dynarm_cli.log import write_log
+
+    start = time.perf_counter()
+    info = bag_info([converted["ros1"]])
+    assert time.perf_counter() - start < 2.0
+    topics = {t.topic: t for t in info.topics}
+    assert info.format == "ros1"
+    assert info.duration == pytest.approx(1.0)
+    assert topics["/dynarm/rotor_wrench"].count == 1001
+    assert topics["/dynarm/is_transforming"].count == 101
+    assert topics["/dynarm/joint_states"].rate_hz == pytest.approx(1000.0)
+    assert topics["/dynarm/four_axes/command"].msgtype == "spinal/msg/FourAxisCommand"
+    text = format_info(info)
+    assert "/dynarm/debug/id_debug/solve_time" in text and "std_msgs/msg/Float32" in text
+    info2 = bag_info([converted["ros2_fk"]])
+    assert "sqlite3" in info2.storage
+    assert all(t.has_definition is False for t in info2.topics)
+    assert "no definition in bag" in format_info(info2)
+    path = tmp_path / "sim.mcap"
+    log, records = sim
+    write_log(path, log.meta, records)
+    info3 = bag_info([path])
+    assert info3.format == "dynarm" and info3.details["robot_name"] == "dynarm3"
+    assert {t.topic: t.count for t in info3.topics}["/dynarm/joints"] == 1001
+
+
+def test_converter_refuses_to_overwrite(
+    converted: dict[str, Path], sim: tuple[LogData, list[StepRecord]]
+) -> None:
+    with pytest.raises(BagWriteError, match="exists"):
+        dynarm_log_to_bag(sim[0], converted["ros1"], 1)
+    with pytest.raises(BagWriteError, match="sqlite3"):
+        dynarm_log_to_bag(sim[0], converted["ros1"].with_name("x.bag"), 1, embed_definitions=False)
