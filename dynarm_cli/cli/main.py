@@ -117,10 +117,7 @@ def plan(
     form: Annotated[Form | None, typer.Option("--form", help="ID QP form.")] = None,
 ) -> None:
     """Plan joint torque and thrust for the scenario's task; write plan.mcap and summary.json."""
-    from dynarm_cli.analysis.summary import summarize, write_summary
-    from dynarm_cli.log import McapLogWriter, read_log
-    from dynarm_cli.pipeline.build import build_trajectory
-    from dynarm_cli.pipeline.plan import prepare_plan, run_plan, step_times
+    from dynarm_cli.pipeline.runs import plan_to_files
 
     s = _load(
         scenario,
@@ -128,17 +125,11 @@ def plan(
         case=case.value if case else None,
         form=form.value if form else None,
     )
-    meta = prepare_plan(s)
     out_dir = out if out is not None else Path("out") / s.name
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log_path = out_dir / "plan.mcap"
-    n = len(step_times(s, build_trajectory(s)))
-    with _progress("plan") as bar, McapLogWriter(log_path, meta) as writer:
-        task = bar.add_task(s.name, total=n)
-        run_plan(s, writer.write_step, lambda k, total: bar.update(task, completed=k, total=total))
-    summary = summarize(read_log(log_path))
-    write_summary(summary, out_dir / "summary.json")
-    _print_plan_summary(summary, log_path, out_dir / "summary.json")
+    with _progress("plan") as bar:
+        task = bar.add_task(s.name, total=None)
+        files = plan_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
+    _print_plan_summary(files.summary, files.log, files.summary_path)
 
 
 class Controller(str, enum.Enum):
@@ -163,11 +154,7 @@ def simulate(
     case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
 ) -> None:
     """Closed-loop simulation in DART; write sim.mcap and summary.json."""
-    from dynarm_cli.analysis.summary import summarize, write_summary
-    from dynarm_cli.log import McapLogWriter, read_log
-    from dynarm_cli.pipeline.build import build_trajectory
-    from dynarm_cli.pipeline.plan import step_times
-    from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+    from dynarm_cli.pipeline.runs import simulate_to_files
 
     s = _load(
         scenario,
@@ -175,30 +162,11 @@ def simulate(
         case=case.value if case else None,
         controller=controller.value if controller else None,
     )
-    meta = prepare_simulation(s)
     out_dir = out if out is not None else Path("out") / s.name
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log_path = out_dir / "sim.mcap"
-    summary_path = out_dir / "summary.json"
-    n = len(step_times(s, build_trajectory(s)))
-    outcome: SimOutcome | None = None
-    try:
-        with (
-            _progress("simulate") as bar,
-            McapLogWriter(log_path, meta, keep_partial=True) as writer,
-        ):
-            task = bar.add_task(s.name, total=n)
-            outcome = run_simulation(
-                s, writer.write_step, lambda k, _n: bar.update(task, completed=k)
-            )
-    finally:
-        if log_path.exists():
-            summary = summarize(read_log(log_path))
-            if outcome is not None:
-                summary["totals"]["real_time_factor"] = outcome.real_time_factor
-                summary["totals"]["wall_time"] = outcome.wall_time
-            write_summary(summary, summary_path)
-    _print_sim_summary(summary, log_path, summary_path)
+    with _progress("simulate") as bar:
+        task = bar.add_task(s.name, total=None)
+        files = simulate_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
+    _print_sim_summary(files.summary, files.log, files.summary_path)
 
 
 def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:

@@ -1,0 +1,65 @@
+"""Run a scenario into files: the log, its summary, atomically (shared by the CLI and sweeps).
+
+* :func:`plan_to_files` — ``plan.mcap`` + ``summary.json``; a failing plan leaves neither.
+* :func:`simulate_to_files` — ``sim.mcap`` + ``summary.json`` (with the real-time factor); a
+  diverged simulation leaves a valid, closed partial log marked incomplete and its summary, and
+  the error propagates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from dynarm_cli.analysis.summary import summarize, write_summary
+from dynarm_cli.log import McapLogWriter, read_log
+from dynarm_cli.pipeline.plan import prepare_plan, run_plan
+from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+from dynarm_cli.scenario import Scenario
+
+Progress = Callable[[int, int], None]
+PLAN_LOG = "plan.mcap"
+SIM_LOG = "sim.mcap"
+SUMMARY = "summary.json"
+
+
+@dataclass(frozen=True)
+class RunFiles:
+    """Where a run wrote its results, and its summary."""
+
+    log: Path
+    summary_path: Path
+    summary: dict[str, Any]
+
+
+def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
+    """Plan ``s`` into ``out_dir/plan.mcap`` and ``out_dir/summary.json``."""
+    meta = prepare_plan(s)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / PLAN_LOG
+    with McapLogWriter(log_path, meta) as writer:
+        run_plan(s, writer.write_step, progress)
+    summary = summarize(read_log(log_path))
+    write_summary(summary, out_dir / SUMMARY)
+    return RunFiles(log_path, out_dir / SUMMARY, summary)
+
+
+def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
+    """Simulate ``s`` into ``out_dir/sim.mcap`` and ``out_dir/summary.json``."""
+    meta = prepare_simulation(s)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / SIM_LOG
+    outcome: SimOutcome | None = None
+    try:
+        with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+            outcome = run_simulation(s, writer.write_step, progress)
+    finally:
+        if log_path.exists():
+            summary = summarize(read_log(log_path))
+            if outcome is not None:
+                summary["totals"]["real_time_factor"] = outcome.real_time_factor
+                summary["totals"]["wall_time"] = outcome.wall_time
+            write_summary(summary, out_dir / SUMMARY)
+    return RunFiles(log_path, out_dir / SUMMARY, summary)
