@@ -407,6 +407,73 @@ def _write_report(logs: list[Any], out: Path, formats: tuple[str, ...]) -> None:
         typer.echo(f"report: {path}")
 
 
+def _formats(value: str) -> tuple[str, ...]:
+    from dynarm_cli.report import FORMATS
+    from dynarm_cli.report.errors import ReportError
+
+    formats = tuple(f.strip() for f in value.split(",") if f.strip())
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ReportError(
+            f"--format {value}: unknown format {', '.join(bad) or '(none)'} "
+            f"(allowed: {', '.join(FORMATS)}, comma-separated)"
+        )
+    return formats
+
+
+@app.command()
+def report(
+    logs: Annotated[list[Path], typer.Argument(help="dynarm MCAP logs (plan and/or sim).")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
+        "reports/report"
+    ),
+    fmt: Annotated[str, typer.Option("--format", help="pdf, html or pdf,html.")] = "pdf,html",
+) -> None:
+    """Draw the paper's figures from logs: one PDF (a figure a page) and one self-contained HTML."""
+    from dynarm_cli.log import read_log
+
+    formats = _formats(fmt)
+    _write_report([read_log(p) for p in logs], out, formats)
+
+
+@app.command()
+def run(
+    scenario: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Scenario YAML (plan + simulate + report); omitted: the paper suite "
+            "(Figs. 5-9: cases A-D, both tasks, with the Table I baselines).",
+            dir_okay=False,
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("-o", "--out", help="Output directory [default: reports/<name>]."),
+    ] = None,
+    fmt: Annotated[str, typer.Option("--format", help="pdf, html or pdf,html.")] = "pdf,html",
+) -> None:
+    """Plan → simulate → report in one command."""
+    from dynarm_cli.log import read_log
+    from dynarm_cli.pipeline.suite import PAPER_SUITE, load_suite, run_suite, scenario_suite
+    from dynarm_cli.scenario import load_scenario
+
+    formats = _formats(fmt)
+    name, runs = (
+        load_suite(PAPER_SUITE) if scenario is None else scenario_suite(load_scenario(scenario))
+    )
+    out_dir = out if out is not None else Path("reports") / name
+    with _progress("run") as bar:
+        task = bar.add_task(name, total=len(runs))
+
+        def step(i: int, n: int, label: str) -> None:
+            bar.update(task, completed=i, total=n, description=f"{name}: {label}")
+
+        files = run_suite(runs, out_dir, step)
+    for f in files:
+        typer.echo(f"log: {f.log}")
+    _write_report([read_log(f.log) for f in files], out_dir, formats)
+
+
 @app.command()
 def solvers() -> None:
     """List the installed QP backends."""

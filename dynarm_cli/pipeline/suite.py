@@ -1,0 +1,88 @@
+"""Suites: several runs (plan or simulate) reported together — the default of ``dynarm run``.
+
+A suite file lists runs, each a scenario (path relative to the suite's ``base_dir``), a mode and
+an optional controller override. ``dynarm run SCENARIO`` is the one-scenario suite
+(plan + simulate of it); ``dynarm run`` with no scenario runs the embedded paper suite
+(``dynarm_cli/data/paper_suite.yaml``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from dynarm_cli.errors import ScenarioError
+from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
+from dynarm_cli.scenario import REPO_ROOT, Scenario, load_scenario, with_overrides
+
+PAPER_SUITE = Path(__file__).resolve().parents[1] / "data" / "paper_suite.yaml"
+
+
+class SuiteRun(BaseModel):
+    """One run of a suite."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    scenario: str
+    mode: Literal["plan", "simulate"]
+    controller: Literal["integrated", "separated", "quasi_static"] | None = None
+
+
+class SuiteSpec(BaseModel):
+    """A suite file."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    runs: tuple[SuiteRun, ...] = Field(min_length=1)
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """A validated run: its scenario, mode and output folder name."""
+
+    scenario: Scenario
+    mode: Literal["plan", "simulate"]
+    folder: str
+
+
+def load_suite(path: Path, base_dir: Path = REPO_ROOT) -> tuple[str, list[PlannedRun]]:
+    """Read a suite file and validate every scenario in it (fails before anything runs)."""
+    try:
+        spec = SuiteSpec.model_validate(yaml.safe_load(path.read_text()))
+    except (OSError, yaml.YAMLError, ValidationError) as exc:
+        raise ScenarioError(f"{path}: not a valid suite: {' '.join(str(exc).split())}") from exc
+    runs = []
+    for i, run in enumerate(spec.runs):
+        s = load_scenario(base_dir / run.scenario)
+        if run.controller is not None:
+            s = with_overrides(s, controller=run.controller)
+        folder = f"{i:02d}_{s.name}_{run.mode}" + (f"_{run.controller}" if run.controller else "")
+        runs.append(PlannedRun(s, run.mode, folder))
+    return spec.name, runs
+
+
+def scenario_suite(s: Scenario) -> tuple[str, list[PlannedRun]]:
+    """Plan and simulate one scenario."""
+    return s.name, [PlannedRun(s, "plan", "plan"), PlannedRun(s, "simulate", "sim")]
+
+
+def run_suite(
+    runs: list[PlannedRun],
+    out_dir: Path,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> list[RunFiles]:
+    """Run every run of the suite into ``out_dir/<folder>/``; returns their files in order."""
+    files = []
+    for i, run in enumerate(runs):
+        if progress is not None:
+            progress(i, len(runs), run.folder)
+        target = out_dir / run.folder
+        fn = plan_to_files if run.mode == "plan" else simulate_to_files
+        files.append(fn(run.scenario, target))
+    if progress is not None:
+        progress(len(runs), len(runs), "done")
+    return files
