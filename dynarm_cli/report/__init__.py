@@ -1,0 +1,29 @@
+"""Report generator: the paper's Figs. 5–9, a controller comparison, metrics and provenance.
+
+Public API:
+
+- :func:`build_report` → :class:`ReportResult`: write ``report.pdf`` and/or ``report.html``.
+- :func:`render_png`: one figure as a PNG (README images, ``scripts/make_doc_figures.py``).
+- :func:`plan_report`: which figures a set of logs gives, and what is skipped, without drawing.
+- :class:`FigureSpec`, :class:`Skipped`, :class:`ReportError`.
+
+Importing this package is cheap: matplotlib and Pinocchio are imported inside the functions.
+See ``docs/report.md`` for which logs give which figures.
+"""
+
+from __future__ import annotations
+
+from dynarm_cli.report.errors import ReportError
+from dynarm_cli.report.render import FORMATS, build_report, render_png
+from dynarm_cli.report.select import FigureSpec, ReportResult, Skipped, plan_report
+
+__all__ = [
+    "FORMATS",
+    "FigureSpec",
+    "ReportError",
+    "ReportResult",
+    "Skipped",
+    "build_report",
+    "plan_report",
+    "render_png",
+]

@@ -1,0 +1,205 @@
+"""The metrics table and the provenance block of the report, as rows of text cells.
+
+Metrics come from :func:`dynarm_cli.analysis.summary.summarize`; only what it does not hold (steps
+with any rotor at its thrust limit in a plan, the applied-torque ratios of a sim log) is derived
+here, with the same tolerance :data:`~dynarm_cli.analysis.summary.LIMIT_TOL`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+import numpy as np
+
+from dynarm_cli import __version__
+from dynarm_cli.analysis.summary import LIMIT_TOL, summarize
+from dynarm_cli.report.select import LogInfo
+
+#: Text of a value that does not apply (e.g. tracking error of a plan log).
+NA = "–"
+
+#: (header, tooltip) of every metrics column, in order.
+METRIC_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("#", "position of the log in the report input"),
+    ("scenario", "scenario name"),
+    ("kind", "plan (open-loop inverse dynamics) or sim (closed loop in DART)"),
+    ("controller / case", "sim.controller (sim logs) and the Table III case or the weights"),
+    ("ee err max [mm]", "max ‖p − p_target‖ of the simulated end effector (sim logs)"),
+    ("ee err RMS [mm]", "RMS of ‖p − p_target‖ (sim logs)"),
+    ("peak |τ| [N·m]", "largest skeleton joint torque (sim: applied torque)"),
+    ("|τ| / rated", "largest ratio of peak |τ| to the joint's rated torque"),
+    ("|τ| / peak", "largest ratio of peak |τ| to the joint's peak torque"),
+    ("max λ [N]", "largest rotor thrust (sim: applied thrust)"),
+    ("λ limit [N]", "thrust_max of the rotors"),
+    ("sat. τ / λ", "steps with a saturated torque / thrust command (sim) or at a limit (plan)"),
+    ("flagged", "least-violation ID steps (no input within every limit)"),
+    ("ID solve med / p95 [µs]", "wall time of the inverse-dynamics QP per step"),
+    ("status", "complete, or incomplete with the error of a run that stopped early"),
+)
+
+#: Headers of the provenance table.
+PROVENANCE_COLUMNS: tuple[str, ...] = (
+    "#",
+    "file",
+    "scenario",
+    "scenario hash",
+    "robot",
+    "dynarm",
+    "pinocchio",
+    "dartpy",
+    "QP solver",
+)
+
+
+def _fmt(value: float | None, digits: int = 2, scale: float = 1.0) -> str:
+    """``value * scale`` with ``digits`` decimals, or :data:`NA`."""
+    if value is None or not math.isfinite(float(value)):
+        return NA
+    return f"{float(value) * scale:.{digits}f}"
+
+
+def _span(values: np.ndarray) -> str:
+    """``"38"`` or ``"20–38"`` for a set of limits."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return "∞"
+    lo, hi = float(np.min(finite)), float(np.max(finite))
+    return f"{hi:g}" if math.isclose(lo, hi) else f"{lo:g}–{hi:g}"
+
+
+def _torque_metrics(info: LogInfo, summary: dict[str, Any]) -> tuple[str, str, str]:
+    """Peak skeleton |τ| and its largest ratios to the rated and peak limits."""
+    joints = summary["joints"]
+    names = info.log.meta.skeleton_joints or info.log.meta.joint_names
+    key = "peak_abs_tau_applied" if info.log.tau_applied is not None else "peak_abs_tau"
+    peaks: list[float] = []
+    rated: list[float] = []
+    peak: list[float] = []
+    for name in names:
+        j = joints[name]
+        value = j.get(key)
+        if value is None:
+            continue
+        peaks.append(value)
+        for limit, out in ((j["limit"]["tau_rated"], rated), (j["limit"]["tau_peak"], peak)):
+            if limit:
+                out.append(value / limit)
+    return (
+        _fmt(max(peaks) if peaks else None),
+        _fmt(max(rated) if rated else None),
+        _fmt(max(peak) if peak else None),
+    )
+
+
+def _saturation(info: LogInfo, summary: dict[str, Any]) -> str:
+    """``"torque / thrust"`` saturation step counts."""
+    tracking = summary["tracking"]
+    if "torque_saturated_steps" in tracking or "thrust_saturated_steps" in tracking:
+        tau = tracking.get("torque_saturated_steps")
+        lam = tracking.get("thrust_saturated_steps")
+    else:
+        log, meta = info.log, info.log.meta
+        tau = int(
+            np.count_nonzero(
+                np.any(
+                    (log.tau >= meta.torque_max - LIMIT_TOL)
+                    | (log.tau <= meta.torque_min + LIMIT_TOL),
+                    axis=1,
+                )
+            )
+        )
+        lam = int(
+            np.count_nonzero(
+                np.any(
+                    (log.thrust >= meta.thrust_max - LIMIT_TOL)
+                    | (log.thrust < meta.thrust_min - LIMIT_TOL),
+                    axis=1,
+                )
+            )
+        )
+    return f"{NA if tau is None else tau} / {NA if lam is None else lam}"
+
+
+def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
+    """One row of :data:`METRIC_COLUMNS` cells per log."""
+    rows: list[list[str]] = []
+    for info in infos:
+        summary = summarize(info.log)
+        totals, tracking = summary["totals"], summary["tracking"]
+        solve = totals["solve_time_us"]
+        peak_tau, ratio_rated, ratio_peak = _torque_metrics(info, summary)
+        max_thrust = tracking.get("max_thrust_applied", totals["max_thrust"])
+        variant = info.short_variant
+        who = f"{info.controller}, {variant}" if info.controller else variant
+        rows.append(
+            [
+                str(info.index),
+                info.log.meta.scenario_name,
+                info.kind,
+                who,
+                _fmt(tracking.get("ee_pos_error_max"), 2, 1e3),
+                _fmt(tracking.get("ee_pos_error_rms"), 2, 1e3),
+                peak_tau,
+                ratio_rated,
+                ratio_peak,
+                _fmt(max_thrust),
+                _span(info.log.meta.thrust_max),
+                _saturation(info, summary),
+                str(totals["flagged_steps"]),
+                f"{_fmt(solve['median'], 1)} / {_fmt(solve['p95'], 1)}",
+                info.incomplete_note or "complete",
+            ]
+        )
+    return rows
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where the report's numbers come from.
+
+    Attributes:
+        date: when the report was made (UTC).
+        dynarm_version: version of the dynarm that made the report.
+        rows: one row of :data:`PROVENANCE_COLUMNS` cells per log.
+    """
+
+    date: datetime
+    dynarm_version: str
+    rows: list[list[str]]
+
+    @property
+    def date_text(self) -> str:
+        """``YYYY-MM-DD HH:MM:SS UTC``."""
+        return self.date.strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def provenance(infos: Sequence[LogInfo], date: datetime) -> Provenance:
+    """File, scenario name and hash, robot and the versions each log was made with."""
+    rows = []
+    for info in infos:
+        meta = info.log.meta
+        versions = meta.versions
+        solver = meta.settings.get("solver", "")
+        solver_version = versions.get(f"solver.{solver}", "")
+        solver_text = f"{solver} {solver_version}".strip() or NA
+        qp = versions.get("qpsolvers")
+        if qp:
+            solver_text += f" (qpsolvers {qp})"
+        rows.append(
+            [
+                str(info.index),
+                info.source,
+                meta.scenario_name,
+                meta.scenario_hash or NA,
+                meta.robot_name,
+                versions.get("dynarm", NA),
+                versions.get("pinocchio", NA),
+                versions.get("dartpy", NA),
+                solver_text,
+            ]
+        )
+    return Provenance(date=date, dynarm_version=__version__, rows=rows)
