@@ -183,3 +183,21 @@ def test_export_of_a_truncated_log(
     code, _, err = run(["export", str(cut), "-o", str(tmp_path / "cut.csv")], capsys)
     assert code != 0 and "cut.mcap" in err and "Traceback" not in err
     assert not (tmp_path / "cut.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [(["report"], "Missing argument"), (["plan", "--case", "Q"], "Invalid value for '--case'")],
+)
+def test_usage_errors_have_no_traceback(
+    args: list[str], match: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err
+
+
+def test_report_format_is_checked(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["report", str(tmp_path / "x.mcap"), "--format", "docx"]) != 0
+    err = capsys.readouterr().err
+    assert "unknown format docx (allowed: pdf, html" in err

@@ -483,6 +483,24 @@ def solvers() -> None:
         typer.echo(name)
 
 
+def _click_errors() -> tuple[type[Exception], ...]:
+    """Click's usage-error class(es): typer may vendor its own copy of click."""
+    found: list[type[Exception]] = []
+    try:
+        from typer._click.exceptions import ClickException as Vendored
+
+        found.append(Vendored)
+    except ImportError:
+        pass
+    try:
+        import click
+
+        found.append(click.ClickException)
+    except ImportError:
+        pass
+    return tuple(found)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point with the single error boundary; returns the exit code."""
     try:
@@ -495,13 +513,9 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Abort:
         print("dynarm: aborted", file=sys.stderr)
         return 130
-    except Exception as exc:
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            return exc.exit_code
-        raise
+    except _click_errors() as exc:
+        exc.show()  # type: ignore[attr-defined]
+        return int(getattr(exc, "exit_code", 2))
     return 0
 
 
