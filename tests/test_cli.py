@@ -201,3 +201,58 @@ def test_report_format_is_checked(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert main(["report", str(tmp_path / "x.mcap"), "--format", "docx"]) != 0
     err = capsys.readouterr().err
     assert "unknown format docx (allowed: pdf, html" in err
+
+
+def test_sweep_and_tune_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sweep"
+    assert (
+        main(
+            [
+                "sweep",
+                str(ROOT / "scenarios/sweeps/ci_sweep.yaml"),
+                "-o",
+                str(out),
+                "--workers",
+                "2",
+            ]
+        )
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "8 points — 8 ok, 0 failed" in text
+    assert (out / "table.csv").is_file() and (out / "report.html").is_file()
+    # a second run resumes: everything reused
+    assert (
+        main(["sweep", str(ROOT / "scenarios/sweeps/ci_sweep.yaml"), "-o", str(out), "--no-report"])
+        == 0
+    )
+    assert "8 reused" in capsys.readouterr().out
+    tune_out = tmp_path / "tune"
+    code = main(
+        [
+            "tune",
+            str(ROOT / "scenarios/fig5_case_C.yaml"),
+            "--grid-points",
+            "4",
+            "--no-refine",
+            "-o",
+            str(tune_out),
+        ]
+    )
+    assert code == 0
+    assert "chosen: W1 = 1.0 E, W2 = " in capsys.readouterr().out
+    assert (tune_out / "tuned.yaml").is_file()
+
+
+def test_sweep_engine_options_are_exclusive(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(
+        [
+            "sweep",
+            str(ROOT / "scenarios/sweeps/ci_sweep.yaml"),
+            "--workers",
+            "2",
+            "--dask-local",
+            "2",
+        ]
+    )
+    assert code != 0 and "Traceback" not in capsys.readouterr().err

@@ -1,0 +1,343 @@
+"""Execution engines: a local process pool, or Dask distributed (join a cluster or start one).
+
+Both run :class:`~dynarm_cli.sweep.runner.PointTask` s through a point function (by default
+:func:`~dynarm_cli.sweep.runner.run_point`) in worker *processes* and report each
+:class:`~dynarm_cli.sweep.runner.PointResult` through a callback, in completion order.
+
+Worker deaths (killed, out of memory, a crash in native code):
+
+- :class:`LocalEngine` keeps at most ``workers`` points in flight. When a worker dies the pool is
+  broken and every in-flight point is lost; those points are re-run, each *alone* in a fresh pool,
+  so a point that kills its worker is identified. A point whose worker dies more than
+  ``max_retries`` times when running alone is recorded as failed with ``WorkerDiedError``; the
+  other points are never charged for its crashes.
+- :class:`DaskEngine` relies on the scheduler: the tasks of a dead worker are rescheduled, up to
+  ``distributed.scheduler.allowed-failures`` times (set to ``retries`` for a cluster it starts),
+  then the point is recorded as failed (``WorkerDiedError``, from Dask's ``KilledWorker``).
+  Exceptions escaping the point function are retried ``retries`` times (``Client.submit(...,
+  retries=)``).
+
+Dask is imported only when a Dask engine runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import uuid
+from collections import deque
+from collections.abc import Callable, Sequence
+from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+from dynarm_cli.sweep.errors import SweepEngineError
+from dynarm_cli.sweep.runner import PointResult, PointTask
+
+__all__ = [
+    "PRELOAD_MODULES",
+    "DaskEngine",
+    "Engine",
+    "LocalEngine",
+    "PointFunction",
+    "ResultCallback",
+    "default_workers",
+    "make_engine",
+]
+
+PointFunction = Callable[[PointTask], PointResult]
+"""Runs one point in a worker process and returns its result (must be picklable by reference)."""
+ResultCallback = Callable[[PointResult], None]
+"""Receives each point's result in the main process, in completion order."""
+
+
+def default_workers() -> int:
+    """Number of CPU cores this process may use (affinity mask when available), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _died(task: PointTask, attempts: int, detail: str) -> PointResult:
+    """The result of a point whose worker died too often."""
+    return PointResult(
+        task.index,
+        task.point_id,
+        "failed",
+        error_type="WorkerDiedError",
+        error=f"the worker process died while running this point ({attempts} attempt(s)): {detail}",
+        attempts=attempts,
+    )
+
+
+def _raised(task: PointTask, exc: BaseException, attempts: int) -> PointResult:
+    """The result of a point whose point function raised instead of returning."""
+    message = " ".join(str(exc).split()) or type(exc).__name__
+    return PointResult(
+        task.index,
+        task.point_id,
+        "failed",
+        error_type=type(exc).__name__,
+        error=message,
+        attempts=attempts,
+    )
+
+
+#: Modules the forkserver imports once, so that forked workers start with them loaded.
+PRELOAD_MODULES: tuple[str, ...] = (
+    "dynarm_cli.sweep.runner",
+    "dynarm_cli.pipeline.plan",
+    "dynarm_cli.pipeline.simulate",
+    "dynarm_cli.log",
+    "dynarm_cli.analysis.summary",
+)
+
+
+def _context(method: str) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of ``method`` (``forkserver`` falls back to ``spawn``)."""
+    if method == "forkserver" and method not in multiprocessing.get_all_start_methods():
+        method = "spawn"
+    try:
+        context = multiprocessing.get_context(method)
+    except ValueError:
+        raise SweepEngineError(
+            f"start_method: unknown start method {method!r} "
+            f"(allowed: {', '.join(multiprocessing.get_all_start_methods())})"
+        ) from None
+    if method == "forkserver":
+        # Takes effect when this process starts its forkserver (once); harmless afterwards.
+        context.set_forkserver_preload(list(PRELOAD_MODULES))
+    return context
+
+
+class Engine(Protocol):
+    """What :func:`~dynarm_cli.sweep.api.run_sweep` needs of an engine."""
+
+    def run(
+        self, tasks: Sequence[PointTask], point_fn: PointFunction, on_result: ResultCallback
+    ) -> None:
+        """Run every task; call ``on_result`` once per task, in the main process."""
+
+    def describe(self) -> str:
+        """One line naming the engine and its size (for logs and the sweep manifest)."""
+
+
+@dataclass(frozen=True)
+class LocalEngine:
+    """A local pool of worker processes (``concurrent.futures.ProcessPoolExecutor``).
+
+    Attributes:
+        workers: worker processes; ``None``: all cores (:func:`default_workers`). Never more than
+            there are points.
+        max_retries: re-runs of a point whose worker died while it ran alone (see the module
+            docstring), then it is recorded as failed.
+        start_method: multiprocessing start method. ``forkserver`` (default where available,
+            else ``spawn``): workers are forked from a clean server process that has dynarm's
+            pipeline imported (:data:`PRELOAD_MODULES`), so they inherit nothing of the caller's
+            threads and a pool re-created after a crash starts in milliseconds; ``spawn``: a
+            fresh interpreter per worker (each imports the pipeline, about 1 s).
+    """
+
+    workers: int | None = None
+    max_retries: int = 2
+    start_method: str = "forkserver"
+
+    def __post_init__(self) -> None:
+        """Validate the sizes."""
+        if self.workers is not None and self.workers < 1:
+            raise SweepEngineError(f"--workers: must be >= 1, got {self.workers}")
+        if self.max_retries < 0:
+            raise SweepEngineError(f"max_retries: must be >= 0, got {self.max_retries}")
+
+    def describe(self) -> str:
+        """E.g. ``local process pool, 8 workers``."""
+        return f"local process pool, {self.workers or default_workers()} worker(s)"
+
+    def run(
+        self, tasks: Sequence[PointTask], point_fn: PointFunction, on_result: ResultCallback
+    ) -> None:
+        """Run ``tasks`` (see the class and module docstrings)."""
+        if not tasks:
+            return
+        size = min(self.workers or default_workers(), len(tasks))
+        context = _context(self.start_method)
+        normal: deque[PointTask] = deque(tasks)
+        suspects: deque[PointTask] = deque()
+        attempts: dict[int, int] = {}
+        solo_deaths: dict[int, int] = {}
+        running: dict[Future[PointResult], tuple[PointTask, bool]] = {}
+        pool: ProcessPoolExecutor | None = None
+
+        def submit(task: PointTask, solo: bool) -> None:
+            assert pool is not None
+            attempts[task.index] = attempts.get(task.index, 0) + 1
+            running[pool.submit(point_fn, task)] = (task, solo)
+
+        def collect(futures: set[Future[PointResult]]) -> bool:
+            """Hand finished futures on; return whether the pool broke."""
+            broken = False
+            for fut in sorted(futures, key=lambda f: running[f][0].index):
+                task, solo = running.pop(fut)
+                n = attempts[task.index]
+                try:
+                    result = fut.result()
+                except BrokenProcessPool as exc:
+                    broken = True
+                    if solo:
+                        solo_deaths[task.index] = solo_deaths.get(task.index, 0) + 1
+                        if solo_deaths[task.index] > self.max_retries:
+                            on_result(_died(task, n, str(exc) or "process pool broken"))
+                            continue
+                    suspects.append(task)
+                    continue
+                except Exception as exc:
+                    on_result(_raised(task, exc, n))
+                    continue
+                on_result(replace(result, attempts=n))
+            return broken
+
+        try:
+            while normal or suspects or running:
+                if pool is None:
+                    pool = ProcessPoolExecutor(max_workers=size, mp_context=context)
+                if suspects:
+                    if not running:
+                        submit(suspects.popleft(), solo=True)
+                else:
+                    while normal and len(running) < size:
+                        submit(normal.popleft(), solo=False)
+                done, _ = wait(set(running), return_when=FIRST_COMPLETED)
+                if collect(done):
+                    # Every other in-flight future fails too; collect them, then start afresh.
+                    rest, _ = wait(set(running), return_when=ALL_COMPLETED)
+                    collect(rest)
+                    pool.shutdown(wait=True)
+                    pool = None
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+
+
+@dataclass(frozen=True)
+class DaskEngine:
+    """Dask distributed: join a running cluster, or start a ``LocalCluster``.
+
+    Attributes:
+        scheduler: address of a running scheduler (``tcp://HOST:PORT``); its workers need dynarm
+            installed and the sweep's output directory on a shared file system.
+        local_workers: with no ``scheduler``, start ``LocalCluster(n_workers=local_workers,
+            threads_per_worker=1, processes=True)``; ``None``: all cores.
+        retries: retries of a point whose function raised, and (for a cluster this engine starts)
+            ``distributed.scheduler.allowed-failures``, the re-runs after a worker died.
+        connect_timeout: seconds to wait for the scheduler.
+    """
+
+    scheduler: str | None = None
+    local_workers: int | None = None
+    retries: int = 2
+    connect_timeout: float = 30.0
+
+    def __post_init__(self) -> None:
+        """Validate the options."""
+        if self.scheduler is not None and self.local_workers is not None:
+            raise SweepEngineError("--scheduler and --dask-local are mutually exclusive")
+        if self.local_workers is not None and self.local_workers < 1:
+            raise SweepEngineError(f"--dask-local: must be >= 1, got {self.local_workers}")
+        if self.retries < 0:
+            raise SweepEngineError(f"retries: must be >= 0, got {self.retries}")
+
+    def describe(self) -> str:
+        """E.g. ``dask scheduler tcp://10.0.0.1:8786`` or ``dask LocalCluster, 4 workers``."""
+        if self.scheduler is not None:
+            return f"dask scheduler {self.scheduler}"
+        return f"dask LocalCluster, {self.local_workers or default_workers()} worker(s)"
+
+    def _client(self, stack: contextlib.ExitStack) -> object:
+        """Connect to (or start) the cluster; the stack closes it."""
+        import logging
+
+        import dask
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is not None:
+            try:
+                return stack.enter_context(
+                    Client(self.scheduler, timeout=self.connect_timeout, set_as_default=False)
+                )
+            except (OSError, TimeoutError, ValueError) as exc:
+                detail = " ".join(str(exc).split()) or type(exc).__name__
+                raise SweepEngineError(
+                    f"--scheduler: cannot connect to the Dask scheduler {self.scheduler}: {detail}"
+                ) from None
+        with dask.config.set({"distributed.scheduler.allowed-failures": self.retries}):
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=self.local_workers or default_workers(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )
+            )
+        return stack.enter_context(Client(cluster, set_as_default=False))
+
+    def run(
+        self, tasks: Sequence[PointTask], point_fn: PointFunction, on_result: ResultCallback
+    ) -> None:
+        """Submit every task and hand results on as they complete."""
+        if not tasks:
+            return
+        from distributed import Client, as_completed
+        from distributed.scheduler import KilledWorker
+
+        with contextlib.ExitStack() as stack:
+            client = self._client(stack)
+            assert isinstance(client, Client)
+            token = uuid.uuid4().hex[:8]
+            by_key: dict[str, PointTask] = {}
+            futures = []
+            for task in tasks:
+                key = f"dynarm-point-{task.point_id}-{token}"
+                futures.append(
+                    client.submit(point_fn, task, key=key, retries=self.retries, pure=False)
+                )
+                by_key[key] = task
+            for fut in as_completed(futures, loop=client.loop):
+                task = by_key[str(fut.key)]
+                try:
+                    result = fut.result()
+                except KilledWorker as exc:
+                    result = _died(task, self.retries + 1, " ".join(str(exc).split()))
+                except Exception as exc:
+                    result = _raised(task, exc, self.retries + 1)
+                fut.release()
+                on_result(result)
+
+
+def make_engine(
+    *, workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None
+) -> LocalEngine | DaskEngine:
+    """The engine of the CLI options ``--workers N``, ``--scheduler ADDR``, ``--dask-local N``.
+
+    Raises:
+        SweepEngineError: more than one engine requested, or a count < 1.
+    """
+    given = [
+        name
+        for name, value in (
+            ("--workers", workers),
+            ("--scheduler", scheduler),
+            ("--dask-local", dask_local),
+        )
+        if value is not None
+    ]
+    if len(given) > 1:
+        raise SweepEngineError(f"{' and '.join(given)} are mutually exclusive")
+    if scheduler is not None:
+        return DaskEngine(scheduler=scheduler)
+    if dask_local is not None:
+        return DaskEngine(local_workers=dask_local)
+    return LocalEngine(workers=workers)
