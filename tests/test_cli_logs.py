@@ -67,6 +67,10 @@ def test_export_bag_to_csv(sim_log: Path, tmp_path: Path) -> None:
         (["analyze", "/nonexistent/x.bag"], "file not found"),
         (["info", "/nonexistent/x.bag"], "file not found"),
         (["analyze", "--robot", "nosuchrobot", "/nonexistent/x.bag"], "--robot nosuchrobot"),
+        (
+            ["analyze", "--urdf", "/nonexistent/r.urdf", "/nonexistent/x.bag"],
+            "--urdf /nonexistent/r.urdf: file not found",
+        ),
     ],
 )
 def test_log_command_errors(
@@ -75,3 +79,13 @@ def test_log_command_errors(
     assert main(args) != 0
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_analyze_with_an_explicit_urdf(sim_log: Path, tmp_path: Path) -> None:
+    from tests.conftest import ROOT
+
+    urdf = ROOT / "robots" / "dynarm3" / "dynarm3.urdf"
+    out = tmp_path / "a"
+    assert main(["analyze", str(sim_log), "--urdf", str(urdf), "-o", str(out), "--no-report"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["robot"] and "dynarm3" in json.dumps(summary["robot"])

@@ -293,11 +293,13 @@ def info(
     typer.echo(format_info(bag_info(logs)))
 
 
-def _robot_for(robot: str | None) -> Any:
+def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:
+    """The robot model of ``--robot`` (file or built-in name), with ``--urdf`` replacing its URDF."""
     if robot is None:
         return None
     from dynarm_cli.errors import RobotModelError
     from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.model.robot_spec import load_robot_spec
     from dynarm_cli.scenario import REPO_ROOT, resolve_robot_file
 
     path = resolve_robot_file(robot, Path.cwd())
@@ -307,7 +309,12 @@ def _robot_for(robot: str | None) -> Any:
         raise RobotModelError(
             f"--robot {robot}: no such robot file or built-in robot (built-in: dynarm3, dynarm4x2)"
         )
-    return RobotModel.from_file(path)
+    if urdf is None:
+        return RobotModel.from_file(path)
+    if not urdf.is_file():
+        raise RobotModelError(f"--urdf {urdf}: file not found")
+    spec = load_robot_spec(path).model_copy(update={"urdf": str(urdf.resolve())})
+    return RobotModel(spec, path.resolve())
 
 
 @app.command()
@@ -325,6 +332,10 @@ def analyze(
         str | None,
         typer.Option("--robot", help="Robot YAML or built-in name for FK and the ID check."),
     ] = "dynarm3",
+    urdf: Annotated[
+        Path | None,
+        typer.Option("--urdf", help="URDF to use instead of the robot file's (same joint names)."),
+    ] = None,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
         "out/analysis"
     ),
@@ -350,7 +361,7 @@ def analyze(
     from dynarm_cli.ingest import compare_runs, dataset_to_log, load_dataset
     from dynarm_cli.log.atomic import atomic_write
 
-    model = _robot_for(robot)
+    model = _robot_for(robot, urdf)
     results, log_datas = [], []
     for files in _runs(logs):
         dataset = load_dataset(
