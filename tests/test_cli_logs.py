@@ -89,3 +89,13 @@ def test_analyze_with_an_explicit_urdf(sim_log: Path, tmp_path: Path) -> None:
     assert main(["analyze", str(sim_log), "--urdf", str(urdf), "-o", str(out), "--no-report"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["robot"] and "dynarm3" in json.dumps(summary["robot"])
+
+
+def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> None:
+    bag = tmp_path / "s.bag"
+    assert main(["export", str(sim_log), "--format", "rosbag1", "-o", str(bag)]) == 0
+    out = tmp_path / "a"
+    assert main(["analyze", str(bag), "-o", str(out)]) == 0
+    html = (out / "report.html").read_text()
+    assert '<figure id="fig7"' in html and '<figure id="fig9"' in html
+    assert (out / "report.pdf").stat().st_size > 10_000

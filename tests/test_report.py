@@ -189,14 +189,16 @@ def test_no_logs_is_an_error(tmp_path: Path) -> None:
         build_report([], tmp_path)
 
 
-def test_no_drawable_figure_is_an_error(logs: dict[str, LogData], tmp_path: Path) -> None:
+def test_sim_log_without_a_task_gets_the_generic_tracking_figures(
+    logs: dict[str, LogData], tmp_path: Path
+) -> None:
+    """A robot log analysed from a bag has no scenario task: Figs. 7 and 9 are still drawn."""
     log = logs["sC"]
     no_task = dataclasses.replace(
         log, meta=dataclasses.replace(log.meta, scenario_yaml="name: x\n")
     )
-    with pytest.raises(ReportError, match=r"no figure can be drawn.*no task mapping"):
-        build_report([no_task], tmp_path)
-    assert list(tmp_path.iterdir()) == []
+    result = build_report([no_task], tmp_path, ("html",))
+    assert set(result.figures) == {"fig7", "fig9"}
 
 
 def test_sample_index_caps_points_and_keeps_the_ends() -> None:

@@ -385,16 +385,15 @@ def _plan_group(
         out.append(_fig8(keys("fig8"), sims[0] if sims else plans[0]))
     if not sims:
         return out
-    if task_type not in POINT_TO_POINT_TASKS | PATH_TASKS:
-        why = sims[0].task_problem or f"task type {task_type!r} has no tracking figure"
-        for s in sims:
-            skipped.append(Skipped("fig7/fig9", f"log {s.source}: {why}"))
-        return out
+    # A log without a known task (e.g. a robot log analysed from a bag) gets both tracking
+    # figures: the time series of Fig. 7 and the actuator page of Fig. 9.
+    unknown_task = task_type not in POINT_TO_POINT_TASKS | PATH_TASKS
     primary = min((s.controller for s in sims), key=controller_sort_key)
     for info in _first_per_variant([s for s in sims if s.controller == primary]):
-        if task_type in POINT_TO_POINT_TASKS:
+        if task_type in POINT_TO_POINT_TASKS or unknown_task:
             out.append(_fig7(keys("fig7"), info))
-            continue
+            if not unknown_task:
+                continue
         missing = _missing_applied(info)
         if missing:
             skipped.append(Skipped("fig9", f"log {info.source}: no {' or '.join(missing)} channel"))
