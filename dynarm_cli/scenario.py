@@ -184,6 +184,10 @@ def _finite_float(value: object) -> float:
     return result
 
 
+#: Public names of the value helpers, shared with other YAML schemas (sweep files).
+describe_value = _got
+finite_float = _finite_float
+
 Real = Annotated[float, BeforeValidator(_finite_float)]
 """A finite float; YAML integers are accepted and converted."""
 PositiveReal = Annotated[Real, Field(gt=0.0)]

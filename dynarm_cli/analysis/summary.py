@@ -246,12 +246,12 @@ def summarize(log: LogData) -> dict[str, Any]:
     }
 
 
-def _json_ready(value: Any) -> Any:
+def json_ready(value: Any) -> Any:
     """Copy of ``value`` with numpy scalars as Python numbers and non-finite floats as None."""
     if isinstance(value, dict):
-        return {str(k): _json_ready(v) for k, v in value.items()}
+        return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
+        return [json_ready(v) for v in value]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
@@ -263,6 +263,6 @@ def _json_ready(value: Any) -> Any:
 
 def write_summary(summary: dict[str, Any], path: Path) -> None:
     """Write ``summary`` as JSON (indent 2, ``null`` for NaN/inf) to ``path`` atomically."""
-    text = json.dumps(_json_ready(summary), indent=2, allow_nan=False, ensure_ascii=False)
+    text = json.dumps(json_ready(summary), indent=2, allow_nan=False, ensure_ascii=False)
     with atomic_write(Path(path)) as tmp:
         tmp.write_text(text + "\n", encoding="utf-8")

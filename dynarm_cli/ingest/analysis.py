@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from dynarm_cli.analysis.summary import json_ready
 from dynarm_cli.ingest.dataset import Dataset, Skipped
 
 if TYPE_CHECKING:
@@ -794,29 +795,14 @@ def analyze(
     unfilled = [f for f in log.meta.settings.get("unfilled", "").split(",") if f]
     for f in unfilled:
         skipped.append(Skipped(f"log field {f}", "no data in the bag: NaN in the report"))
-    out["dynarm_summary"] = _clean(summarize(log))
+    out["dynarm_summary"] = json_ready(summarize(log))
     seen: set[tuple[str, str]] = set()
     out["skipped"] = []
     for s in skipped:
         if (s.what, s.reason) not in seen:
             seen.add((s.what, s.reason))
             out["skipped"].append(s.as_dict())
-    return _clean(out)
-
-
-def _clean(value: Any) -> Any:
-    """JSON-ready copy: numpy scalars as Python numbers, non-finite floats as ``None``."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return _num(value)
-    return value
+    return json_ready(out)
 
 
 def _get(result: dict[str, Any], *path: str) -> Any:

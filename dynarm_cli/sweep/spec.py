@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import numbers
 import re
 import zlib
 from collections.abc import Hashable, Mapping
@@ -64,6 +63,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from dynarm_cli.scenario import describe_value, finite_float
 from dynarm_cli.sweep.errors import SweepError
 
 __all__ = [
@@ -89,40 +89,15 @@ _NAME_RE = re.compile(r"[A-Za-z0-9_.-]+")
 _KEY_RE = re.compile(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*")
 
 
+# One-line value descriptions and the finite-number check are the scenario loader's, so sweep
+# files and scenario files report bad values the same way.
+_got = describe_value
+_finite = finite_float
+
+
 def _fail(message: str) -> PydanticCustomError:
-    """A pydantic error whose message is used verbatim."""
+    """A pydantic error whose message is used verbatim (sweep-file error code)."""
     return PydanticCustomError("dynarm_sweep", "{message}", {"message": message})
-
-
-def _got(value: object) -> str:
-    """Short one-line description of a user value, in YAML terms."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        text = repr(value)
-        return "string " + (text if len(text) <= 40 else text[:37] + "...")
-    if isinstance(value, Mapping):
-        return f"a mapping with {len(value)} key(s)"
-    if isinstance(value, (list, tuple)):
-        return f"a list of {len(value)} item(s)"
-    return f"a value of type {type(value).__name__}"
-
-
-def _finite(value: object) -> float:
-    """A YAML int or float as a finite float; strings, booleans, NaN and inf are rejected."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise _fail(f"must be a number, got {_got(value)}")
-    try:
-        result = float(value)
-    except (OverflowError, ValueError) as exc:
-        raise _fail("must be a finite number, got a number too large for a float") from exc
-    if not math.isfinite(result):
-        raise _fail(f"must be a finite number, got {_got(value)}")
-    return result
 
 
 def _check_data(value: object, where: str = "") -> None:
