@@ -17,7 +17,7 @@ id:
 sim:
   controller: integrated    # integrated | separated | quasi_static (Table I baselines)
   step_hz: 1000             # DART step [Hz]
-  joint_pd: {kp: 100.0, kd: 3.0}     # Sec. IV-B joint torque PD [N m/rad], [N m s/rad]
+  joint_pd: {kp: 100.0, kd: 1.0}     # Sec. IV-B joint PD; kd 3 chatters on this lighter arm (docs/simulation.md)
   gimbal_pd: {kp: 5.0, kd: 0.1}      # thrust-vectoring servos, PD only as in the paper
   gimbal_feedforward: false
   actuator_limits: peak

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from dynarm_cli.errors import DynarmError, SimulationDivergedError
 from dynarm_cli.log import LogData, McapLogWriter, StepRecord, read_log
@@ -32,7 +33,13 @@ from dynarm_cli.report import render_png as report_render_png
 from dynarm_cli.report.figures import sample_index, view_plane
 from dynarm_cli.report.kinematics import robot_snapshots
 from dynarm_cli.report.tables import METRIC_COLUMNS, metrics_rows
-from dynarm_cli.scenario import Scenario, load_scenario, parse_scenario, with_overrides
+from dynarm_cli.scenario import (
+    Scenario,
+    load_scenario,
+    parse_scenario,
+    scenario_to_yaml,
+    with_overrides,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -101,7 +108,13 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, LogData]:
     out["x2"] = _run(_scenario("dynarm4x2_swing"), "plan")
     out["x2_A"] = _run(_scenario("dynarm4x2_swing", case="A"), "plan")
     # The dynarm4x2 swing-up is infeasible in closed loop early on: a real partial log.
-    out["x2_sim"] = _run_to_file(_scenario("dynarm4x2_swing"), "sim", root / "x2_sim.mcap")
+    # A diverging run of the other robot: the joint PD's kd = 3 chatters on the lighter
+    # dynarm4x2 (its scenario uses kd = 1), so the ID becomes infeasible early.
+    x2 = load_scenario(SCENARIOS / "dynarm4x2_swing.yaml")
+    data = yaml.safe_load(scenario_to_yaml(x2))
+    data["sim"]["joint_pd"]["kd"] = 3.0
+    x2_div = parse_scenario(data, source="x2-diverging.yaml", base_dir=SCENARIOS)
+    out["x2_sim"] = _run_to_file(x2_div, "sim", root / "x2_sim.mcap")
     return out
 
 

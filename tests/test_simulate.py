@@ -254,3 +254,10 @@ def test_bad_step_rate(capsys: pytest.CaptureFixture[str]) -> None:
 
     with pytest.raises(ScenarioError, match=r"sim\.step_hz: 1500 Hz must be an integer multiple"):
         prepare_simulation(_scenario("fig5_case_C", sim__step_hz=1500.0))
+
+
+def test_second_robot_closed_loop() -> None:
+    """dynarm4x2 (16 joints, 8 roll-gimballed rotors) tracks its swing in closed loop."""
+    s, log = _sim("dynarm4x2_swing")
+    m = _metrics(log, load_robot(s))
+    assert m["ee_err"] <= 0.01 and m["q_err"] <= 0.05
