@@ -813,3 +813,31 @@ def test_docs_cover_every_channel_and_metadata_key() -> None:
     assert (
         f"format version {FORMAT_VERSION}" in text.lower() or f"(version {FORMAT_VERSION})" in text
     )
+
+
+def test_bulk_and_per_message_decoding_agree(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The numpy bulk decoder of fixed-layout channels equals rosbags' per-message decoding."""
+    import dynarm_cli.log.mcap_reader as reader
+
+    meta = make_meta(12, 3, kind="sim")
+    records = make_records(meta, 20, seed=9, sim=True)
+    path = write(tmp_path / "bulk.mcap", meta, records)
+    bulk = read_log(path)
+    monkeypatch.setattr(reader, "_bulk_decode", lambda *args: False)
+    slow = read_log(path)
+    for name in (
+        "t",
+        "q",
+        "qd",
+        "tau",
+        "thrust",
+        "ee_pos",
+        "solve_time",
+        "residual",
+        "q_meas",
+        "thrust_applied",
+    ):
+        np.testing.assert_array_equal(getattr(bulk, name), getattr(slow, name), err_msg=name)
+    assert bulk.status == slow.status and bulk.active_limits == slow.active_limits

@@ -43,6 +43,13 @@ class _Layout:
         self._consts: list[bytes] = []
         self._buf = bytearray(CDR_LE_HEADER)
         self._off = 0
+        #: Byte offset of every slot from the start of the message (header included).
+        self.slot_offsets: list[int] = []
+
+    @property
+    def size(self) -> int:
+        """Message length in bytes so far (header included)."""
+        return len(CDR_LE_HEADER) + self._off
 
     def align(self, size: int) -> None:
         """Pad with zeros to a multiple of ``size`` bytes."""
@@ -66,6 +73,7 @@ class _Layout:
     def slot(self, size: int, align: int) -> None:
         """Reserve a variable run of ``size`` bytes aligned to ``align``."""
         self.align(align)
+        self.slot_offsets.append(len(CDR_LE_HEADER) + self._off)
         self._consts.append(bytes(self._buf))
         self._buf = bytearray()
         self._off += size
@@ -102,6 +110,28 @@ def f64_bytes(values: np.ndarray) -> bytes:
     return np.ascontiguousarray(values, dtype="<f8").tobytes()
 
 
+def _joint_state_layout(
+    names: Sequence[str], lengths: tuple[int, int, int], frame_id: str
+) -> _Layout:
+    layout = _Layout()
+    layout.slot(8, 4)  # header.stamp
+    layout.string(frame_id)
+    layout.u32(len(names))
+    for name in names:
+        layout.string(name)
+    for length in lengths:
+        layout.float64_sequence(length)
+    return layout
+
+
+def _xyz_stamped_layout(frame_id: str) -> _Layout:
+    layout = _Layout()
+    layout.slot(8, 4)  # header.stamp
+    layout.string(frame_id)
+    layout.slot(24, 8)  # point / vector
+    return layout
+
+
 def joint_state_encoder(
     names: Sequence[str], lengths: tuple[int, int, int], frame_id: str = ""
 ) -> Callable[[bytes, Sequence[bytes]], bytes]:
@@ -116,20 +146,26 @@ def joint_state_encoder(
         ``encode(stamp, arrays)``: ``stamp`` from :func:`stamp_bytes`, ``arrays`` the float64
         bytes (:func:`f64_bytes`) of the non-empty fields in position, velocity, effort order.
     """
-    layout = _Layout()
-    layout.slot(8, 4)  # header.stamp
-    layout.string(frame_id)
-    layout.u32(len(names))
-    for name in names:
-        layout.string(name)
-    for length in lengths:
-        layout.float64_sequence(length)
-    body = layout.build()
+    body = _joint_state_layout(names, lengths, frame_id).build()
 
     def encode(stamp: bytes, arrays: Sequence[bytes]) -> bytes:
         return body((stamp, *arrays))
 
     return encode
+
+
+def joint_state_offsets(
+    names: Sequence[str], lengths: tuple[int, int, int], frame_id: str = ""
+) -> tuple[int, list[int]]:
+    """(message length, slot offsets [stamp, non-empty arrays...]) of that JointState layout."""
+    layout = _joint_state_layout(names, lengths, frame_id)
+    return layout.size, layout.slot_offsets
+
+
+def xyz_stamped_offsets(frame_id: str) -> tuple[int, list[int]]:
+    """(message length, slot offsets [stamp, xyz]) of a PointStamped / Vector3Stamped."""
+    layout = _xyz_stamped_layout(frame_id)
+    return layout.size, layout.slot_offsets
 
 
 def xyz_stamped_encoder(frame_id: str) -> Callable[[bytes, bytes], bytes]:
@@ -138,11 +174,7 @@ def xyz_stamped_encoder(frame_id: str) -> Callable[[bytes, bytes], bytes]:
     Returns:
         ``encode(stamp, xyz)``: ``xyz`` the 24 float64 bytes of x, y, z.
     """
-    layout = _Layout()
-    layout.slot(8, 4)  # header.stamp
-    layout.string(frame_id)
-    layout.slot(24, 8)  # point / vector
-    body = layout.build()
+    body = _xyz_stamped_layout(frame_id).build()
 
     def encode(stamp: bytes, xyz: bytes) -> bytes:
         return body((stamp, xyz))

@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 import json
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -20,6 +20,7 @@ import numpy as np
 from mcap.reader import McapReader, make_reader
 
 from dynarm_cli.errors import LogFormatError
+from dynarm_cli.log.cdr import joint_state_offsets, xyz_stamped_offsets
 from dynarm_cli.log.channels import (
     CHANNELS,
     DIAGNOSTIC_STATUS,
@@ -181,12 +182,20 @@ def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> Lo
 
 @dataclass
 class _Series:
-    """Decoded messages of one channel."""
+    """Messages of one channel: raw bytes, then either bulk-decoded arrays or decoded messages."""
 
     channel: Channel
     stamps: list[int]
     log_times: list[int]
     messages: list[Any]
+    raw: list[bytes] = field(default_factory=list)
+    #: StepRecord field -> (N, k) array (None: optional field not written), when bulk-decoded
+    arrays: dict[str, np.ndarray | None] | None = None
+
+    @property
+    def count(self) -> int:
+        """Number of messages."""
+        return len(self.raw) if self.raw else len(self.messages)
 
 
 @functools.cache
@@ -198,21 +207,85 @@ def _typestore() -> Any:
     return get_typestore(Stores.ROS2_HUMBLE)
 
 
-def _iter_decoded(
+def _iter_raw(
     path: Path, reader: McapReader, topics: list[str]
-) -> Iterator[tuple[str, int, Any]]:
-    """``(topic, log_time, decoded message)`` in file order (dynarm writes steps in time order;
-    each channel's messages are in time order)."""
-    deserialize = _typestore().deserialize_cdr
+) -> Iterator[tuple[str, int, bytes]]:
+    """``(topic, log_time, CDR bytes)`` in file order (dynarm writes steps in time order, so each
+    channel's messages are in time order)."""
     try:
-        for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
-            if schema is None:
-                raise _fail(path, f"channel {channel.topic} has no schema")
-            yield channel.topic, message.log_time, deserialize(message.data, schema.name)
+        for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
+            yield channel.topic, message.log_time, message.data
     except LogFormatError:
         raise
     except Exception as exc:
         raise _corrupt(path, exc) from exc
+
+
+_JOINT_STATE_FIELDS = ("position", "velocity", "effort")
+
+
+def _bulk_decode(s: _Series, meta: LogMeta, deserialize: Any) -> bool:
+    """Decode a fixed-layout channel with numpy in one go (dynarm writes every message of a
+    channel with the same byte layout, ``log/cdr.py``); False when the channel does not qualify
+    (other type, lengths or constant bytes differ), so the per-message decoder takes over."""
+    n, msgtype = len(s.raw), s.channel.msgtype
+    if n == 0 or msgtype == DIAGNOSTIC_STATUS:
+        return False
+    try:
+        first = deserialize(s.raw[0], msgtype)
+    except Exception:
+        return False
+    if msgtype == FLOAT64:
+        size, value_slots = 12, [(s.channel.fields[0][1], 4, 1)]
+        stamp_off = None
+    elif msgtype == JOINT_STATE:
+        names = list(meta.joint_names if s.channel.names == "joints" else meta.rotor_names)
+        if list(first.name) != names:
+            return False
+        lengths = tuple(len(getattr(first, f)) for f in _JOINT_STATE_FIELDS)
+        size, offsets = joint_state_offsets(names, lengths, first.header.frame_id)  # type: ignore[arg-type]
+        stamp_off, array_offs = offsets[0], iter(offsets[1:])
+        slot_of = {
+            f: (next(array_offs) if k else None)
+            for f, k in zip(_JOINT_STATE_FIELDS, lengths, strict=True)
+        }
+        value_slots = []
+        for msg_field, rec_field in s.channel.fields:
+            off = slot_of[msg_field]
+            if off is None:
+                if rec_field not in OPTIONAL_FIELDS:
+                    return False
+                value_slots.append((rec_field, -1, 0))
+            else:
+                value_slots.append((rec_field, off, len(names)))
+    else:  # PointStamped / Vector3Stamped
+        size, offsets = xyz_stamped_offsets(first.header.frame_id)
+        stamp_off, value_slots = offsets[0], [(s.channel.fields[0][1], offsets[1], 3)]
+    if any(len(raw) != size for raw in s.raw):
+        return False
+    rows = np.frombuffer(b"".join(s.raw), dtype=np.uint8).reshape(n, size)
+    variable = np.zeros(size, dtype=bool)
+    if stamp_off is not None:
+        variable[stamp_off : stamp_off + 8] = True
+    for _, off, k in value_slots:
+        if off >= 0:
+            variable[off : off + 8 * k] = True
+    constant = ~variable
+    if not (rows[:, constant] == rows[0, constant]).all():
+        return False
+    arrays: dict[str, np.ndarray | None] = {}
+    for rec_field, off, k in value_slots:
+        if off < 0:
+            arrays[rec_field] = None
+            continue
+        values = np.ascontiguousarray(rows[:, off : off + 8 * k]).view("<f8")
+        arrays[rec_field] = values.reshape(n) if msgtype == FLOAT64 else values.reshape(n, k)
+    if stamp_off is not None:
+        sec = np.ascontiguousarray(rows[:, stamp_off : stamp_off + 4]).view("<i4")[:, 0]
+        nsec = np.ascontiguousarray(rows[:, stamp_off + 4 : stamp_off + 8]).view("<u4")[:, 0]
+        s.stamps = (sec.astype(np.int64) * _NS + nsec.astype(np.int64)).tolist()
+    s.arrays = arrays
+    return True
 
 
 def _stamp_ns(msg: Any) -> int:
@@ -354,12 +427,21 @@ def read_log(path: Path) -> LogData:
             wanted.append(channel)
 
         series = {c.topic: _Series(c, [], [], []) for c in wanted}
-        for topic, log_time, msg in _iter_decoded(path, reader, [c.topic for c in wanted]):
+        for topic, log_time, raw in _iter_raw(path, reader, [c.topic for c in wanted]):
             s = series[topic]
             s.log_times.append(log_time)
-            s.messages.append(msg)
+            s.raw.append(raw)
+        deserialize = _typestore().deserialize_cdr
+        for s in series.values():
+            if _bulk_decode(s, meta, deserialize):
+                continue
+            try:
+                s.messages = [deserialize(raw, s.channel.msgtype) for raw in s.raw]
+            except Exception as exc:
+                raise _corrupt(path, exc) from exc
+            s.raw = []
             if s.channel.msgtype != FLOAT64 and s.channel.msgtype != DIAGNOSTIC_STATUS:
-                s.stamps.append(_stamp_ns(msg))
+                s.stamps = [_stamp_ns(m) for m in s.messages]
 
     return _assemble(path, meta, data, series)
 
@@ -369,16 +451,16 @@ def _assemble(
 ) -> LogData:
     """Check lengths and stamps across channels and build :class:`LogData`."""
     reference = series[CHANNELS[0].topic]
-    n = len(reference.messages)
+    n = reference.count
     try:
         steps = int(data.get("steps", n))
     except ValueError:
         raise _fail(path, "has a bad 'steps' in its metadata") from None
     for s in series.values():
-        if len(s.messages) != n:
+        if s.count != n:
             raise _fail(
                 path,
-                f"has inconsistent lengths: {s.channel.topic} has {len(s.messages)} messages, "
+                f"has inconsistent lengths: {s.channel.topic} has {s.count} messages, "
                 f"{reference.channel.topic} has {n}",
             )
     if steps != n:
@@ -395,7 +477,9 @@ def _assemble(
     out: dict[str, Any] = dict.fromkeys(OPTIONAL_FIELDS)
     for s in series.values():
         msgtype = s.channel.msgtype
-        if msgtype == JOINT_STATE:
+        if s.arrays is not None:
+            out.update(s.arrays)
+        elif msgtype == JOINT_STATE:
             _read_joint_state(path, s, meta, out)
         elif msgtype in (POINT_STAMPED, VECTOR3_STAMPED):
             _read_xyz(path, s, out)
