@@ -251,7 +251,12 @@ def svg_markup(drawn: DrawnFigure, prefix: str, label: str) -> str:
     if drawn.caption is not None:
         drawn.caption.set_visible(False)
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": f"dynarm {__version__}"})
+    # A fixed salt makes matplotlib's clip-path/glyph ids a pure hash of their content: without it
+    # (outside the style context) the ids are salted with a random uuid on every save.
+    import matplotlib
+
+    with matplotlib.rc_context({"svg.hashsalt": "dynarm"}):
+        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": f"dynarm {__version__}"})
     text = buf.getvalue()
     start = text.find("<svg")
     text = text[start:] if start >= 0 else text
