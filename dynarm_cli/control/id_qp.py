@@ -303,6 +303,7 @@ class TorqueThrustID:
         if (np.abs(x - self._mid) - self._half).max() > 0.0:
             return None
         tau = x[:nq].copy()
+        dual_eq, dual_ineq, dual_box = self._free_duals(tau)
         return IDResult(
             tau=tau,
             thrust=thrust,
@@ -314,9 +315,9 @@ class TorqueThrustID:
             residual=float(np.abs(rnea - tau - tau_by_thrust).max()),
             solve_time=time.perf_counter() - start,
             objective=float(x @ (self._w_all * x)),
-            dual_eq=-2.0 * self._w1 * tau if self.form == "full" else None,
-            dual_ineq=None if self.form == "full" else self._zeros_ineq,
-            dual_box=self._zeros_box,
+            dual_eq=dual_eq,
+            dual_ineq=dual_ineq,
+            dual_box=dual_box,
             form=self.form,
             solver=self.solver,
         )
