@@ -19,7 +19,6 @@ names the binding limits; the scenario decides whether that stops the run or is 
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -28,8 +27,8 @@ import daqp
 import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv
 
+from dynarm_cli.control.kernels import INSIDE, pack_parameters, unconstrained_optimum
 from dynarm_cli.control.polish import polish
 from dynarm_cli.control.solvers import EXACT_SOLVERS, check_solver, solver_options
 from dynarm_cli.errors import InfeasibleIDError
@@ -64,9 +63,13 @@ class IDLimits:
     thrust_max: FloatArray
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class IDResult:
-    """Solution of one ID QP with diagnostics."""
+    """Solution of one ID QP with diagnostics; treat as read-only.
+
+    Not ``frozen``: a frozen dataclass's ``__init__`` sets each of these 15 fields through
+    ``object.__setattr__`` and costs ~3 µs more per control step (measured).
+    """
 
     tau: FloatArray  # joint torque [N·m] (Nq,)
     thrust: FloatArray  # λ [N] (Nr,)
@@ -172,15 +175,11 @@ class TorqueThrustID:
         #: Solve the reduced form through daqp's own API (no qpsolvers conversion per step).
         self.direct_api = direct_api and solver == "daqp" and form == "reduced"
         nq, nr = robot.nq, robot.nr
-        self._w1 = weights.torque
-        w1 = weights.torque
-        self._w1_scalar: float | None = float(w1[0]) if np.all(w1 == w1[0]) else None
-        self._x = np.empty(nq + nr)
+        self._nq, self._nr = nq, nr
+        self._w1 = np.ascontiguousarray(weights.torque, dtype=float)
+        self._kernel_params = pack_parameters(self._w1, weights.thrust, self._lo, self._hi)
         self._w_all = np.concatenate([weights.torque, weights.thrust])
         self._w2_diag: FloatArray = np.diag(weights.thrust)
-        self._w2_over_w1: FloatArray = self._w2_diag / (self._w1_scalar or 1.0)
-        self._mid = 0.5 * (self._hi + self._lo)
-        self._half = 0.5 * (self._hi - self._lo)
         self._w1b = np.empty((nq, nr))
         self._bupper = np.empty(nr + nq)
         self._blower = np.empty(nr + nq)
@@ -250,71 +249,70 @@ class TorqueThrustID:
         H = np.einsum("kji,kjl->kil", thrust_map, W1B) + self._w2_diag
         g = np.einsum("kji,kj->ki", W1B, rnea)
         thrust = np.linalg.solve(H, g[..., None])[..., 0]
-        tau = rnea - np.einsum("kij,kj->ki", thrust_map, thrust)
-        lim = self.limits
-        inside = (
-            (tau >= lim.tau_min).all(axis=1)
-            & (tau <= lim.tau_max).all(axis=1)
-            & (thrust >= lim.thrust_min).all(axis=1)
-            & (thrust <= lim.thrust_max).all(axis=1)
-        )
+        tau_by_thrust = np.einsum("kij,kj->ki", thrust_map, thrust)
+        tau = rnea - tau_by_thrust
+        x = np.concatenate([tau, thrust], axis=1)
+        inside: NDArray[np.bool_] = np.all((x >= self._lo) & (x <= self._hi), axis=1)
         if not self.skip_qp_when_inactive:
             inside[:] = False
+        residual = np.abs(rnea - tau - tau_by_thrust).max(axis=1)
+        objective = (x * x) @ self._w_all
         per_step = (time.perf_counter() - start) / max(n, 1)
         results: list[IDResult] = []
         for k in range(n):
-            terms = DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k])
             if inside[k]:
-                res = self._result(
-                    terms, tau[k], thrust[k], "unconstrained", 0.0, *self._free_duals(tau[k])
+                dual_eq, dual_ineq, dual_box = self._free_duals(tau[k])
+                results.append(
+                    IDResult(
+                        tau=tau[k],
+                        thrust=thrust[k],
+                        tau_by_thrust=tau_by_thrust[k],
+                        rnea=rnea[k],
+                        status="unconstrained",
+                        flagged=False,
+                        active_limits=(),
+                        residual=float(residual[k]),
+                        solve_time=per_step,
+                        objective=float(objective[k]),
+                        dual_eq=dual_eq,
+                        dual_ineq=dual_ineq,
+                        dual_box=dual_box,
+                        form=self.form,
+                        solver=self.solver,
+                    )
                 )
-                results.append(dataclasses.replace(res, solve_time=per_step))
             else:
+                terms = DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k])
                 results.append(self.solve(terms, float(times[k])))
         return results
 
     def _unconstrained(self, terms: DynamicsTerms, start: float) -> IDResult | None:
         """The optimum of (3)-(4) without (5)-(6) if it satisfies (5)-(6), else None.
 
-        λ* = (Bᵀ W1 B + W2)⁻¹ Bᵀ W1 rnea (one Nr×Nr Cholesky solve), τ* = rnea − B λ*. This is the
-        hot path of the online controller: every numpy call is counted.
+        λ* = (Bᵀ W1 B + W2)⁻¹ Bᵀ W1 rnea, τ* = rnea − B λ*: one compiled call
+        (:func:`~dynarm_cli.control.kernels.unconstrained_optimum`). This is the hot path of the
+        online controller.
         """
-        B, rnea = terms.thrust_map, terms.rnea
-        Bt = B.T
-        if self._w1_scalar is not None:
-            # (w1 BᵀB + W2) λ = w1 Bᵀ rnea  ⇔  (BᵀB + W2 / w1) λ = Bᵀ rnea
-            H = Bt @ B
-            H += self._w2_over_w1
-            g = Bt @ rnea
-        else:
-            W1B = np.multiply(self._w1[:, None], B, out=self._w1b)
-            H = Bt @ W1B
-            H += self._w2_diag
-            g = W1B.T @ rnea
-        _, thrust, info = dposv(H, g, overwrite_a=True, overwrite_b=True)
-        if info != 0:
+        nq, nr = self._nq, self._nr
+        out = np.empty(2 * nq + nr)
+        code, residual, objective = unconstrained_optimum(
+            terms.thrust_map, terms.rnea, self._kernel_params, out
+        )
+        if code != INSIDE:
             return None
-        tau_by_thrust = B @ thrust
-        x = self._x
-        nq = self.robot.nq
-        np.subtract(rnea, tau_by_thrust, out=x[:nq])
-        x[nq:] = thrust
-        # inside the limits  ⇔  |x − mid| ≤ half-range everywhere
-        if (np.abs(x - self._mid) - self._half).max() > 0.0:
-            return None
-        tau = x[:nq].copy()
+        tau, thrust, tau_by_thrust = out[:nq], out[nq : nq + nr], out[nq + nr :]
         dual_eq, dual_ineq, dual_box = self._free_duals(tau)
         return IDResult(
             tau=tau,
             thrust=thrust,
             tau_by_thrust=tau_by_thrust,
-            rnea=rnea,
+            rnea=terms.rnea,
             status="unconstrained",
             flagged=False,
             active_limits=(),
-            residual=float(np.abs(rnea - tau - tau_by_thrust).max()),
+            residual=residual,
             solve_time=time.perf_counter() - start,
-            objective=float(x @ (self._w_all * x)),
+            objective=objective,
             dual_eq=dual_eq,
             dual_ineq=dual_ineq,
             dual_box=dual_box,

@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from dynarm_cli.model.kernels import thrust_map_from_jacobians
 from dynarm_cli.model.robot import RobotModel
 
 FloatArray = NDArray[np.float64]
@@ -29,16 +30,19 @@ class DynamicsTerms:
 
 
 def thrust_map(robot: RobotModel, data: pin.Data) -> FloatArray:
-    """B(q) from the joint Jacobians already in ``data`` (after ``computeJointJacobians``).
+    """B(q) (Nq, Nr) from the joint Jacobians already in ``data`` (after ``computeJointJacobians``).
 
     Column i is the generalized force produced by 1 N of thrust of rotor i together with its
     counter-torque σ_i [N·m] about the rotor's +z axis: ``J_i[2] + σ_i J_i[5]`` with J_i the
-    rotor frame's Jacobian in that frame. All rotors are combined in one vectorised operation.
+    rotor frame's Jacobian in that frame. One Pinocchio call per rotor, then one compiled loop.
     """
     model, local = robot.model, pin.ReferenceFrame.LOCAL
-    J = np.array([pin.getFrameJacobian(model, data, fid, local) for fid in robot.rotor_frame_ids])
-    J = J.reshape(robot.nr, 6, robot.nq)  # Pinocchio returns (6,) for a single-DoF model
-    return (J[:, 2, :] + robot.sigma[:, None] * J[:, 5, :]).T
+    jacobians = tuple(
+        [pin.getFrameJacobian(model, data, fid, local) for fid in robot.rotor_frame_ids]
+    )
+    if robot.nq == 1:  # Pinocchio returns (6,) for a single-DoF model
+        jacobians = tuple(J.reshape(6, 1) for J in jacobians)
+    return thrust_map_from_jacobians(jacobians, robot.sigma)
 
 
 def compute_dynamics_terms(
@@ -49,6 +53,6 @@ def compute_dynamics_terms(
     qdd: FloatArray,
 ) -> DynamicsTerms:
     """RNEA torque and B(q) at one state, with a single kinematics pass for all rotor Jacobians."""
-    rnea = np.array(pin.rnea(robot.model, data, q, qd, qdd), dtype=float)
+    rnea = pin.rnea(robot.model, data, q, qd, qdd)  # a new array on every call
     pin.computeJointJacobians(robot.model, data, q)
     return DynamicsTerms(rnea=rnea, thrust_map=thrust_map(robot, data))

@@ -1,0 +1,108 @@
+"""Compiled (numba) kernel of the ID hot path: the unconstrained optimum and its limit check.
+
+One call replaces about fifteen small numpy/LAPACK calls whose per-call overhead (~1 µs each)
+dominated the online ID step for Nq ≈ 12-16, Nr ≈ 3-8. The arithmetic is the textbook one:
+
+    H = Bᵀ W1 B + W2,   g = Bᵀ W1 rnea,   H = L Lᵀ (Cholesky),   λ* = H⁻¹ g,   τ* = rnea − B λ*
+
+and the optimum of (3)-(4) without (5)-(6) is the QP's optimum exactly when every entry of
+x* = [τ*; λ*] lies inside its limits. ``cache=True`` keeps the compiled code in ``__pycache__``
+(or numba's user cache directory) so it is compiled once per machine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Return codes of :func:`unconstrained_optimum`.
+INSIDE, OUTSIDE, NOT_POSITIVE_DEFINITE = 0, 1, 2
+
+
+def pack_parameters(w1: FloatArray, w2: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The constant inputs of :func:`unconstrained_optimum` as one (3, Nq + Nr) array.
+
+    Rows: diagonal of diag(W1, W2), lower limits, upper limits of x = [τ; λ]. One array instead of
+    four keeps the compiled call's argument-unboxing overhead down.
+    """
+    return np.ascontiguousarray(np.vstack([np.concatenate([w1, w2]), lo, hi]), dtype=np.float64)
+
+
+@njit(cache=True, nogil=True)
+def unconstrained_optimum(
+    B: FloatArray, rnea: FloatArray, params: FloatArray, out: FloatArray
+) -> tuple[int, float, float]:
+    """(code, residual ‖rnea − τ − Bλ‖∞ [N·m], objective τᵀW1τ + λᵀW2λ); writes ``out``.
+
+    ``B`` (Nq, Nr), ``rnea`` (Nq,) [N·m], ``params`` from :func:`pack_parameters`; ``out``
+    (2 Nq + Nr,) receives [τ* [N·m]; λ* [N]; B λ* [N·m]]. ``code`` is INSIDE when x* = [τ*; λ*]
+    meets every limit, OUTSIDE when it does not, NOT_POSITIVE_DEFINITE when the Cholesky
+    factorisation of H fails (``out`` is then unspecified).
+    """
+    nq, nr = B.shape
+    w = params[0]
+    lo = params[1]
+    hi = params[2]
+    H = np.empty((nr, nr))
+    g = np.empty(nr)
+    for i in range(nr):
+        s = 0.0
+        for k in range(nq):
+            s += B[k, i] * w[k] * rnea[k]
+        g[i] = s
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(nq):
+                s += B[k, i] * w[k] * B[k, j]
+            H[i, j] = s
+        H[i, i] += w[nq + i]
+    # In-place lower Cholesky factor of H.
+    for j in range(nr):
+        s = H[j, j]
+        for k in range(j):
+            s -= H[j, k] * H[j, k]
+        if not s > 0.0:
+            return NOT_POSITIVE_DEFINITE, np.inf, np.inf
+        d = np.sqrt(s)
+        H[j, j] = d
+        for i in range(j + 1, nr):
+            s = H[i, j]
+            for k in range(j):
+                s -= H[i, k] * H[j, k]
+            H[i, j] = s / d
+    thrust = out[nq : nq + nr]
+    for i in range(nr):  # L y = g
+        s = g[i]
+        for k in range(i):
+            s -= H[i, k] * thrust[k]
+        thrust[i] = s / H[i, i]
+    for i in range(nr - 1, -1, -1):  # Lᵀ λ = y
+        s = thrust[i]
+        for k in range(i + 1, nr):
+            s -= H[k, i] * thrust[k]
+        thrust[i] = s / H[i, i]
+    code = INSIDE
+    residual = 0.0
+    objective = 0.0
+    for k in range(nq):
+        s = 0.0
+        for i in range(nr):
+            s += B[k, i] * thrust[i]
+        out[nq + nr + k] = s
+        t = rnea[k] - s
+        out[k] = t
+        r = abs(rnea[k] - t - s)
+        if r > residual:
+            residual = r
+        objective += w[k] * t * t
+        if not lo[k] <= t <= hi[k]:
+            code = OUTSIDE
+    for i in range(nr):
+        v = thrust[i]
+        objective += w[nq + i] * v * v
+        if not lo[nq + i] <= v <= hi[nq + i]:
+            code = OUTSIDE
+    return code, residual, objective
