@@ -7,6 +7,8 @@ dynarm4x2 swing), per control step, prints median and p95 [µs] of
 * ``terms``: Pinocchio RNEA + all rotor Jacobians → B(q) (dynarm's ``compute_dynamics_terms``);
 * ``dynarm <solver>/<form>``: terms + :class:`TorqueThrustID` ``solve`` (online, one step at a
   time: unconstrained shortcut, daqp's own API for the reduced form, qpsolvers otherwise);
+* ``dynarm daqp/reduced, QP``: the same with the shortcut off, so daqp runs every step (the cost
+  of a step where a limit binds);
 * ``authors (OSQP)``: terms + the authors' formulation as their C++ code runs it — the full QP
   over [τ; λ] with box rows plus the RNEA equality rows, OSQP through its own API, set up once and
   only updated each step (B values, bounds), warm start on, polish off, eps_abs = eps_rel = 1e-8,
@@ -156,6 +158,10 @@ def bench_id(repeat: int) -> None:
                     lambda rec, i=ident: i.solve(terms_of(rec)).thrust, states, repeat
                 )
                 rows.append((f"dynarm {solver}/{form}", t, lam))
+        # The QP path itself, as when a limit binds: daqp's own API on the reduced form, no shortcut.
+        forced = TorqueThrustID(robot, w, lim, "reduced", "daqp", skip_qp_when_inactive=False)
+        t, lam = _time_steps(lambda rec, i=forced: i.solve(terms_of(rec)).thrust, states, repeat)
+        rows.append(("dynarm daqp/reduced, QP", t, lam))
         auth_med = _fmt(t_auth)[0]
         for name, t, lam in rows:
             med, p95 = _fmt(t)

@@ -7,7 +7,8 @@ figure-eight tasks, prints the median over N runs of
 * DART alone: ``apply`` + ``world.step`` replaying the closed loop's applied commands from the
   same initial state — µs per step and real-time factor;
 
-and the ratio between them (the controller's share of a step).
+and the ratio between them (the controller's share of a step). An untimed warm-up run first
+loads the compiled (numba) kernels.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ def main() -> None:
         s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
         rtf: list[float] = []
         records: list[StepRecord] = []
+        run_simulation(s, _discard)  # untimed warm-up: loads the compiled kernels
         for i in range(args.repeat):
             sink = records.append if i == 0 else _discard
             rtf.append(run_simulation(s, sink).real_time_factor)

@@ -24,7 +24,7 @@ def test_help_is_fast_and_light() -> None:
     """`dynarm --help` must not import the heavy libraries."""
     code = (
         "import sys; from dynarm_cli.cli.main import main; main(['--help']); "
-        "heavy = [m for m in ('pinocchio', 'qpsolvers', 'dartpy', 'matplotlib') if m in sys.modules]; "
+        "heavy = [m for m in ('pinocchio', 'qpsolvers', 'dartpy', 'matplotlib', 'numba') if m in sys.modules]; "
         "print('HEAVY', heavy)"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

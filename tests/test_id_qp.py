@@ -222,3 +222,50 @@ def test_fast_paths_match_the_qpsolvers_path(robot: RobotModel, w2: float) -> No
             assert fast.active_limits == ()
     assert kinds["unconstrained"] > 0 or w2 < 0.1
     assert sum(kinds.values()) >= 4
+
+
+@pytest.mark.parametrize("form", ["reduced", "full"])
+def test_solve_batch_rows_equal_single_step_solves(robot: RobotModel, form: str) -> None:
+    """Planning's batched ID gives, row by row, what :meth:`solve` gives (QP steps included)."""
+    weights, limits = _weights(robot, 1.0, 0.1), _limits(robot)
+    ident = TorqueThrustID(robot, weights, limits, form, "daqp", on_infeasible="least_violation")  # type: ignore[arg-type]
+    terms = _random_terms(robot, seed=77, n=30)
+    rnea = np.array([t.rnea for t in terms])  # type: ignore[attr-defined]
+    thrust_map = np.array([t.thrust_map for t in terms])  # type: ignore[attr-defined]
+    batch = ident.solve_batch(rnea, thrust_map, np.arange(30) * 1e-3)
+    assert len(batch) == 30
+    statuses = set()
+    for k, t in enumerate(terms):
+        one = ident.solve(t)  # type: ignore[arg-type]
+        row = batch.step(k)
+        statuses.add(one.status)
+        assert row.status == one.status == batch.status[k]
+        assert row.active_limits == one.active_limits
+        assert row.flagged == one.flagged == bool(batch.flagged[k])
+        np.testing.assert_allclose(row.thrust, one.thrust, atol=1e-9)
+        np.testing.assert_allclose(batch.tau[k], one.tau, atol=1e-9)
+        np.testing.assert_allclose(batch.tau_by_thrust[k], one.tau_by_thrust, atol=1e-9)
+        assert batch.residual[k] == pytest.approx(one.residual, abs=1e-9)
+        assert batch.objective[k] == pytest.approx(one.objective, rel=1e-9)
+        for a, b in (
+            (row.dual_eq, one.dual_eq),
+            (row.dual_ineq, one.dual_ineq),
+            (row.dual_box, one.dual_box),
+        ):
+            assert (a is None) == (b is None)
+            if a is not None and b is not None:
+                np.testing.assert_allclose(a, b, atol=1e-7)
+    # the seeded states include steps where a limit binds, so both branches are exercised
+    assert "unconstrained" in statuses and statuses - {"unconstrained"}
+
+
+def test_solve_batch_without_the_shortcut_runs_the_qp_everywhere(dynarm3: RobotModel) -> None:
+    weights, limits = _weights(dynarm3, 1.0, 0.1), _limits(dynarm3)
+    ident = TorqueThrustID(dynarm3, weights, limits, "reduced", "daqp", skip_qp_when_inactive=False)
+    terms = _random_terms(dynarm3, seed=5, n=5)
+    batch = ident.solve_batch(
+        np.array([t.rnea for t in terms]),  # type: ignore[attr-defined]
+        np.array([t.thrust_map for t in terms]),  # type: ignore[attr-defined]
+        np.zeros(5),
+    )
+    assert "unconstrained" not in batch.status and len(batch.qp_steps) == 5

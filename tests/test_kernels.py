@@ -9,10 +9,22 @@ from dynarm_cli.control.kernels import (
     INSIDE,
     NOT_POSITIVE_DEFINITE,
     OUTSIDE,
+    joint_pd_torque,
     pack_parameters,
     unconstrained_optimum,
 )
 from dynarm_cli.model.kernels import thrust_map_from_jacobians
+from dynarm_cli.planning.kernels import (
+    CONVERGED,
+    CONVERGED_AT_LIMIT,
+    LEAVES_LIMITS,
+    STEPPED,
+    dls_step,
+    eq7_acceleration,
+    pinv_acceleration,
+    pinv_velocity,
+)
+from dynarm_cli.sim.guards import STATE_NOT_FINITE, STATE_OK, check_state
 
 
 @pytest.mark.parametrize(("nq", "nr"), [(1, 1), (12, 3), (16, 8), (5, 7)])
@@ -80,3 +92,102 @@ def test_thrust_map_from_jacobians_matches_numpy(nr: int) -> None:
     sigma = rng.normal(scale=0.02, size=nr)
     expected = np.stack([J[2] + s * J[5] for J, s in zip(jacobians, sigma, strict=True)], axis=1)
     np.testing.assert_array_equal(thrust_map_from_jacobians(jacobians, sigma), expected)
+
+
+# --- planner kernels ---------------------------------------------------------------------------
+
+SK = np.array([0, 2, 3, 5, 6], dtype=np.intp)  # skeleton columns of a 6×8 Jacobian
+
+
+def _damped_pinv(J: np.ndarray, damping: float) -> np.ndarray:
+    return J.T @ np.linalg.inv(J @ J.T + damping * np.eye(3))
+
+
+def test_dls_step_is_the_damped_least_squares_step() -> None:
+    rng = np.random.default_rng(11)
+    lo, hi = np.full(SK.size, -3.0), np.full(SK.size, 3.0)
+    for _ in range(20):
+        J6 = rng.normal(size=(6, 8))
+        e = rng.normal(scale=0.01, size=3)
+        q = rng.uniform(-1, 1, 8)
+        q0 = q.copy()
+        code, err2 = dls_step(J6, e, q, SK, lo, hi, 1e-6, 10.0, 1e-18)
+        assert code == STEPPED and err2 == pytest.approx(e @ e)
+        expected = q0.copy()
+        expected[SK] += _damped_pinv(J6[:3, SK], 1e-6) @ e
+        np.testing.assert_allclose(q, expected, atol=1e-12)
+
+
+def test_dls_step_trust_region_and_codes() -> None:
+    rng = np.random.default_rng(12)
+    J6 = rng.normal(size=(6, 8))
+    e = np.array([1.0, -2.0, 0.5])
+    lo, hi = np.full(SK.size, -3.0), np.full(SK.size, 3.0)
+    q = np.zeros(8)
+    assert dls_step(J6, e, q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == STEPPED
+    assert np.abs(q[SK]).max() == pytest.approx(0.05)  # scaled to max_step
+    assert np.all(q[[1, 4, 7]] == 0.0)  # non-skeleton joints untouched
+    q = np.zeros(8)
+    tight = np.full(SK.size, 1e-3)
+    assert dls_step(J6, e, q, SK, -tight, tight, 1e-8, 0.05, 1e-18)[0] == LEAVES_LIMITS
+    assert np.all(q == 0.0)
+    assert dls_step(J6, np.zeros(3), q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED
+    q[SK[2]] = hi[2]
+    assert dls_step(J6, np.zeros(3), q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED_AT_LIMIT
+
+
+@pytest.mark.parametrize("consistent", [False, True])
+def test_pinv_velocity_and_acceleration_match_numpy(consistent: bool) -> None:
+    rng = np.random.default_rng(13 + consistent)
+    damping = 1e-4
+    for _ in range(20):
+        J6, Jd6 = rng.normal(size=(6, 8)), rng.normal(size=(6, 8))
+        v, a, drift = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        qd, pinv, y = np.full(8, 7.0), np.empty((SK.size, 3)), np.empty(3)
+        assert pinv_velocity(J6, SK, damping, v, qd, pinv, y)
+        J = J6[:3, SK]
+        P = _damped_pinv(J, damping)
+        np.testing.assert_allclose(pinv, P, atol=1e-12)
+        np.testing.assert_allclose(qd[SK], P @ v, atol=1e-12)
+        assert np.all(np.delete(qd, SK) == 7.0)
+        qdd = np.full(8, 7.0)
+        pinv_acceleration(J6, SK, pinv, y, a, drift, Jd6, consistent, qdd)
+        expected = P @ (a - drift)
+        if consistent:
+            y_ref = np.linalg.solve(J @ J.T + damping * np.eye(3), v)
+            expected += (np.eye(SK.size) - P @ J) @ (Jd6[:3, SK].T @ y_ref)
+        np.testing.assert_allclose(qdd[SK], expected, atol=1e-10)
+        assert np.all(np.delete(qdd, SK) == 7.0)
+
+
+def test_pinv_velocity_reports_a_singular_jacobian() -> None:
+    qd, pinv, y = np.zeros(8), np.empty((SK.size, 3)), np.empty(3)
+    assert not pinv_velocity(np.zeros((6, 8)), SK, 0.0, np.ones(3), qd, pinv, y)
+
+
+def test_eq7_and_joint_pd_match_numpy() -> None:
+    rng = np.random.default_rng(14)
+    n = 9
+    qdd_ff, kp, kd, q_des, q, qd_des, qd, ff = (rng.normal(size=n) for _ in range(8))
+    np.testing.assert_allclose(
+        eq7_acceleration(qdd_ff, kp, kd, q_des, q, qd_des, qd),
+        qdd_ff + kp * (q_des - q) + kd * (qd_des - qd),
+        atol=1e-14,
+    )
+    mask = (rng.uniform(size=n) > 0.5).astype(float)
+    limit = np.full(n, 0.5)
+    out = np.empty((2, n))
+    joint_pd_torque(ff, mask, kp, kd, q_des, qd_des, q, qd, limit, out)
+    cmd = mask * ff + kp * (q_des - q) + kd * (qd_des - qd)
+    np.testing.assert_allclose(out[0], cmd, atol=1e-14)
+    np.testing.assert_allclose(out[1], np.clip(cmd, -limit, limit), atol=1e-14)
+    assert np.any(np.abs(cmd) > 0.5)  # the saturation is exercised
+
+
+def test_check_state_codes() -> None:
+    lo, hi = np.full(4, -1.0), np.full(4, 1.0)
+    ok = np.array([0.0, 0.5, -1.0, 1.0])
+    assert check_state(ok, np.zeros(4), lo, hi) == STATE_OK
+    assert check_state(np.array([0.0, 1.5, -2.0, 0.0]), np.zeros(4), lo, hi) == 1
+    assert check_state(ok, np.array([0.0, np.nan, 0.0, 0.0]), lo, hi) == STATE_NOT_FINITE
+    assert check_state(np.array([np.inf, 0, 0, 0]), np.zeros(4), lo, hi) == STATE_NOT_FINITE

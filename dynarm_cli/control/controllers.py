@@ -21,6 +21,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.control.id_qp import IDResult, TorqueThrustID
+from dynarm_cli.control.kernels import joint_pd_torque
 from dynarm_cli.model.dynamics import DynamicsTerms, compute_dynamics_terms
 from dynarm_cli.model.robot import RobotModel
 
@@ -49,7 +50,7 @@ def hover_thrust(robot: RobotModel) -> FloatArray:
     return np.clip(out, robot.thrust_min, robot.thrust_max)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # per-cycle object: not frozen, which costs ~0.3 µs per field
 class Feedforward:
     """Feed-forward of one cycle and the ID result behind it (for the log)."""
 
@@ -129,7 +130,7 @@ class JointTorqueController:
     ) -> None:
         self.robot = robot
         self.gains = gains
-        self.tau_limit = tau_limit
+        self.tau_limit = np.ascontiguousarray(tau_limit, dtype=float)
         self._ff_mask = np.ones(robot.nq)
         if not gimbal_feedforward:
             self._ff_mask[robot.vectoring_idx] = 0.0
@@ -144,8 +145,11 @@ class JointTorqueController:
     ) -> tuple[FloatArray, FloatArray]:
         """(commanded τ before saturation, saturated τ) [N·m]."""
         g = self.gains
-        cmd = self._ff_mask * tau_ff + g.kp * (q_des - q) + g.kd * (qd_des - qd)
-        return cmd, np.clip(cmd, -self.tau_limit, self.tau_limit)
+        out = np.empty((2, self.robot.nq))
+        joint_pd_torque(
+            tau_ff, self._ff_mask, g.kp, g.kd, q_des, qd_des, q, qd, self.tau_limit, out
+        )
+        return out[0], out[1]
 
 
 def ee_state(

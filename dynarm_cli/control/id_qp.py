@@ -90,6 +90,84 @@ class IDResult:
     solver: str
 
 
+@dataclass(slots=True)
+class BatchIDResult:
+    """Solutions of N steps solved together (:meth:`TorqueThrustID.solve_batch`), as arrays.
+
+    Rows are steps; the fields mean what they mean in :class:`IDResult`. ``qp_steps`` holds the
+    full :class:`IDResult` (multipliers included) of the steps where the QP ran.
+    """
+
+    tau: FloatArray  # [N·m] (N, Nq)
+    thrust: FloatArray  # [N] (N, Nr)
+    tau_by_thrust: FloatArray  # [N·m] (N, Nq)
+    rnea: FloatArray  # [N·m] (N, Nq)
+    status: list[str]
+    flagged: NDArray[np.bool_]  # (N,)
+    active_limits: list[tuple[str, ...]]
+    residual: FloatArray  # [N·m] (N,)
+    solve_time: FloatArray  # [s] (N,)
+    objective: FloatArray  # (N,)
+    qp_steps: dict[int, IDResult]
+    form: str
+    solver: str
+    torque_weights: FloatArray  # diagonal of W1 (Nq,), for the multipliers of :meth:`step`
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    def set_step(self, k: int, res: IDResult) -> None:
+        """Overwrite row ``k`` with a single-step result."""
+        self.tau[k], self.thrust[k], self.tau_by_thrust[k] = res.tau, res.thrust, res.tau_by_thrust
+        self.status[k], self.flagged[k], self.active_limits[k] = (
+            res.status,
+            res.flagged,
+            res.active_limits,
+        )
+        self.residual[k], self.solve_time[k], self.objective[k] = (
+            res.residual,
+            res.solve_time,
+            res.objective,
+        )
+        self.qp_steps[k] = res
+
+    def step(self, k: int) -> IDResult:
+        """Row ``k`` as an :class:`IDResult` (the QP's own result where it ran)."""
+        if k in self.qp_steps:
+            return self.qp_steps[k]
+        dual_eq, dual_ineq, dual_box = free_duals(
+            self.form, self.torque_weights, self.tau[k], self.thrust.shape[1]
+        )
+        return IDResult(
+            tau=self.tau[k],
+            thrust=self.thrust[k],
+            tau_by_thrust=self.tau_by_thrust[k],
+            rnea=self.rnea[k],
+            status=self.status[k],
+            flagged=bool(self.flagged[k]),
+            active_limits=self.active_limits[k],
+            residual=float(self.residual[k]),
+            solve_time=float(self.solve_time[k]),
+            objective=float(self.objective[k]),
+            dual_eq=dual_eq,
+            dual_ineq=dual_ineq,
+            dual_box=dual_box,
+            form=self.form,
+            solver=self.solver,
+        )
+
+
+def free_duals(
+    form: str, torque_weights: FloatArray, tau: FloatArray, nr: int
+) -> tuple[FloatArray | None, FloatArray | None, FloatArray]:
+    """(dual_eq, dual_ineq, dual_box) of an unconstrained optimum: no limit is active, so only
+    the equality (4) of the full form has a multiplier, −2 W1 τ."""
+    nq = tau.shape[0]
+    if form == "full":
+        return -2.0 * torque_weights * tau, None, np.zeros(nq + nr)
+    return None, np.zeros(2 * nq), np.zeros(nr)
+
+
 def build_id_problem(
     terms: DynamicsTerms, weights: IDWeights, limits: IDLimits, form: IDForm
 ) -> qpsolvers.Problem:
@@ -186,8 +264,6 @@ class TorqueThrustID:
         self._bupper[:nr] = limits.thrust_max
         self._blower[:nr] = limits.thrust_min
         self._sense = np.zeros(nr + nq, dtype=np.intc)
-        self._zeros_box = np.zeros(nq + nr if form == "full" else nr)
-        self._zeros_ineq = np.zeros(0 if form == "full" else 2 * nq)
 
     def solve(self, terms: DynamicsTerms, t: float = 0.0) -> IDResult:
         """Joint torque and thrust realising ``terms`` (the desired motion) at time ``t`` [s].
@@ -236,12 +312,13 @@ class TorqueThrustID:
 
     def solve_batch(
         self, rnea: FloatArray, thrust_map: FloatArray, times: FloatArray
-    ) -> list[IDResult]:
+    ) -> BatchIDResult:
         """Solve many steps known in advance (planning): ``rnea`` (N, Nq), ``thrust_map`` (N, Nq, Nr).
 
         The unconstrained optima of all steps come from one vectorised solve; the QP runs only at
-        steps where one of them violates a limit. Results equal :meth:`solve` step by step; the
+        steps where one of them violates a limit. Row k equals :meth:`solve` at step k; the
         ``solve_time`` of an unconstrained step is the batch's amortised time per step.
+        Raises :class:`InfeasibleIDError` like :meth:`solve`.
         """
         start = time.perf_counter()
         n = rnea.shape[0]
@@ -255,36 +332,27 @@ class TorqueThrustID:
         inside: NDArray[np.bool_] = np.all((x >= self._lo) & (x <= self._hi), axis=1)
         if not self.skip_qp_when_inactive:
             inside[:] = False
-        residual = np.abs(rnea - tau - tau_by_thrust).max(axis=1)
-        objective = (x * x) @ self._w_all
-        per_step = (time.perf_counter() - start) / max(n, 1)
-        results: list[IDResult] = []
-        for k in range(n):
-            if inside[k]:
-                dual_eq, dual_ineq, dual_box = self._free_duals(tau[k])
-                results.append(
-                    IDResult(
-                        tau=tau[k],
-                        thrust=thrust[k],
-                        tau_by_thrust=tau_by_thrust[k],
-                        rnea=rnea[k],
-                        status="unconstrained",
-                        flagged=False,
-                        active_limits=(),
-                        residual=float(residual[k]),
-                        solve_time=per_step,
-                        objective=float(objective[k]),
-                        dual_eq=dual_eq,
-                        dual_ineq=dual_ineq,
-                        dual_box=dual_box,
-                        form=self.form,
-                        solver=self.solver,
-                    )
-                )
-            else:
-                terms = DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k])
-                results.append(self.solve(terms, float(times[k])))
-        return results
+        batch = BatchIDResult(
+            tau=tau,
+            thrust=thrust,
+            tau_by_thrust=tau_by_thrust,
+            rnea=rnea,
+            status=["unconstrained"] * n,
+            flagged=np.zeros(n, dtype=bool),
+            active_limits=[()] * n,
+            residual=np.abs(rnea - tau - tau_by_thrust).max(axis=1),
+            solve_time=np.zeros(n),
+            objective=(x * x) @ self._w_all,
+            qp_steps={},
+            form=self.form,
+            solver=self.solver,
+            torque_weights=self._w1,
+        )
+        batch.solve_time[:] = (time.perf_counter() - start) / max(n, 1)
+        for k in np.flatnonzero(~inside):
+            res = self.solve(DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k]), float(times[k]))
+            batch.set_step(int(k), res)
+        return batch
 
     def _unconstrained(self, terms: DynamicsTerms, start: float) -> IDResult | None:
         """The optimum of (3)-(4) without (5)-(6) if it satisfies (5)-(6), else None.
@@ -301,7 +369,7 @@ class TorqueThrustID:
         if code != INSIDE:
             return None
         tau, thrust, tau_by_thrust = out[:nq], out[nq : nq + nr], out[nq + nr :]
-        dual_eq, dual_ineq, dual_box = self._free_duals(tau)
+        dual_eq, dual_ineq, dual_box = free_duals(self.form, self._w1, tau, nr)
         return IDResult(
             tau=tau,
             thrust=thrust,
@@ -319,12 +387,6 @@ class TorqueThrustID:
             form=self.form,
             solver=self.solver,
         )
-
-    def _free_duals(self, tau: FloatArray) -> tuple[FloatArray | None, ...]:
-        """Multipliers of the unconstrained optimum: only the equality of the full form."""
-        if self.form == "full":
-            return (-2.0 * self._w1 * tau, None, self._zeros_box)
-        return (None, self._zeros_ineq, self._zeros_box)
 
     def _solve_daqp(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
         """Reduced form through daqp's own API: (λ, multipliers) or None when infeasible."""

@@ -106,3 +106,28 @@ def unconstrained_optimum(
         if not lo[nq + i] <= v <= hi[nq + i]:
             code = OUTSIDE
     return code, residual, objective
+
+
+@njit(cache=True, nogil=True)
+def joint_pd_torque(
+    tau_ff: FloatArray,
+    ff_mask: FloatArray,
+    kp: FloatArray,
+    kd: FloatArray,
+    q_des: FloatArray,
+    qd_des: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    tau_limit: FloatArray,
+    out: FloatArray,
+) -> None:
+    """Joint torque PD of Sec. IV-B with saturation, in one pass; writes ``out`` (2, Nq).
+
+    ``out[0]`` = m ∘ τ_ff + Kp (q_des − q) + Kd (q̇_des − q̇) [N·m] (m: 1 where the feed-forward
+    applies), ``out[1]`` the same clipped to ±``tau_limit`` [N·m].
+    """
+    for k in range(q.shape[0]):
+        c = ff_mask[k] * tau_ff[k] + kp[k] * (q_des[k] - q[k]) + kd[k] * (qd_des[k] - qd[k])
+        out[0, k] = c
+        lim = tau_limit[k]
+        out[1, k] = min(max(c, -lim), lim)

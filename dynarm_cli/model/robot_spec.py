@@ -96,12 +96,16 @@ def _loc(err: dict[str, object]) -> str:
     return ".".join(str(p) for p in loc) or "<top level>"
 
 
+#: libyaml's safe loader where PyYAML was built with it (about 5× faster than the pure-Python one).
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def load_robot_spec(path: Path) -> RobotSpec:
     """Read and validate a robot description file; any problem raises :class:`RobotModelError`."""
     if not path.is_file():
         raise RobotModelError(f"{path}: robot file not found")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=_SAFE_LOADER)  # a safe loader
     except yaml.YAMLError as exc:
         raise RobotModelError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from exc
     if not isinstance(data, dict):

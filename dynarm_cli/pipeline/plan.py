@@ -87,10 +87,8 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
         if progress is not None:
             progress(k + 1, 2 * n)
     # Pass 2: the ID of all steps at once (QP only where a limit binds).
-    results = ident.solve_batch(rnea, thrust_map, times)
-    flagged = 0
-    for k, (jr, out) in enumerate(zip(refs, results, strict=True)):
-        flagged += out.flagged
+    batch = ident.solve_batch(rnea, thrust_map, times)
+    for k, jr in enumerate(refs):
         sink(
             StepRecord(
                 t=float(times[k]),
@@ -99,22 +97,23 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
                 qdd=jr.qdd_des,
                 q_des=jr.q_des,
                 qd_des=jr.qd_des,
-                tau=out.tau,
-                tau_by_thrust=out.tau_by_thrust,
-                rnea=out.rnea,
-                thrust=out.thrust,
+                tau=batch.tau[k],
+                tau_by_thrust=batch.tau_by_thrust[k],
+                rnea=batch.rnea[k],
+                thrust=batch.thrust[k],
                 ee_pos=ee_pos[k],
                 ee_vel=ee_vel[k],
                 ee_pos_target=pos[k],
                 ee_vel_target=vel[k],
                 ee_acc_target=acc[k],
-                status=out.status,
-                solve_time=out.solve_time,
-                residual=out.residual,
-                active_limits=out.active_limits,
-                flagged=out.flagged,
+                status=batch.status[k],
+                solve_time=float(batch.solve_time[k]),
+                residual=float(batch.residual[k]),
+                active_limits=batch.active_limits[k],
+                flagged=bool(batch.flagged[k]),
             )
         )
         if progress is not None:
             progress(n + k + 1, 2 * n)
+    flagged = int(batch.flagged.sum())
     return PlanOutcome(meta=meta, steps=len(times), flagged_steps=flagged)

@@ -13,6 +13,7 @@ consecutive least-violation steps) raises
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -100,6 +101,7 @@ def prepare_simulation(s: Scenario) -> LogMeta:
 def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None) -> SimOutcome:
     """Simulate the scenario in closed loop; one :class:`StepRecord` per control cycle."""
     from dynarm_cli.sim.dart_sim import DartArm
+    from dynarm_cli.sim.guards import STATE_NOT_FINITE, STATE_OK, check_state
 
     robot = load_robot(s)
     cfg = s.sim
@@ -140,15 +142,14 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
     for k, t in enumerate(times):
         t0 = time.perf_counter()
         q_true, qd_true = arm.state()
-        if not (np.all(np.isfinite(q_true)) and np.all(np.isfinite(qd_true))):
+        bad = check_state(q_true, qd_true, q_lo, q_hi)
+        if bad == STATE_NOT_FINITE:
             raise SimulationDivergedError(f"t={t:.4f} s: the simulated state is not finite")
-        beyond = (q_true < q_lo) | (q_true > q_hi)
-        if np.any(beyond):
-            name = robot.joint_names[int(np.argmax(beyond))]
-            i = robot.index[name]
+        if bad != STATE_OK:
+            name = robot.joint_names[bad]
             raise SimulationDivergedError(
-                f"t={t:.4f} s: joint {name} at {q_true[i]:.3f} rad is beyond its limits "
-                f"[{robot.q_lower[i]:.3f}, {robot.q_upper[i]:.3f}] rad by more than "
+                f"t={t:.4f} s: joint {name} at {q_true[bad]:.3f} rad is beyond its limits "
+                f"[{robot.q_lower[bad]:.3f}, {robot.q_upper[bad]:.3f}] rad by more than "
                 f"sim.joint_limit_margin {cfg.joint_limit_margin:g} rad"
             )
         q_m, qd_m = q_true, qd_true
@@ -169,7 +170,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
             )
         tau_cmd, tau_applied = joints.command(ff.tau, jr.q_des, jr.qd_des, q_m, qd_m)
         thrust_cmd = ff.thrust
-        target = np.clip(thrust_cmd, lam_lo, lam_hi)
+        target = np.minimum(np.maximum(thrust_cmd, lam_lo), lam_hi)
         if lam_state is None:
             lam_state = target.copy()
         thrust_applied = np.zeros(robot.nr)
@@ -186,7 +187,8 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         thrust_applied /= n_sub
         wall += time.perf_counter() - t0
         ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
-        ee_err = float(np.linalg.norm(ee_pos - pos[k]))
+        ee_delta = ee_pos - pos[k]
+        ee_err = math.sqrt(float(ee_delta @ ee_delta))
         if ee_err > cfg.max_ee_error:
             raise SimulationDivergedError(
                 f"t={t:.4f} s: end-effector error {ee_err:.3f} m exceeds sim.max_ee_error "

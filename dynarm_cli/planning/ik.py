@@ -14,11 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv
 from scipy.optimize import lsq_linear
 
 from dynarm_cli.errors import UnreachableTargetError
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.planning.kernels import (
+    AT_LIMIT_TOL,
+    CONVERGED,
+    CONVERGED_AT_LIMIT,
+    STEPPED,
+    dls_step,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -33,7 +39,7 @@ class IKSettings:
     max_step: float = 0.2
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # per-cycle object: not frozen, which costs ~0.3 µs per field
 class IKResult:
     """Converged configuration and diagnostics."""
 
@@ -41,7 +47,9 @@ class IKResult:
     error: float  # final ‖p_target − p(q)‖ [m]
     iterations: int
     at_limit: tuple[str, ...]  # skeleton joints clamped at a position limit
-    jacobian: FloatArray  # (3, Ns) world-frame linear Jacobian of the end effector at ``q``
+    jacobian_ee_world: (
+        FloatArray  # (6, Nq) end-effector Jacobian at ``q``, rows [v; ω], world-aligned
+    )
 
 
 class PositionIK:
@@ -53,7 +61,6 @@ class PositionIK:
         self.data = robot.model.createData()
         self._lo = robot.q_lower[robot.skeleton_idx]
         self._hi = robot.q_upper[robot.skeleton_idx]
-        self._eye3 = np.eye(3)
         self._eye_n = np.eye(robot.skeleton_idx.size)
 
     def ee_position(self, q: FloatArray) -> FloatArray:
@@ -85,32 +92,21 @@ class PositionIK:
         tol2 = s.tolerance * s.tolerance
         err2 = np.inf
         for it in range(n_iter + 1):
-            # One call: forward kinematics and the Jacobian at q.
-            J = pin.computeFrameJacobian(model, data, q, fid, lwa)[:3, sk]
+            # One call: forward kinematics and the Jacobian at q (6×Nq, rows [v; ω]).
+            J6 = pin.computeFrameJacobian(model, data, q, fid, lwa)
             e = target_world - pin.updateFramePlacement(model, data, fid).translation
-            err2 = float(e @ e)
-            if err2 <= tol2:
-                return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J)
             if it == n_iter:
+                err2 = float(e @ e)
+                if err2 <= tol2:
+                    return self._result(q, err2, it, J6, self._at_limit(q))
                 break
-            A = J @ J.T
-            A.flat[::4] += s.damping
-            _, y, info = dposv(A, e)
-            dq = J.T @ y if info == 0 else J.T @ np.linalg.lstsq(A, e, rcond=None)[0]
-            norm = float(np.abs(dq).max())
-            if norm > s.max_step:
-                dq *= s.max_step / norm
-            q_new = q[sk] + dq
-            if (q_new < self._lo).any() or (q_new > self._hi).any():
-                # Bounded damped least squares: the step stays inside the joint limits and the
-                # max_step trust region.
-                lo = np.maximum(self._lo - q[sk], -s.max_step)
-                hi = np.minimum(self._hi - q[sk], s.max_step)
-                A_ls = np.vstack([J, np.sqrt(max(s.damping, 1e-12)) * self._eye_n])
-                b_ls = np.concatenate([e, np.zeros(sk.size)])
-                dq = lsq_linear(A_ls, b_ls, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
-                q_new = np.clip(q[sk] + dq, self._lo, self._hi)
-            q[sk] = q_new
+            code, err2 = dls_step(J6, e, q, sk, self._lo, self._hi, s.damping, s.max_step, tol2)
+            if code == CONVERGED:
+                return self._result(q, err2, it, J6, ())
+            if code == CONVERGED_AT_LIMIT:
+                return self._result(q, err2, it, J6, self._at_limit(q))
+            if code != STEPPED:  # the plain step leaves the limits, or J Jᵀ + δI is singular
+                self._bounded_step(J6[:3, sk], e, q)
         err = math.sqrt(err2)
         raise UnreachableTargetError(
             f"t={t:.4f} s: end-effector target [{', '.join(f'{v:.4g}' for v in target_world)}] m "
@@ -119,9 +115,25 @@ class PositionIK:
             "the planner.initial_posture seed"
         )
 
+    def _result(
+        self, q: FloatArray, err2: float, iterations: int, J6: FloatArray, at: tuple[str, ...]
+    ) -> IKResult:
+        return IKResult(q, math.sqrt(err2), iterations, at, J6)
+
+    def _bounded_step(self, J: FloatArray, e: FloatArray, q: FloatArray) -> None:
+        """Bounded damped least squares (scipy ``lsq_linear``): the step stays inside the joint
+        limits and the ``max_step`` trust region; updates ``q`` in place."""
+        s, sk = self.settings, self.robot.skeleton_idx
+        lo = np.maximum(self._lo - q[sk], -s.max_step)
+        hi = np.minimum(self._hi - q[sk], s.max_step)
+        A_ls = np.vstack([J, np.sqrt(max(s.damping, 1e-12)) * self._eye_n])
+        b_ls = np.concatenate([e, np.zeros(sk.size)])
+        dq = lsq_linear(A_ls, b_ls, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
+        q[sk] = np.clip(q[sk] + dq, self._lo, self._hi)
+
     def _at_limit(self, q: FloatArray) -> tuple[str, ...]:
         qs = q[self.robot.skeleton_idx]
-        hit = (qs <= self._lo + 1e-9) | (qs >= self._hi - 1e-9)
+        hit = (qs <= self._lo + AT_LIMIT_TOL) | (qs >= self._hi - AT_LIMIT_TOL)
         if not hit.any():
             return ()
         return tuple(n for n, h in zip(self.robot.skeleton_joints, hit, strict=True) if h)

@@ -21,10 +21,10 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dposv
 
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import IKSettings, PositionIK
+from dynarm_cli.planning.kernels import eq7_acceleration, pinv_acceleration, pinv_velocity
 from dynarm_cli.planning.vectoring import VerticalThrustRule
 from dynarm_cli.trajectory import EEReference
 
@@ -45,7 +45,7 @@ class PlannerSettings:
     first_ik_iterations: int = 500
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # per-cycle object: not frozen, which costs ~0.3 µs per field
 class JointReference:
     """Joint targets of one control cycle, full Nq vectors in the model's joint order."""
 
@@ -72,8 +72,8 @@ class JointPlanner:
         self._q_prev: FloatArray = q_seed.copy()
         self._q_hold = q_seed[robot.vectoring_idx].copy()
         self._first = True
-        self._eye_skeleton = np.eye(robot.skeleton_idx.size)
-        self._rhs = np.empty((3, robot.skeleton_idx.size + 1))
+        self._pinv = np.empty((robot.skeleton_idx.size, 3))  # J⁺ of the current cycle
+        self._y = np.empty(3)  # (J Jᵀ + δI)⁻¹ v of the current cycle
         self._zeros = np.zeros(robot.nq)
         self._qd_prev: FloatArray | None = None
         self._t_prev = 0.0
@@ -103,36 +103,33 @@ class JointPlanner:
         q_act = q_des if q is None else q
         # Skeleton velocity and feed-forward acceleration at the actual joints.
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        J = (
-            ik.jacobian
+        J6 = (
+            ik.jacobian_ee_world
             if planning
-            else pin.computeFrameJacobian(model, data, q_act, fid, lwa)[:3, sk]
+            else pin.computeFrameJacobian(model, data, q_act, fid, lwa)
         )
-        A = J @ J.T
-        A.flat[::4] += s.ik.damping
-        # One Cholesky solve gives (J Jᵀ)⁻¹ [J | v]: J⁺ = Jᵀ (J Jᵀ)⁻¹ and (J Jᵀ)⁻¹ v.
-        rhs = self._rhs
-        rhs[:, :-1] = J
-        rhs[:, -1] = ref.vel_world
-        _, X, info = dposv(A, rhs)
-        if info != 0:
-            X = np.linalg.lstsq(A, rhs, rcond=None)[0]
-        J_pinv = X[:, :-1].T
-        y = X[:, -1]
         qd_des = np.zeros(robot.nq)
-        qd_des[sk] = J.T @ y
+        pinv, y = self._pinv, self._y
+        if not pinv_velocity(J6, sk, s.ik.damping, ref.vel_world, qd_des, pinv, y):
+            # J Jᵀ + δI singular (δ = 0 at a singular posture): least-squares fallback.
+            J = J6[:3, sk]
+            A = J @ J.T + s.ik.damping * np.eye(3)
+            X = np.linalg.lstsq(A, np.column_stack([J, ref.vel_world]), rcond=None)[0]
+            pinv[:] = X[:, :-1].T
+            y[:] = X[:, -1]
+            qd_des[sk] = J.T @ y
         qd_act = qd_des if qd is None else qd
         qdd_ff = np.zeros(robot.nq)
         if s.acceleration == "consistent":
             pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
-            Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)[:3, sk]
-            qdd_ff[sk] = J_pinv @ (ref.acc_world - Jdot @ qd_act[sk])
-            qdd_ff[sk] += (self._eye_skeleton - J_pinv @ J) @ (Jdot.T @ y)
+            Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)
+            drift = Jdot[:3, sk] @ qd_act[sk]
+            pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, Jdot, True, qdd_ff)
         else:
             # J̇ q̇ is the end effector's classical acceleration at q̈ = 0.
             pin.forwardKinematics(model, data, q_act, qd_act, self._zeros)
             drift = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
-            qdd_ff[sk] = J_pinv @ (ref.acc_world - drift)
+            pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, J6, False, qdd_ff)
         # Thrust-vectoring joints: eq. (8) at the target skeleton motion.
         if vi.size:
             if s.vectoring == "vertical":
@@ -150,7 +147,7 @@ class JointPlanner:
             q_act, qd_act = q_des, qd_des
             qdd_des = qdd_ff.copy()
         else:
-            qdd_des = qdd_ff + s.kp * (q_des - q_act) + s.kd * (qd_des - qd_act)
+            qdd_des = eq7_acceleration(qdd_ff, s.kp, s.kd, q_des, q_act, qd_des, qd_act)
         return JointReference(
             t=t,
             q_des=q_des,

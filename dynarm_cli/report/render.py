@@ -234,6 +234,8 @@ code { font-size: 0.85em; word-break: break-all; }
 _ID_RE = re.compile(r'\bid="([^"]+)"')
 _URL_RE = re.compile(r"url\(#([^)]+)\)")
 _HREF_RE = re.compile(r'href="#([^"]+)"')
+#: matplotlib's content-hashed ids (clip paths, hatches, ...): a type prefix and 10 hex digits.
+_HASHED_ID_RE = re.compile(r"([a-zA-Z]+)[0-9a-f]{10}")
 
 
 _SIZE_RE = re.compile(r'^<svg([^>]*?) height="([0-9.]+)pt" viewBox="0 0 ([0-9.]+) ([0-9.]+)"')
@@ -269,9 +271,20 @@ def svg_markup(drawn: DrawnFigure, prefix: str, label: str) -> str:
             return f'<svg{m.group(1)} height="{h:.2f}pt" viewBox="0 0 {m.group(3)} {vb:.2f}"'
 
         text = _SIZE_RE.sub(crop, text, count=1)
-    text = _ID_RE.sub(lambda m: f'id="{prefix}-{m.group(1)}"', text)
-    text = _URL_RE.sub(lambda m: f"url(#{prefix}-{m.group(1)})", text)
-    text = _HREF_RE.sub(lambda m: f'href="#{prefix}-{m.group(1)}"', text)
+    # matplotlib hashes a clip rectangle's full-precision bounds into its id, so a 1e-12 change of
+    # layout (seen between two builds in one process) changes the id but no printed coordinate:
+    # number the hashed ids by first appearance instead.
+    numbered: dict[str, str] = {}
+
+    def rename(name: str) -> str:
+        m = _HASHED_ID_RE.fullmatch(name)
+        if m is not None:
+            name = numbered.setdefault(name, f"{m.group(1)}{len(numbered)}")
+        return f"{prefix}-{name}"
+
+    text = _ID_RE.sub(lambda m: f'id="{rename(m.group(1))}"', text)
+    text = _URL_RE.sub(lambda m: f"url(#{rename(m.group(1))})", text)
+    text = _HREF_RE.sub(lambda m: f'href="#{rename(m.group(1))}"', text)
     attrs = f'<svg role="img" aria-label="{html.escape(label, quote=True)}"'
     return attrs + text[len("<svg") :].rstrip() + "\n"
 

@@ -57,6 +57,8 @@ class DartArm:
             raise RobotModelError(f"{robot.urdf_path}: DART and Pinocchio joints differ") from exc
         if skel.getNumDofs() != robot.nq:
             raise RobotModelError(f"{robot.urdf_path}: DART has {skel.getNumDofs()} DoFs")
+        #: DART's DoF order equals Pinocchio's (both follow the URDF tree): no reindexing.
+        self._same_order = bool(np.array_equal(self._dof, np.arange(robot.nq)))
         model = robot.model
         self._rotor_bodies = []
         for rotor in robot.rotors:
@@ -68,6 +70,7 @@ class DartArm:
                 )
             self._rotor_bodies.append(body)
         self._sigma = robot.sigma.copy()
+        self._sigma_list = [float(v) for v in robot.sigma]
         if mass_scale != 1.0 or inertia_scale != 1.0:
             self._scale_inertia(mass_scale, inertia_scale)
         self._forces = np.zeros(robot.nq)
@@ -99,20 +102,25 @@ class DartArm:
 
     def state(self) -> tuple[FloatArray, FloatArray]:
         """(q [rad], q̇ [rad/s]) in Pinocchio order."""
-        return (
-            np.asarray(self.skeleton.getPositions())[self._dof],
-            np.asarray(self.skeleton.getVelocities())[self._dof],
-        )
+        pos = np.asarray(self.skeleton.getPositions())
+        vel = np.asarray(self.skeleton.getVelocities())
+        if self._same_order:
+            return pos, vel
+        return pos[self._dof], vel[self._dof]
 
     def apply(self, tau: FloatArray, thrust: FloatArray) -> None:
         """Joint torques [N·m] and rotor thrusts [N] for the next step (cleared by the step)."""
-        self._forces[self._dof] = tau
-        self.skeleton.setForces(self._forces)
-        f, m = self._f, self._m
-        for body, lam, sigma in zip(self._rotor_bodies, thrust, self._sigma, strict=True):
+        if self._same_order:
+            self.skeleton.setForces(tau)
+        else:
+            self._forces[self._dof] = tau
+            self.skeleton.setForces(self._forces)
+        f, m, zero = self._f, self._m, self._zero3
+        for i, body in enumerate(self._rotor_bodies):
+            lam = float(thrust[i])
             f[2] = lam
-            m[2] = sigma * lam
-            body.setExtForce(f, self._zero3, True, True)
+            m[2] = self._sigma_list[i] * lam
+            body.setExtForce(f, zero, True, True)
             body.setExtTorque(m, True)
 
     def step(self) -> None:

@@ -1,0 +1,261 @@
+"""Compiled (numba) kernels of the per-cycle joint planner (paper Sec. IV-A).
+
+Each kernel replaces a run of small numpy/LAPACK calls (3×3 Cholesky solves, 3×Ns products,
+bound checks) whose per-call overhead (~1 µs each) dominated a planner cycle. Pinocchio stays the
+only source of kinematics: the kernels take the Jacobians, placements and frame motions it
+returns. Arrays named ``*_out`` are written in place. ``cache=True``: compiled once per machine.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Return codes of :func:`dls_step`.
+CONVERGED, CONVERGED_AT_LIMIT, STEPPED, LEAVES_LIMITS, SINGULAR = 0, 1, 2, 3, 4
+#: A skeleton joint within this of a position limit counts as at the limit [rad].
+AT_LIMIT_TOL = 1e-9
+
+
+@njit(cache=True, nogil=True)
+def _solve_damped_3(J: FloatArray, sk: IntArray, damping: float, rhs: FloatArray) -> FloatArray:
+    """(J Jᵀ + damping I)⁻¹ rhs for the 3×Ns block ``J[:3, sk]``; rhs (3, m). NaN if singular."""
+    A = np.empty((3, 3))
+    for i in range(3):
+        for j in range(i + 1):
+            s = 0.0
+            for k in sk:
+                s += J[i, k] * J[j, k]
+            A[i, j] = s
+        A[i, i] += damping
+    for j in range(3):  # in-place lower Cholesky factor
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        if not s > 0.0:
+            return np.full(rhs.shape, np.nan)
+        d = math.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, 3):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    m = rhs.shape[1]
+    X = np.empty((3, m))
+    for c in range(m):
+        for i in range(3):
+            s = rhs[i, c]
+            for k in range(i):
+                s -= A[i, k] * X[k, c]
+            X[i, c] = s / A[i, i]
+        for i in range(2, -1, -1):
+            s = X[i, c]
+            for k in range(i + 1, 3):
+                s -= A[k, i] * X[k, c]
+            X[i, c] = s / A[i, i]
+    return X
+
+
+@njit(cache=True, nogil=True)
+def dls_step(
+    jacobian_ee_world: FloatArray,
+    error_world: FloatArray,
+    q: FloatArray,
+    sk: IntArray,
+    q_lower_sk: FloatArray,
+    q_upper_sk: FloatArray,
+    damping: float,
+    max_step: float,
+    tolerance_sq: float,
+) -> tuple[int, float]:
+    """One damped least-squares IK step on the skeleton joints; (code, ‖e‖² [m²]).
+
+    ``jacobian_ee_world``: the 6×Nq (or 3×Nq) end-effector Jacobian (rows [v; ω], world-aligned)
+    at ``q``; ``error_world`` the position error target − p(q) [m]. dq = Jᵀ (J Jᵀ + δ I)⁻¹ e,
+    scaled so max |dq| ≤ ``max_step`` [rad]. Codes: CONVERGED (‖e‖² ≤ ``tolerance_sq``; q
+    untouched), CONVERGED_AT_LIMIT (the same with a skeleton joint within AT_LIMIT_TOL of a
+    position limit), STEPPED (q[sk] += dq, in place), LEAVES_LIMITS (q + dq would leave the joint
+    limits; q untouched, the caller takes a bounded step), SINGULAR (J Jᵀ + δ I not positive
+    definite; q untouched).
+    """
+    e = error_world
+    err2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+    if err2 <= tolerance_sq:
+        for c in range(sk.size):
+            v = q[sk[c]]
+            if v <= q_lower_sk[c] + AT_LIMIT_TOL or v >= q_upper_sk[c] - AT_LIMIT_TOL:
+                return CONVERGED_AT_LIMIT, err2
+        return CONVERGED, err2
+    rhs = np.empty((3, 1))
+    rhs[0, 0], rhs[1, 0], rhs[2, 0] = e[0], e[1], e[2]
+    y = _solve_damped_3(jacobian_ee_world, sk, damping, rhs)
+    if not np.isfinite(y[0, 0]):
+        return SINGULAR, err2
+    ns = sk.size
+    dq = np.empty(ns)
+    norm = 0.0
+    for c in range(ns):
+        k = sk[c]
+        v = (
+            jacobian_ee_world[0, k] * y[0, 0]
+            + jacobian_ee_world[1, k] * y[1, 0]
+            + jacobian_ee_world[2, k] * y[2, 0]
+        )
+        dq[c] = v
+        norm = max(norm, abs(v))
+    scale = max_step / norm if norm > max_step else 1.0
+    for c in range(ns):
+        v = q[sk[c]] + scale * dq[c]
+        if v < q_lower_sk[c] or v > q_upper_sk[c]:
+            return LEAVES_LIMITS, err2
+        dq[c] = v
+    for c in range(ns):
+        q[sk[c]] = dq[c]
+    return STEPPED, err2
+
+
+@njit(cache=True, nogil=True)
+def pinv_velocity(
+    jacobian_ee_world: FloatArray,
+    sk: IntArray,
+    damping: float,
+    vel_world: FloatArray,
+    qd_out: FloatArray,
+    pinv_out: FloatArray,
+    y_out: FloatArray,
+) -> bool:
+    """q̇[sk] = J⁺ v with J⁺ = Jᵀ (J Jᵀ + δ I)⁻¹; False if J Jᵀ + δ I is singular.
+
+    Writes ``qd_out[sk]`` [rad/s], ``pinv_out`` (Ns, 3) = J⁺ and ``y_out`` (3,) = (J Jᵀ + δ I)⁻¹ v;
+    other entries of ``qd_out`` are untouched. J is ``jacobian_ee_world[:3, sk]``.
+    """
+    ns = sk.size
+    rhs = np.empty((3, ns + 1))
+    for i in range(3):
+        for c in range(ns):
+            rhs[i, c] = jacobian_ee_world[i, sk[c]]
+        rhs[i, ns] = vel_world[i]
+    X = _solve_damped_3(jacobian_ee_world, sk, damping, rhs)
+    if not np.isfinite(X[0, 0]):
+        return False
+    for i in range(3):
+        y_out[i] = X[i, ns]
+    for c in range(ns):
+        pinv_out[c, 0], pinv_out[c, 1], pinv_out[c, 2] = X[0, c], X[1, c], X[2, c]
+        k = sk[c]
+        qd_out[k] = (
+            jacobian_ee_world[0, k] * y_out[0]
+            + jacobian_ee_world[1, k] * y_out[1]
+            + jacobian_ee_world[2, k] * y_out[2]
+        )
+    return True
+
+
+@njit(cache=True, nogil=True)
+def pinv_acceleration(
+    jacobian_ee_world: FloatArray,
+    sk: IntArray,
+    pinv: FloatArray,
+    y: FloatArray,
+    acc_world: FloatArray,
+    drift_world: FloatArray,
+    jacobian_dot_ee_world: FloatArray,
+    consistent: bool,
+    qdd_out: FloatArray,
+) -> None:
+    """Feed-forward q̈[sk] [rad/s²] of the planner (``JointPlanner`` steps 3).
+
+    ``pinv``: q̈ = J⁺ (a − J̇q̇) with ``drift_world`` = J̇q̇ [m/s²]. ``consistent``: adds the
+    null-space part of d(J⁺)/dt v, (I − J⁺J) J̇ᵀ y, with ``jacobian_dot_ee_world`` the 6×Nq (or
+    3×Nq) J̇ (ignored otherwise). Other entries of ``qdd_out`` are untouched.
+    """
+    ns = sk.size
+    r0 = acc_world[0] - drift_world[0]
+    r1 = acc_world[1] - drift_world[1]
+    r2 = acc_world[2] - drift_world[2]
+    for c in range(ns):
+        qdd_out[sk[c]] = pinv[c, 0] * r0 + pinv[c, 1] * r1 + pinv[c, 2] * r2
+    if not consistent:
+        return
+    Jd = jacobian_dot_ee_world
+    z = np.empty(ns)  # J̇ᵀ y over the skeleton joints
+    for c in range(ns):
+        k = sk[c]
+        z[c] = Jd[0, k] * y[0] + Jd[1, k] * y[1] + Jd[2, k] * y[2]
+    Jz = np.zeros(3)  # J z
+    for c in range(ns):
+        k = sk[c]
+        for i in range(3):
+            Jz[i] += jacobian_ee_world[i, k] * z[c]
+    for c in range(ns):
+        qdd_out[sk[c]] += z[c] - (pinv[c, 0] * Jz[0] + pinv[c, 1] * Jz[1] + pinv[c, 2] * Jz[2])
+
+
+@njit(cache=True, nogil=True)
+def vertical_thrust_angles(
+    rotations_parent_world: tuple[FloatArray, ...],
+    angular_parent_local: tuple[FloatArray, ...],
+    slots: IntArray,
+    q_out: FloatArray,
+    qd_out: FloatArray,
+    qdd_out: FloatArray,
+) -> None:
+    """Eq. (8) for every gimbal at once (see :mod:`dynarm_cli.planning.vectoring`).
+
+    For gimbal g: ``rotations_parent_world[g]`` is ᵂR_L of its parent link, and
+    ``angular_parent_local[2g]``, ``[2g + 1]`` the link's angular velocity [rad/s] and acceleration
+    [rad/s²] in its own frame. ``slots[g]`` = (roll slot, pitch slot or −1) in the outputs.
+    With r = ᴸRᵀ e_z: ṙ = r × ω, r̈ = ṙ × ω + r × ω̇; φ = atan2(−r₂, r₃), θ = asin(r₁).
+    """
+    for g in range(slots.shape[0]):
+        R = rotations_parent_world[g]
+        w = angular_parent_local[2 * g]
+        wd = angular_parent_local[2 * g + 1]
+        r0, r1, r2 = R[2, 0], R[2, 1], R[2, 2]
+        rd0 = r1 * w[2] - r2 * w[1]
+        rd1 = r2 * w[0] - r0 * w[2]
+        rd2 = r0 * w[1] - r1 * w[0]
+        rdd0 = rd1 * w[2] - rd2 * w[1] + r1 * wd[2] - r2 * wd[1]
+        rdd1 = rd2 * w[0] - rd0 * w[2] + r2 * wd[0] - r0 * wd[2]
+        rdd2 = rd0 * w[1] - rd1 * w[0] + r0 * wd[1] - r1 * wd[0]
+        a, ad, add = -r1, -rd1, -rdd1
+        b, bd, bdd = r2, rd2, rdd2
+        den = a * a + b * b
+        num = b * ad - a * bd
+        roll = slots[g, 0]
+        q_out[roll] = math.atan2(a, b)
+        qd_out[roll] = num / den
+        qdd_out[roll] = ((b * add - a * bdd) * den - num * 2.0 * (a * ad + b * bd)) / (den * den)
+        pitch = slots[g, 1]
+        if pitch < 0:
+            continue
+        s = min(1.0, max(-1.0, r0))
+        c = math.sqrt(max(1.0 - s * s, 1e-300))
+        cd = -s * rd0 / c
+        q_out[pitch] = math.asin(s)
+        qd_out[pitch] = rd0 / c
+        qdd_out[pitch] = (rdd0 * c - rd0 * cd) / (c * c)
+
+
+@njit(cache=True, nogil=True)
+def eq7_acceleration(
+    qdd_ff: FloatArray,
+    kp: FloatArray,
+    kd: FloatArray,
+    q_des: FloatArray,
+    q: FloatArray,
+    qd_des: FloatArray,
+    qd: FloatArray,
+) -> FloatArray:
+    """Eq. (7): q̈_des = q̈_ff + Kp (q_des − q) + Kd (q̇_des − q̇) [rad/s²], a new (Nq,) array."""
+    out = np.empty(q.shape[0])
+    for k in range(q.shape[0]):
+        out[k] = qdd_ff[k] + kp[k] * (q_des[k] - q[k]) + kd[k] * (qd_des[k] - qd[k])
+    return out
