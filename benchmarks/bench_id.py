@@ -15,7 +15,8 @@ dynarm4x2 swing), per control step, prints median and p95 [µs] of
   max_iter 1000;
 
 the ratio of each to the authors' time, and max |Δλ| [N] against an exact reference (daqp through
-qpsolvers, no shortcut). A second table times planning: the whole 1 s task (IK + references +
+qpsolvers, no shortcut). The methods are interleaved (each runs once per state in turn), so the
+ratios are side by side even when the machine's load changes during the run. A second table times planning: the whole 1 s task (IK + references +
 batched ID) and the ID amortised per step.
 """
 
@@ -25,6 +26,7 @@ import argparse
 import statistics
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -104,17 +106,28 @@ def _states(s: Scenario) -> list[StepRecord]:
     return recs
 
 
-def _time_steps(fn, states: list[StepRecord], repeat: int) -> tuple[list[float], list[np.ndarray]]:  # type: ignore[no-untyped-def]
-    per_step: list[float] = []
-    out: list[np.ndarray] = []
+def _discard(_value: object) -> None:
+    """Drop a result (the terms-only row has no λ)."""
+
+
+def _time_interleaved(
+    methods: list[tuple[str, Callable[[StepRecord], np.ndarray | None]]],
+    states: list[StepRecord],
+    repeat: int,
+) -> list[tuple[str, list[float], list[np.ndarray]]]:
+    """Per-step wall times and λ of every method, interleaved: at each state every method runs
+    once, so a busy phase of the machine hits all methods alike (side-by-side ratios)."""
+    times: list[list[float]] = [[] for _ in methods]
+    lams: list[list[np.ndarray]] = [[] for _ in methods]
     for r in range(repeat):
         for rec in states:
-            t0 = time.perf_counter()
-            lam = fn(rec)
-            per_step.append(time.perf_counter() - t0)
-            if r == 0:
-                out.append(lam)
-    return per_step, out
+            for m, (_, fn) in enumerate(methods):
+                t0 = time.perf_counter()
+                lam = fn(rec)
+                times[m].append(time.perf_counter() - t0)
+                if r == 0 and lam is not None:
+                    lams[m].append(lam)
+    return [(name, times[m], lams[m]) for m, (name, _) in enumerate(methods)]
 
 
 def _fmt(samples: list[float]) -> tuple[float, float]:
@@ -144,24 +157,23 @@ def bench_id(repeat: int) -> None:
         )
         ref = [exact.solve(terms_of(rec)).thrust for rec in states]
         authors = AuthorsOSQP(robot, s)
-        rows: list[tuple[str, list[float], list[np.ndarray]]] = []
-        t_auth, lam_auth = _time_steps(
-            lambda rec, a=authors: a.solve(terms_of(rec)), states, repeat
-        )
-        rows.append(("authors (OSQP, full)", t_auth, lam_auth))
-        t_terms, _ = _time_steps(lambda rec: terms_of(rec).rnea[:0], states, repeat)
-        rows.append(("terms only (Pinocchio)", t_terms, []))
+        methods: list[tuple[str, Callable[[StepRecord], np.ndarray | None]]] = [
+            ("authors (OSQP, full)", lambda rec, a=authors: a.solve(terms_of(rec))),
+            ("terms only (Pinocchio)", lambda rec: _discard(terms_of(rec))),
+        ]
         for solver in installed_solvers():
             for form in ("reduced", "full"):
                 ident = TorqueThrustID(robot, w, lim, form, solver)  # type: ignore[arg-type]
-                t, lam = _time_steps(
-                    lambda rec, i=ident: i.solve(terms_of(rec)).thrust, states, repeat
+                methods.append(
+                    (f"dynarm {solver}/{form}", lambda rec, i=ident: i.solve(terms_of(rec)).thrust)
                 )
-                rows.append((f"dynarm {solver}/{form}", t, lam))
         # The QP path itself, as when a limit binds: daqp's own API on the reduced form, no shortcut.
         forced = TorqueThrustID(robot, w, lim, "reduced", "daqp", skip_qp_when_inactive=False)
-        t, lam = _time_steps(lambda rec, i=forced: i.solve(terms_of(rec)).thrust, states, repeat)
-        rows.append(("dynarm daqp/reduced, QP", t, lam))
+        methods.append(
+            ("dynarm daqp/reduced, QP", lambda rec, i=forced: i.solve(terms_of(rec)).thrust)
+        )
+        rows = _time_interleaved(methods, states, repeat)
+        t_auth = rows[0][1]
         auth_med = _fmt(t_auth)[0]
         for name, t, lam in rows:
             med, p95 = _fmt(t)

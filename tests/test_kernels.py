@@ -11,6 +11,7 @@ from dynarm_cli.control.kernels import (
     OUTSIDE,
     joint_pd_torque,
     pack_parameters,
+    reduced_qp_data,
     unconstrained_optimum,
 )
 from dynarm_cli.model.kernels import thrust_map_from_jacobians
@@ -191,3 +192,19 @@ def test_check_state_codes() -> None:
     assert check_state(np.array([0.0, 1.5, -2.0, 0.0]), np.zeros(4), lo, hi) == 1
     assert check_state(ok, np.array([0.0, np.nan, 0.0, 0.0]), lo, hi) == STATE_NOT_FINITE
     assert check_state(np.array([np.inf, 0, 0, 0]), np.zeros(4), lo, hi) == STATE_NOT_FINITE
+
+
+def test_reduced_qp_data_matches_numpy() -> None:
+    rng = np.random.default_rng(15)
+    nq, nr = 12, 3
+    B, rnea = rng.normal(size=(nq, nr)), rng.normal(size=nq)
+    w1, w2 = rng.uniform(0.5, 2, nq), rng.uniform(0.01, 1, nr)
+    lo, hi = -rng.uniform(1, 2, nq + nr), rng.uniform(1, 2, nq + nr)
+    H, f = np.empty((nr, nr)), np.empty(nr)
+    upper, lower = np.full(nr + nq, 9.0), np.full(nr + nq, -9.0)
+    reduced_qp_data(B, rnea, pack_parameters(w1, w2, lo, hi), H, f, upper, lower)
+    np.testing.assert_allclose(H, 2 * (B.T @ (w1[:, None] * B) + np.diag(w2)), atol=1e-12)
+    np.testing.assert_allclose(f, -2 * B.T @ (w1 * rnea), atol=1e-12)
+    np.testing.assert_allclose(upper[nr:], rnea - lo[:nq], atol=1e-14)
+    np.testing.assert_allclose(lower[nr:], rnea - hi[:nq], atol=1e-14)
+    assert np.all(upper[:nr] == 9.0) and np.all(lower[:nr] == -9.0)  # thrust bounds untouched

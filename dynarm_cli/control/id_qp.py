@@ -28,7 +28,12 @@ import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
 
-from dynarm_cli.control.kernels import INSIDE, pack_parameters, unconstrained_optimum
+from dynarm_cli.control.kernels import (
+    INSIDE,
+    pack_parameters,
+    reduced_qp_data,
+    unconstrained_optimum,
+)
 from dynarm_cli.control.polish import polish
 from dynarm_cli.control.solvers import EXACT_SOLVERS, check_solver, solver_options
 from dynarm_cli.errors import InfeasibleIDError
@@ -258,7 +263,8 @@ class TorqueThrustID:
         self._kernel_params = pack_parameters(self._w1, weights.thrust, self._lo, self._hi)
         self._w_all = np.concatenate([weights.torque, weights.thrust])
         self._w2_diag: FloatArray = np.diag(weights.thrust)
-        self._w1b = np.empty((nq, nr))
+        self._daqp_H = np.empty((nr, nr))
+        self._daqp_f = np.empty(nr)
         self._bupper = np.empty(nr + nq)
         self._blower = np.empty(nr + nq)
         self._bupper[:nr] = limits.thrust_max
@@ -390,14 +396,8 @@ class TorqueThrustID:
 
     def _solve_daqp(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
         """Reduced form through daqp's own API: (λ, multipliers) or None when infeasible."""
-        B, rnea, nr = terms.thrust_map, terms.rnea, self.robot.nr
-        W1B = np.multiply(self._w1[:, None], B, out=self._w1b)
-        H = B.T @ W1B
-        H += self._w2_diag
-        H *= 2.0
-        f = -2.0 * (W1B.T @ rnea)
-        np.subtract(rnea, self.limits.tau_min, out=self._bupper[nr:])
-        np.subtract(rnea, self.limits.tau_max, out=self._blower[nr:])
+        B, H, f = terms.thrust_map, self._daqp_H, self._daqp_f
+        reduced_qp_data(B, terms.rnea, self._kernel_params, H, f, self._bupper, self._blower)
         x, _, exitflag, info = daqp.solve(H, f, B, self._bupper, self._blower, self._sense)
         if exitflag <= 0:
             return None
@@ -470,10 +470,11 @@ class TorqueThrustID:
         return x[:nq], x[nq:]
 
     def _active(self, x: FloatArray) -> tuple[str, ...]:
-        out = []
-        for label, v, lo, hi in zip(self._labels, x, self._lo, self._hi, strict=True):
-            if v >= hi - ACTIVE_TOL:
-                out.append(f"{label}:max")
-            elif v <= lo + ACTIVE_TOL:
-                out.append(f"{label}:min")
-        return tuple(out)
+        at_max = x >= self._hi - ACTIVE_TOL
+        at_min = ~at_max & (x <= self._lo + ACTIVE_TOL)
+        if not (at_max.any() or at_min.any()):
+            return ()
+        return tuple(
+            f"{self._labels[i]}:{'max' if at_max[i] else 'min'}"
+            for i in np.flatnonzero(at_max | at_min)
+        )

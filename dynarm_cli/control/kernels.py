@@ -131,3 +131,41 @@ def joint_pd_torque(
         out[0, k] = c
         lim = tau_limit[k]
         out[1, k] = min(max(c, -lim), lim)
+
+
+@njit(cache=True, nogil=True)
+def reduced_qp_data(
+    B: FloatArray,
+    rnea: FloatArray,
+    params: FloatArray,
+    H_out: FloatArray,
+    f_out: FloatArray,
+    upper_out: FloatArray,
+    lower_out: FloatArray,
+) -> None:
+    """The reduced-form QP in daqp's layout, written in place.
+
+    H = 2 (Bᵀ W1 B + W2) (Nr, Nr), f = −2 Bᵀ W1 rnea (Nr,); the general-constraint rows of
+    ``upper_out``/``lower_out`` (entries Nr …) become rnea − τ_min and rnea − τ_max [N·m] (the
+    first Nr entries, the thrust bounds, are left as they are). ``params`` from
+    :func:`pack_parameters`.
+    """
+    nq, nr = B.shape
+    w = params[0]
+    lo = params[1]
+    hi = params[2]
+    for i in range(nr):
+        s = 0.0
+        for k in range(nq):
+            s += B[k, i] * w[k] * rnea[k]
+        f_out[i] = -2.0 * s
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(nq):
+                s += B[k, i] * w[k] * B[k, j]
+            H_out[i, j] = 2.0 * s
+            H_out[j, i] = 2.0 * s
+        H_out[i, i] += 2.0 * w[nq + i]
+    for k in range(nq):
+        upper_out[nr + k] = rnea[k] - lo[k]
+        lower_out[nr + k] = rnea[k] - hi[k]
