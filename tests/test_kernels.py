@@ -144,12 +144,13 @@ def test_pinv_velocity_and_acceleration_match_numpy(consistent: bool) -> None:
     for _ in range(20):
         J6, Jd6 = rng.normal(size=(6, 8)), rng.normal(size=(6, 8))
         v, a, drift = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
-        qd, pinv, y = np.full(8, 7.0), np.empty((SK.size, 3)), np.empty(3)
-        assert pinv_velocity(J6, SK, damping, v, qd, pinv, y)
+        qd, pinv, y, ee_vel = np.full(8, 7.0), np.empty((SK.size, 3)), np.empty(3), np.empty(3)
+        assert pinv_velocity(J6, SK, damping, v, qd, pinv, y, ee_vel)
         J = J6[:3, SK]
         P = _damped_pinv(J, damping)
         np.testing.assert_allclose(pinv, P, atol=1e-12)
         np.testing.assert_allclose(qd[SK], P @ v, atol=1e-12)
+        np.testing.assert_allclose(ee_vel, J @ (P @ v), atol=1e-12)
         assert np.all(np.delete(qd, SK) == 7.0)
         qdd = np.full(8, 7.0)
         pinv_acceleration(J6, SK, pinv, y, a, drift, Jd6, consistent, qdd)
@@ -162,8 +163,8 @@ def test_pinv_velocity_and_acceleration_match_numpy(consistent: bool) -> None:
 
 
 def test_pinv_velocity_reports_a_singular_jacobian() -> None:
-    qd, pinv, y = np.zeros(8), np.empty((SK.size, 3)), np.empty(3)
-    assert not pinv_velocity(np.zeros((6, 8)), SK, 0.0, np.ones(3), qd, pinv, y)
+    qd, pinv, y, ee_vel = np.zeros(8), np.empty((SK.size, 3)), np.empty(3), np.empty(3)
+    assert not pinv_velocity(np.zeros((6, 8)), SK, 0.0, np.ones(3), qd, pinv, y, ee_vel)
 
 
 def test_eq7_and_joint_pd_match_numpy() -> None:

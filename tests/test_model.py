@@ -81,6 +81,10 @@ def test_rotor_order_is_as_written_not_sorted(tmp_path: Path) -> None:
     [
         (lambda t: t.replace("urdf: dynarm3.urdf", "urdf: missing.urdf"), "urdf: file not found"),
         (lambda t: t.replace("end_effector_frame: ee", "end_effector_frame: nope"), "frame 'nope'"),
+        (
+            lambda t: t.replace("end_effector_frame: ee", "end_effector_frame: thrust1"),
+            "moved by the thrust-vectoring joint gimbal1_roll",
+        ),
         (lambda t: t.replace("name: joint3_pitch", "name: joint9_pitch"), "joint9_pitch"),
         (
             lambda t: t.replace("thrust_min: 0.0", "thrust_min: 50.0", 1),

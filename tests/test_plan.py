@@ -7,6 +7,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -14,7 +15,7 @@ from dynarm_cli.control.id_qp import TorqueThrustID
 from dynarm_cli.control.solvers import installed_solvers
 from dynarm_cli.errors import InfeasibleIDError
 from dynarm_cli.log.records import StepRecord
-from dynarm_cli.model.dynamics import DynamicsTerms
+from dynarm_cli.model.dynamics import DynamicsTerms, compute_dynamics_terms
 from dynarm_cli.pipeline.build import id_limits, id_weights, load_robot
 from dynarm_cli.pipeline.plan import run_plan
 from dynarm_cli.scenario import Scenario, load_scenario, parse_scenario, scenario_to_yaml
@@ -74,6 +75,25 @@ def test_every_step_satisfies_eq4_and_the_limits(name: str) -> None:
     # the planned end effector follows the reference
     err = np.linalg.norm(_stack(recs, "ee_pos") - _stack(recs, "ee_pos_target"), axis=1)
     assert err.max() <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["fig5_case_C", "dynarm4x2_swing"])
+def test_logged_terms_and_ee_state_are_pinocchios_at_the_logged_state(name: str) -> None:
+    """The batched RNEA, per-step B(q) and the IK's end-effector state are what Pinocchio gives
+    at each logged (q, q̇, q̈), recomputed one step at a time."""
+    s, recs = _plan(name)
+    robot = load_robot(s)
+    data = robot.model.createData()
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for rec in recs[::50]:
+        terms = compute_dynamics_terms(robot, data, rec.q, rec.qd, rec.qdd)
+        np.testing.assert_allclose(rec.rnea, terms.rnea, atol=1e-9)
+        np.testing.assert_allclose(rec.tau_by_thrust, terms.thrust_map @ rec.thrust, atol=1e-9)
+        pin.forwardKinematics(robot.model, data, rec.q, rec.qd)
+        ee = pin.updateFramePlacement(robot.model, data, robot.ee_frame_id).translation
+        np.testing.assert_allclose(rec.ee_pos, ee, atol=1e-12)
+        v = pin.getFrameVelocity(robot.model, data, robot.ee_frame_id, lwa).linear
+        np.testing.assert_allclose(rec.ee_vel, v, atol=1e-9)
 
 
 def test_fig6_trends_across_weight_cases() -> None:

@@ -56,3 +56,20 @@ def compute_dynamics_terms(
     rnea = pin.rnea(robot.model, data, q, qd, qdd)  # a new array on every call
     pin.computeJointJacobians(robot.model, data, q)
     return DynamicsTerms(rnea=rnea, thrust_map=thrust_map(robot, data))
+
+
+def rnea_batch(robot: RobotModel, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+    """M q̈ + C q̇ + g [N·m] of N states at once, (N, Nq); inputs (N, Nq) [rad], [rad/s], [rad/s²].
+
+    Pinocchio's ``rneaInParallel`` on one thread (sweeps already run one process per core); the
+    same algorithm as :func:`compute_dynamics_terms`, bit for bit, without N Python calls.
+    """
+    pool = pin.ModelPool(robot.model, 1)
+    tau = pin.rneaInParallel(1, pool, q.T, qd.T, qdd.T)
+    return np.ascontiguousarray(np.asarray(tau, dtype=float).T)
+
+
+def thrust_map_at(robot: RobotModel, data: pin.Data, q: FloatArray) -> FloatArray:
+    """B(q) (Nq, Nr) at configuration ``q`` [rad] (one kinematics pass, then :func:`thrust_map`)."""
+    pin.computeJointJacobians(robot.model, data, q)
+    return thrust_map(robot, data)

@@ -93,6 +93,15 @@ class RobotModel:
         self.q_lower: FloatArray = np.array(m.lowerPositionLimit, dtype=float)
         self.q_upper: FloatArray = np.array(m.upperPositionLimit, dtype=float)
         self.ee_frame_id = self._frame_id(spec.end_effector_frame, "end_effector_frame")
+        ee_joint = m.frames[self.ee_frame_id].parentJoint
+        moved_by = {int(j) - 1 for j in m.supports[ee_joint] if j > 0}
+        gimbal = moved_by & {self.index[n] for n in self.vectoring_joints}
+        if gimbal:
+            raise RobotModelError(
+                f"{spec_path}: end_effector_frame: frame '{spec.end_effector_frame}' is moved by "
+                f"the thrust-vectoring joint {self.joint_names[min(gimbal)]}; the end effector "
+                "must sit on the skeleton (the IK runs over the skeleton joints only)"
+            )
         self.rotors = tuple(self._rotor(r) for r in spec.rotors)
         self.rotor_names = tuple(r.name for r in spec.rotors)
         self.nr = len(self.rotors)

@@ -10,10 +10,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from dynarm_cli.log.records import LogMeta, StepRecord
-from dynarm_cli.model.dynamics import compute_dynamics_terms
+from dynarm_cli.model.dynamics import rnea_batch, thrust_map_at
 from dynarm_cli.pipeline.build import (
     build_id,
     build_trajectory,
@@ -70,23 +69,25 @@ def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> P
     times = step_times(s, traj)
     pos, vel, acc = traj.sample_many(times)
     data = robot.model.createData()
-    model, fid = robot.model, robot.ee_frame_id
-    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     nq, nr, n = robot.nq, robot.nr, len(times)
-    refs, rnea, thrust_map = [], np.empty((n, nq)), np.empty((n, nq, nr))
+    refs, thrust_map = [], np.empty((n, nq, nr))
+    q, qd, qdd = np.empty((n, nq)), np.empty((n, nq)), np.empty((n, nq))
     ee_pos, ee_vel = np.empty((n, 3)), np.empty((n, 3))
     # Pass 1: joint references and dynamics terms of every step (sequential: warm-started IK).
     for k, t in enumerate(times):
         jr = planner.step(EEReference(pos[k], vel[k], acc[k]), float(t))
-        terms = compute_dynamics_terms(robot, data, jr.q, jr.qd, jr.qdd_des)
-        rnea[k], thrust_map[k] = terms.rnea, terms.thrust_map
-        # Actual end-effector state of the planned motion (kinematics already in ``data``).
-        ee_pos[k] = pin.updateFramePlacement(model, data, fid).translation
-        ee_vel[k] = pin.getFrameJacobian(model, data, fid, lwa)[:3] @ jr.qd
+        thrust_map[k] = thrust_map_at(robot, data, jr.q)
+        q[k], qd[k], qdd[k] = jr.q, jr.qd, jr.qdd_des
+        # Actual end-effector state of the planned motion (open loop: actual = planned; the end
+        # effector sits on the skeleton, so the vectoring joints do not move it).
+        ee_pos[k] = jr.ee_pos_des_world
+        ee_vel[k] = jr.ee_vel_world
         refs.append(jr)
         if progress is not None:
             progress(k + 1, 2 * n)
-    # Pass 2: the ID of all steps at once (QP only where a limit binds).
+    # Pass 2: RNEA of all steps in one call, then the ID of all steps at once (QP only where a
+    # limit binds).
+    rnea = rnea_batch(robot, q, qd, qdd)
     batch = ident.solve_batch(rnea, thrust_map, times)
     for k, jr in enumerate(refs):
         sink(

@@ -50,6 +50,7 @@ class IKResult:
     jacobian_ee_world: (
         FloatArray  # (6, Nq) end-effector Jacobian at ``q``, rows [v; ω], world-aligned
     )
+    ee_pos_world: FloatArray  # (3,) end-effector position at ``q`` [m]
 
 
 class PositionIK:
@@ -94,17 +95,18 @@ class PositionIK:
         for it in range(n_iter + 1):
             # One call: forward kinematics and the Jacobian at q (6×Nq, rows [v; ω]).
             J6 = pin.computeFrameJacobian(model, data, q, fid, lwa)
-            e = target_world - pin.updateFramePlacement(model, data, fid).translation
+            p = pin.updateFramePlacement(model, data, fid).translation
+            e = target_world - p
             if it == n_iter:
                 err2 = float(e @ e)
                 if err2 <= tol2:
-                    return self._result(q, err2, it, J6, self._at_limit(q))
+                    return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
                 break
             code, err2 = dls_step(J6, e, q, sk, self._lo, self._hi, s.damping, s.max_step, tol2)
             if code == CONVERGED:
-                return self._result(q, err2, it, J6, ())
+                return IKResult(q, math.sqrt(err2), it, (), J6, p)
             if code == CONVERGED_AT_LIMIT:
-                return self._result(q, err2, it, J6, self._at_limit(q))
+                return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
             if code != STEPPED:  # the plain step leaves the limits, or J Jᵀ + δI is singular
                 self._bounded_step(J6[:3, sk], e, q)
         err = math.sqrt(err2)
@@ -114,11 +116,6 @@ class PositionIK:
             f"{n_iter} iterations); check the task against the workspace and joint limits, or "
             "the planner.initial_posture seed"
         )
-
-    def _result(
-        self, q: FloatArray, err2: float, iterations: int, J6: FloatArray, at: tuple[str, ...]
-    ) -> IKResult:
-        return IKResult(q, math.sqrt(err2), iterations, at, J6)
 
     def _bounded_step(self, J: FloatArray, e: FloatArray, q: FloatArray) -> None:
         """Bounded damped least squares (scipy ``lsq_linear``): the step stays inside the joint

@@ -58,6 +58,8 @@ class JointReference:
     qd: FloatArray  # [rad/s]
     ik_iterations: int
     ik_error: float  # [m]
+    ee_pos_des_world: FloatArray  # end-effector position at q_des [m] (3,)
+    ee_vel_world: FloatArray  # J(q) q̇_des: end-effector velocity of the skeleton rates [m/s] (3,)
 
 
 class JointPlanner:
@@ -109,8 +111,9 @@ class JointPlanner:
             else pin.computeFrameJacobian(model, data, q_act, fid, lwa)
         )
         qd_des = np.zeros(robot.nq)
+        ee_vel = np.empty(3)
         pinv, y = self._pinv, self._y
-        if not pinv_velocity(J6, sk, s.ik.damping, ref.vel_world, qd_des, pinv, y):
+        if not pinv_velocity(J6, sk, s.ik.damping, ref.vel_world, qd_des, pinv, y, ee_vel):
             # J Jᵀ + δI singular (δ = 0 at a singular posture): least-squares fallback.
             J = J6[:3, sk]
             A = J @ J.T + s.ik.damping * np.eye(3)
@@ -118,6 +121,7 @@ class JointPlanner:
             pinv[:] = X[:, :-1].T
             y[:] = X[:, -1]
             qd_des[sk] = J.T @ y
+            ee_vel[:] = J @ qd_des[sk]
         qd_act = qd_des if qd is None else qd
         qdd_ff = np.zeros(robot.nq)
         if s.acceleration == "consistent":
@@ -158,4 +162,6 @@ class JointPlanner:
             qd=qd_act,
             ik_iterations=ik.iterations,
             ik_error=ik.error,
+            ee_pos_des_world=ik.ee_pos_world,
+            ee_vel_world=ee_vel,
         )

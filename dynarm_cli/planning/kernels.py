@@ -130,11 +130,13 @@ def pinv_velocity(
     qd_out: FloatArray,
     pinv_out: FloatArray,
     y_out: FloatArray,
+    ee_vel_out: FloatArray,
 ) -> bool:
     """q̇[sk] = J⁺ v with J⁺ = Jᵀ (J Jᵀ + δ I)⁻¹; False if J Jᵀ + δ I is singular.
 
-    Writes ``qd_out[sk]`` [rad/s], ``pinv_out`` (Ns, 3) = J⁺ and ``y_out`` (3,) = (J Jᵀ + δ I)⁻¹ v;
-    other entries of ``qd_out`` are untouched. J is ``jacobian_ee_world[:3, sk]``.
+    Writes ``qd_out[sk]`` [rad/s], ``pinv_out`` (Ns, 3) = J⁺, ``y_out`` (3,) = (J Jᵀ + δ I)⁻¹ v
+    and ``ee_vel_out`` (3,) = J q̇ [m/s] (the end-effector velocity this q̇ gives, ≈ v); other
+    entries of ``qd_out`` are untouched. J is ``jacobian_ee_world[:3, sk]``.
     """
     ns = sk.size
     rhs = np.empty((3, ns + 1))
@@ -147,14 +149,18 @@ def pinv_velocity(
         return False
     for i in range(3):
         y_out[i] = X[i, ns]
+    ee_vel_out[0] = ee_vel_out[1] = ee_vel_out[2] = 0.0
     for c in range(ns):
         pinv_out[c, 0], pinv_out[c, 1], pinv_out[c, 2] = X[0, c], X[1, c], X[2, c]
         k = sk[c]
-        qd_out[k] = (
+        v = (
             jacobian_ee_world[0, k] * y_out[0]
             + jacobian_ee_world[1, k] * y_out[1]
             + jacobian_ee_world[2, k] * y_out[2]
         )
+        qd_out[k] = v
+        for i in range(3):
+            ee_vel_out[i] += jacobian_ee_world[i, k] * v
     return True
 
 
