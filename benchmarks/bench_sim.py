@@ -7,7 +7,8 @@ figure-eight tasks, prints the median over N runs of
 * DART alone: ``apply`` + ``world.step`` replaying the closed loop's applied commands from the
   same initial state — µs per step and real-time factor;
 
-and the ratio between them (the controller's share of a step). An untimed warm-up run first
+and the ratio between them (the controller's share of a step), then where the time of one
+closed-loop step goes (planner, dynamics terms, ID, PD, DART). An untimed warm-up run first
 loads the compiled (numba) kernels.
 """
 
@@ -49,6 +50,63 @@ def _initial_state(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return jr.q_des, jr.qd_des
 
 
+#: The parts of a closed-loop step timed by :func:`breakdown` (object, method, label).
+PARTS = (
+    ("planner", "JointPlanner.step", "joint planner (IK, J⁺, eq. 7/8)"),
+    ("simulate", "compute_dynamics_terms", "dynamics terms (RNEA, B)"),
+    ("controllers", "FeedforwardPolicy.compute", "ID (integrated)"),
+    ("controllers", "JointTorqueController.command", "joint PD + saturation"),
+    ("dart", "DartArm.state", "DART state read"),
+    ("dart", "DartArm.apply", "DART apply (τ, rotor wrenches)"),
+    ("dart", "DartArm.step", "DART step"),
+)
+
+
+def breakdown(s: Scenario) -> tuple[float, dict[str, float]]:
+    """(µs per control step of the loop, µs per step of each part) from one instrumented run.
+
+    Each part is wrapped in a timer (~0.2 µs of overhead per call); the rest of the loop is glue.
+    """
+    from dynarm_cli.control import controllers
+    from dynarm_cli.pipeline import simulate
+    from dynarm_cli.planning import joint_planner
+    from dynarm_cli.sim import dart_sim
+
+    owners = {
+        "planner": joint_planner,
+        "simulate": simulate,
+        "controllers": controllers,
+        "dart": dart_sim,
+    }
+    spent: dict[str, float] = {}
+    restore = []
+    for owner, dotted, label in PARTS:
+        module = owners[owner]
+        holder, attr = (
+            (getattr(module, dotted.split(".")[0]), dotted.split(".")[1])
+            if "." in dotted
+            else (module, dotted)
+        )
+        original = getattr(holder, attr)
+        spent[label] = 0.0
+
+        def timed(*a: object, _f=original, _label=label, **k: object) -> object:  # type: ignore[no-untyped-def]
+            t0 = time.perf_counter()
+            out = _f(*a, **k)
+            spent[_label] += time.perf_counter() - t0
+            return out
+
+        setattr(holder, attr, timed)
+        restore.append((holder, attr, original))
+    try:
+        out = run_simulation(s, _discard)
+    finally:
+        for holder, attr, original in restore:
+            setattr(holder, attr, original)
+    n = out.steps
+    return out.wall_time / n * 1e6, {k: v / n * 1e6 for k, v in spent.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=3)
@@ -80,6 +138,13 @@ def main() -> None:
             f"{name:20s} {rtf_med:16.2f} {1e6 / (rtf_med * s.rate_hz):9.1f} "
             f"{1.0 / (dart_med * s.sim.step_hz):9.1f} {1e6 * dart_med:9.1f}"
         )
+    s = load_scenario(ROOT / "scenarios" / f"{TASKS[0]}.yaml")
+    total, parts = breakdown(s)
+    print(f"\nWhere a closed-loop step of {TASKS[0]} goes (one instrumented run), µs per step:")
+    for label, us in parts.items():
+        print(f"  {label:34s} {us:7.1f}")
+    print(f"  {'rest of the loop (checks, glue)':34s} {total - sum(parts.values()):7.1f}")
+    print(f"  {'loop total':34s} {total:7.1f}")
 
 
 if __name__ == "__main__":

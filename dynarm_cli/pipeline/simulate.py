@@ -112,6 +112,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
     meta = log_meta(s, robot, "sim")
     times = step_times(s, traj)
     pos, vel, acc = traj.sample_many(times)
+    refs = [EEReference(pos[k], vel[k], acc[k]) for k in range(len(times))]
 
     # Initial state: the planned state at t = 0 (IK from the seed, eq. (8) gimbals).
     seed = initial_posture(s, robot)
@@ -157,8 +158,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
             q_m = q_true + rng.normal(0.0, cfg.sensor_noise.q, robot.nq)
         if cfg.sensor_noise.qd > 0.0:
             qd_m = qd_true + rng.normal(0.0, cfg.sensor_noise.qd, robot.nq)
-        ref = EEReference(pos[k], vel[k], acc[k])
-        jr = planner.step(ref, float(t), q=q_m, qd=qd_m)
+        jr = planner.step(refs[k], float(t), q=q_m, qd=qd_m)
         terms = compute_dynamics_terms(robot, data, q_m, qd_m, jr.qdd_des)
         ff = policy.compute(terms, q_m, float(t))
         flagged_run = flagged_run + 1 if ff.result.flagged else 0
