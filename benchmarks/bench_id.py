@@ -44,6 +44,9 @@ from dynarm_cli.scenario import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = {"dynarm3": "fig5_case_C", "dynarm4x2": "dynarm4x2_swing"}
+#: The authors' formulation per step on dynarm3 as the issue's prototype measured it [µs]: the
+#: yardstick that turns this run's times into that machine's when the load changes its speed.
+PROTOTYPE_AUTHORS_US = 69.0
 
 
 class AuthorsOSQP:
@@ -136,9 +139,14 @@ def _fmt(samples: list[float]) -> tuple[float, float]:
 
 
 def bench_id(repeat: int) -> None:
-    print("ID step, per control step [µs] (median, p95); ratio = authors' median / this median")
+    print("ID step, per control step [µs] (median, p95); ratio = authors' median / this median;")
+    print(
+        f"norm. = the median on the issue's prototype machine (dynarm3: scaled so that the "
+        f"authors' step is {PROTOTYPE_AUTHORS_US:.0f} µs)"
+    )
     print(
         f"{'robot':10s} {'method':26s} {'median':>8s} {'p95':>8s} {'ratio':>7s} {'max|Δλ| [N]':>12s}"
+        f" {'norm.':>8s}"
     )
     for robot_name, task in TASKS.items():
         s = load_scenario(ROOT / "scenarios" / f"{task}.yaml")
@@ -175,6 +183,8 @@ def bench_id(repeat: int) -> None:
         rows = _time_interleaved(methods, states, repeat)
         t_auth = rows[0][1]
         auth_med = _fmt(t_auth)[0]
+        # dynarm3's times on the issue's prototype machine: scaled by its authors' step (69 µs)
+        scale = PROTOTYPE_AUTHORS_US / auth_med if robot_name == "dynarm3" else float("nan")
         for name, t, lam in rows:
             med, p95 = _fmt(t)
             dl = (
@@ -183,22 +193,48 @@ def bench_id(repeat: int) -> None:
                 else float("nan")
             )
             print(
-                f"{robot_name:10s} {name:26s} {med:8.1f} {p95:8.1f} {auth_med / med:7.2f} {dl:12.2e}"
+                f"{robot_name:10s} {name:26s} {med:8.1f} {p95:8.1f} {auth_med / med:7.2f} "
+                f"{dl:12.2e} {med * scale:8.1f}"
             )
 
 
 def bench_plan(repeat: int) -> None:
     print("\nPlanning the 1 s Fig. 5 task at 1 kHz (1001 steps), daqp reduced, no log I/O")
     s = load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml")
-    totals, id_amortised = [], []
+    robot = load_robot(s)
+    data = robot.model.createData()
+    states = _states(s)
+    authors = AuthorsOSQP(robot, s)
+    totals: list[float] = []
+    id_amortised: list[float] = []
+    authors_medians: list[float] = []
     for _ in range(repeat):
+        # The authors' ID over the same 1001 states, right before each plan: a yardstick measured
+        # in the same phase of the machine's load (per-step median, as in the ID table).
+        steps = []
+        for rec in states:
+            t0 = time.perf_counter()
+            authors.solve(compute_dynamics_terms(robot, data, rec.q, rec.qd, rec.qdd))
+            steps.append(time.perf_counter() - t0)
+        authors_medians.append(statistics.median(steps))
         recs: list[StepRecord] = []
         t0 = time.perf_counter()
         run_plan(s, recs.append)
         totals.append(time.perf_counter() - t0)
         id_amortised.append(statistics.fmean(r.solve_time for r in recs))
+    scaled = [
+        t * PROTOTYPE_AUTHORS_US * 1e-6 / a for t, a in zip(totals, authors_medians, strict=True)
+    ]
     print(f"  end to end: {1e3 * statistics.median(totals):.1f} ms (median of {repeat})")
     print(f"  ID amortised per step: {1e6 * statistics.median(id_amortised):.2f} µs")
+    print(
+        "  the authors' ID step (terms + OSQP), median over the same 1001 states, timed before "
+        f"each plan: {1e6 * statistics.median(authors_medians):.1f} µs"
+    )
+    print(
+        "  end to end on the issue's prototype machine (scaled so that the authors' step is "
+        f"{PROTOTYPE_AUTHORS_US:.0f} µs): {1e3 * statistics.median(scaled):.1f} ms"
+    )
 
 
 def bench_cli_startup(repeat: int) -> None:
