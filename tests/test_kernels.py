@@ -24,6 +24,7 @@ from dynarm_cli.planning.kernels import (
     eq7_acceleration,
     pinv_acceleration,
     pinv_velocity,
+    predict_configuration,
 )
 from dynarm_cli.sim.guards import STATE_NOT_FINITE, STATE_OK, check_state
 
@@ -98,6 +99,7 @@ def test_thrust_map_from_jacobians_matches_numpy(nr: int) -> None:
 # --- planner kernels ---------------------------------------------------------------------------
 
 SK = np.array([0, 2, 3, 5, 6], dtype=np.intp)  # skeleton columns of a 6×8 Jacobian
+ZERO3 = np.zeros(3)  # end-effector position: the targets below are then the errors
 
 
 def _damped_pinv(J: np.ndarray, damping: float) -> np.ndarray:
@@ -112,8 +114,9 @@ def test_dls_step_is_the_damped_least_squares_step() -> None:
         e = rng.normal(scale=0.01, size=3)
         q = rng.uniform(-1, 1, 8)
         q0 = q.copy()
-        code, err2 = dls_step(J6, e, q, SK, lo, hi, 1e-6, 10.0, 1e-18)
-        assert code == STEPPED and err2 == pytest.approx(e @ e)
+        ee = rng.normal(size=3)  # the error is target − ee position
+        code, err2 = dls_step(J6, ee + e, ee, q, SK, lo, hi, 1e-6, 10.0, 1e-18)
+        assert code == STEPPED and err2 == pytest.approx(e @ e, rel=1e-9)
         expected = q0.copy()
         expected[SK] += _damped_pinv(J6[:3, SK], 1e-6) @ e
         np.testing.assert_allclose(q, expected, atol=1e-12)
@@ -125,16 +128,18 @@ def test_dls_step_trust_region_and_codes() -> None:
     e = np.array([1.0, -2.0, 0.5])
     lo, hi = np.full(SK.size, -3.0), np.full(SK.size, 3.0)
     q = np.zeros(8)
-    assert dls_step(J6, e, q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == STEPPED
+    assert dls_step(J6, e, ZERO3, q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == STEPPED
     assert np.abs(q[SK]).max() == pytest.approx(0.05)  # scaled to max_step
     assert np.all(q[[1, 4, 7]] == 0.0)  # non-skeleton joints untouched
     q = np.zeros(8)
     tight = np.full(SK.size, 1e-3)
-    assert dls_step(J6, e, q, SK, -tight, tight, 1e-8, 0.05, 1e-18)[0] == LEAVES_LIMITS
+    assert dls_step(J6, e, ZERO3, q, SK, -tight, tight, 1e-8, 0.05, 1e-18)[0] == LEAVES_LIMITS
     assert np.all(q == 0.0)
-    assert dls_step(J6, np.zeros(3), q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED
+    assert dls_step(J6, np.zeros(3), ZERO3, q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED
     q[SK[2]] = hi[2]
-    assert dls_step(J6, np.zeros(3), q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED_AT_LIMIT
+    assert (
+        dls_step(J6, np.zeros(3), ZERO3, q, SK, lo, hi, 1e-8, 0.05, 1e-18)[0] == CONVERGED_AT_LIMIT
+    )
 
 
 @pytest.mark.parametrize("consistent", [False, True])
@@ -209,3 +214,10 @@ def test_reduced_qp_data_matches_numpy() -> None:
     np.testing.assert_allclose(upper[nr:], rnea - lo[:nq], atol=1e-14)
     np.testing.assert_allclose(lower[nr:], rnea - hi[:nq], atol=1e-14)
     assert np.all(upper[:nr] == 9.0) and np.all(lower[:nr] == -9.0)  # thrust bounds untouched
+
+
+def test_predict_configuration() -> None:
+    q, qd = np.array([0.1, -0.2, 0.3]), np.array([1.0, 2.0, -3.0])
+    out = predict_configuration(q, qd, 1e-3)
+    np.testing.assert_allclose(out, q + 1e-3 * qd, atol=1e-15)
+    assert out is not q and np.all(q == [0.1, -0.2, 0.3])

@@ -79,16 +79,18 @@ class PositionIK:
         q_seed: FloatArray,
         t: float = 0.0,
         max_iterations: int | None = None,
+        seed_is_scratch: bool = False,
     ) -> IKResult:
         """Configuration whose end effector is at ``target_world`` [m], starting from ``q_seed``.
 
-        Raises :class:`UnreachableTargetError` when the tolerance is not met.
+        ``seed_is_scratch``: ``q_seed`` is a fresh array the IK may overwrite (and return), which
+        saves a copy. Raises :class:`UnreachableTargetError` when the tolerance is not met.
         """
         r, s = self.robot, self.settings
         model, data, fid = r.model, self.data, r.ee_frame_id
         sk = r.skeleton_idx
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        q = q_seed.copy()
+        q = q_seed if seed_is_scratch else q_seed.copy()
         n_iter = s.max_iterations if max_iterations is None else max_iterations
         tol2 = s.tolerance * s.tolerance
         err2 = np.inf
@@ -96,19 +98,21 @@ class PositionIK:
             # One call: forward kinematics and the Jacobian at q (6×Nq, rows [v; ω]).
             J6 = pin.computeFrameJacobian(model, data, q, fid, lwa)
             p = pin.updateFramePlacement(model, data, fid).translation
-            e = target_world - p
             if it == n_iter:
+                e = target_world - p
                 err2 = float(e @ e)
                 if err2 <= tol2:
                     return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
                 break
-            code, err2 = dls_step(J6, e, q, sk, self._lo, self._hi, s.damping, s.max_step, tol2)
+            code, err2 = dls_step(
+                J6, target_world, p, q, sk, self._lo, self._hi, s.damping, s.max_step, tol2
+            )
             if code == CONVERGED:
                 return IKResult(q, math.sqrt(err2), it, (), J6, p)
             if code == CONVERGED_AT_LIMIT:
                 return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
             if code != STEPPED:  # the plain step leaves the limits, or J Jᵀ + δI is singular
-                self._bounded_step(J6[:3, sk], e, q)
+                self._bounded_step(J6[:3, sk], target_world - p, q)
         err = math.sqrt(err2)
         raise UnreachableTargetError(
             f"t={t:.4f} s: end-effector target [{', '.join(f'{v:.4g}' for v in target_world)}] m "

@@ -24,7 +24,12 @@ from numpy.typing import NDArray
 
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import IKSettings, PositionIK
-from dynarm_cli.planning.kernels import eq7_acceleration, pinv_acceleration, pinv_velocity
+from dynarm_cli.planning.kernels import (
+    eq7_acceleration,
+    pinv_acceleration,
+    pinv_velocity,
+    predict_configuration,
+)
 from dynarm_cli.planning.vectoring import VerticalThrustRule
 from dynarm_cli.trajectory import EEReference
 
@@ -93,12 +98,13 @@ class JointPlanner:
         sk, vi = robot.skeleton_idx, robot.vectoring_idx
         fid = robot.ee_frame_id
         iters = s.first_ik_iterations if self._first else None
-        seed = self._q_prev
         if self._qd_prev is not None:
             # Predictor: advance the previous target along its velocity, so one Newton step of
             # the IK usually reaches the tolerance.
-            seed = seed + self._qd_prev * (t - self._t_prev)
-        ik = self.ik.solve(ref.pos_world, seed, t=t, max_iterations=iters)
+            seed = predict_configuration(self._q_prev, self._qd_prev, t - self._t_prev)
+            ik = self.ik.solve(ref.pos_world, seed, t=t, max_iterations=iters, seed_is_scratch=True)
+        else:
+            ik = self.ik.solve(ref.pos_world, self._q_prev, t=t, max_iterations=iters)
         self._first = False
         q_des = ik.q
         planning = q is None

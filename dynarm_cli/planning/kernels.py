@@ -64,9 +64,19 @@ def _solve_damped_3(J: FloatArray, sk: IntArray, damping: float, rhs: FloatArray
 
 
 @njit(cache=True, nogil=True)
+def predict_configuration(q: FloatArray, qd: FloatArray, dt: float) -> FloatArray:
+    """q + q̇ dt [rad], a new array: the IK's warm start advanced along the previous velocity."""
+    out = np.empty(q.shape[0])
+    for k in range(q.shape[0]):
+        out[k] = q[k] + qd[k] * dt
+    return out
+
+
+@njit(cache=True, nogil=True)
 def dls_step(
     jacobian_ee_world: FloatArray,
-    error_world: FloatArray,
+    target_world: FloatArray,
+    ee_pos_world: FloatArray,
     q: FloatArray,
     sk: IntArray,
     q_lower_sk: FloatArray,
@@ -78,14 +88,16 @@ def dls_step(
     """One damped least-squares IK step on the skeleton joints; (code, ‖e‖² [m²]).
 
     ``jacobian_ee_world``: the 6×Nq (or 3×Nq) end-effector Jacobian (rows [v; ω], world-aligned)
-    at ``q``; ``error_world`` the position error target − p(q) [m]. dq = Jᵀ (J Jᵀ + δ I)⁻¹ e,
+    at ``q``; the error is e = ``target_world`` − ``ee_pos_world`` (p(q)) [m]. dq = Jᵀ (J Jᵀ + δ I)⁻¹ e,
     scaled so max |dq| ≤ ``max_step`` [rad]. Codes: CONVERGED (‖e‖² ≤ ``tolerance_sq``; q
     untouched), CONVERGED_AT_LIMIT (the same with a skeleton joint within AT_LIMIT_TOL of a
     position limit), STEPPED (q[sk] += dq, in place), LEAVES_LIMITS (q + dq would leave the joint
     limits; q untouched, the caller takes a bounded step), SINGULAR (J Jᵀ + δ I not positive
     definite; q untouched).
     """
-    e = error_world
+    e = np.empty(3)
+    for i in range(3):
+        e[i] = target_world[i] - ee_pos_world[i]
     err2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
     if err2 <= tolerance_sq:
         for c in range(sk.size):
