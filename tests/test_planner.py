@@ -207,3 +207,43 @@ def test_eq7_feedback_terms(dynarm3: RobotModel) -> None:
     expected = jr.qdd_ff + kp * (jr.q_des - q_meas) + kd * (jr.qd_des - qd_meas)
     np.testing.assert_allclose(jr.qdd_des, expected, atol=1e-12)
     assert np.all(jr.q == q_meas)
+
+
+def test_vectoring_from_jacobians_equals_the_frame_queries(robot: RobotModel) -> None:
+    """Both routes to eq. (8)'s rates (frame queries after FK; world Jacobian + its derivative)."""
+    rule = VerticalThrustRule(robot)
+    assert rule.from_jacobians
+    rng = np.random.default_rng(21)
+    data = robot.model.createData()
+    for _ in range(20):
+        q = _random_skeleton(robot, rng)
+        qd, qdd = rng.normal(size=robot.nq), rng.normal(scale=3.0, size=robot.nq)
+        pin.forwardKinematics(robot.model, data, q, qd, qdd)
+        expected = rule.targets(data)
+        pin.computeJointJacobiansTimeVariation(robot.model, data, q, qd)
+        got = rule.targets_from_jacobians(data, qd, qdd)
+        for a, b in zip(got, expected, strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-10)
+
+
+def test_ee_drift_from_jacobians_is_pinocchios_classical_acceleration(robot: RobotModel) -> None:
+    from dynarm_cli.planning.kernels import ee_drift_world
+
+    rng = np.random.default_rng(22)
+    model, data = robot.model, robot.model.createData()
+    fid = robot.ee_frame_id
+    support = np.zeros(robot.nq)
+    for j in model.supports[model.frames[fid].parentJoint]:
+        if j > 0:
+            support[j - 1] = 1.0
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for _ in range(20):
+        q = _random_skeleton(robot, rng)
+        qd = rng.normal(size=robot.nq)
+        pin.forwardKinematics(model, data, q, qd, np.zeros(robot.nq))
+        expected = pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
+        p = pin.updateFramePlacement(model, data, fid).translation
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        np.testing.assert_allclose(
+            ee_drift_world(data.J, data.dJ, qd, support, p), expected, atol=1e-10
+        )

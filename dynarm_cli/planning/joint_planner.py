@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import IKSettings, PositionIK
 from dynarm_cli.planning.kernels import (
+    ee_drift_world,
     eq7_acceleration,
     pinv_acceleration,
     pinv_velocity,
@@ -79,6 +80,12 @@ class JointPlanner:
         self._q_prev: FloatArray = q_seed.copy()
         self._q_hold = q_seed[robot.vectoring_idx].copy()
         self._first = True
+        #: 1 at the joints that move the end effector (Pinocchio ``supports``).
+        self._ee_support = np.zeros(robot.nq)
+        model = robot.model
+        for j in model.supports[model.frames[robot.ee_frame_id].parentJoint]:
+            if j > 0:
+                self._ee_support[j - 1] = 1.0
         self._pinv = np.empty((robot.skeleton_idx.size, 3))  # J⁺ of the current cycle
         self._y = np.empty(3)  # (J Jᵀ + δI)⁻¹ v of the current cycle
         self._zeros = np.zeros(robot.nq)
@@ -130,11 +137,21 @@ class JointPlanner:
             ee_vel[:] = J @ qd_des[sk]
         qd_act = qd_des if qd is None else qd
         qdd_ff = np.zeros(robot.nq)
+        # ``data`` holds computeJointJacobiansTimeVariation(q_des, q̇_des) once ``shared`` is set
+        # (planning: the actual state is the planned one), so eq. (8) below reuses it.
+        shared = False
         if s.acceleration == "consistent":
             pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
+            shared = planning
             Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)
             drift = Jdot[:3, sk] @ qd_act[sk]
             pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, Jdot, True, qdd_ff)
+        elif planning and self.vectoring.from_jacobians:
+            # J̇ q̇ from the world Jacobian and its derivative (no extra kinematics pass).
+            pin.computeJointJacobiansTimeVariation(model, data, q_des, qd_des)
+            shared = True
+            drift = ee_drift_world(data.J, data.dJ, qd_des, self._ee_support, ik.ee_pos_world)
+            pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, J6, False, qdd_ff)
         else:
             # J̇ q̇ is the end effector's classical acceleration at q̈ = 0.
             pin.forwardKinematics(model, data, q_act, qd_act, self._zeros)
@@ -142,7 +159,11 @@ class JointPlanner:
             pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, J6, False, qdd_ff)
         # Thrust-vectoring joints: eq. (8) at the target skeleton motion.
         if vi.size:
-            if s.vectoring == "vertical":
+            if s.vectoring == "vertical" and self.vectoring.from_jacobians:
+                if not shared:
+                    pin.computeJointJacobiansTimeVariation(model, data, q_des, qd_des)
+                qv, qdv, qddv = self.vectoring.targets_from_jacobians(data, qd_des, qdd_ff)
+            elif s.vectoring == "vertical":
                 pin.forwardKinematics(model, data, q_des, qd_des, qdd_ff)
                 qv, qdv, qddv = self.vectoring.targets(data)
             else:

@@ -9,6 +9,7 @@ returns. Arrays named ``*_out`` are written in place. ``cache=True``: compiled o
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -217,21 +218,15 @@ def pinv_acceleration(
 
 
 @njit(cache=True, nogil=True)
-def vertical_thrust_angles(
-    rotations_parent_world: tuple[FloatArray, ...],
-    angular_parent_local: tuple[FloatArray, ...],
+def _angles(
+    rotations_parent_world: Sequence[FloatArray],
+    angular_parent_local: Sequence[FloatArray],
     slots: IntArray,
     q_out: FloatArray,
     qd_out: FloatArray,
     qdd_out: FloatArray,
 ) -> None:
-    """Eq. (8) for every gimbal at once (see :mod:`dynarm_cli.planning.vectoring`).
-
-    For gimbal g: ``rotations_parent_world[g]`` is ᵂR_L of its parent link, and
-    ``angular_parent_local[2g]``, ``[2g + 1]`` the link's angular velocity [rad/s] and acceleration
-    [rad/s²] in its own frame. ``slots[g]`` = (roll slot, pitch slot or −1) in the outputs.
-    With r = ᴸRᵀ e_z: ṙ = r × ω, r̈ = ṙ × ω + r × ω̇; φ = atan2(−r₂, r₃), θ = asin(r₁).
-    """
+    """The per-gimbal arithmetic of :func:`vertical_thrust_angles` (any indexable containers)."""
     for g in range(slots.shape[0]):
         R = rotations_parent_world[g]
         w = angular_parent_local[2 * g]
@@ -263,6 +258,25 @@ def vertical_thrust_angles(
 
 
 @njit(cache=True, nogil=True)
+def vertical_thrust_angles(
+    rotations_parent_world: tuple[FloatArray, ...],
+    angular_parent_local: tuple[FloatArray, ...],
+    slots: IntArray,
+    q_out: FloatArray,
+    qd_out: FloatArray,
+    qdd_out: FloatArray,
+) -> None:
+    """Eq. (8) for every gimbal at once (see :mod:`dynarm_cli.planning.vectoring`).
+
+    For gimbal g: ``rotations_parent_world[g]`` is ᵂR_L of its parent link, and
+    ``angular_parent_local[2g]``, ``[2g + 1]`` the link's angular velocity [rad/s] and acceleration
+    [rad/s²] in its own frame. ``slots[g]`` = (roll slot, pitch slot or −1) in the outputs.
+    With r = ᴸRᵀ e_z: ṙ = r × ω, r̈ = ṙ × ω + r × ω̇; φ = atan2(−r₂, r₃), θ = asin(r₁).
+    """
+    _angles(rotations_parent_world, angular_parent_local, slots, q_out, qd_out, qdd_out)
+
+
+@njit(cache=True, nogil=True)
 def eq7_acceleration(
     qdd_ff: FloatArray,
     kp: FloatArray,
@@ -277,3 +291,89 @@ def eq7_acceleration(
     for k in range(q.shape[0]):
         out[k] = qdd_ff[k] + kp[k] * (q_des[k] - q[k]) + kd[k] * (qd_des[k] - qd[k])
     return out
+
+
+@njit(cache=True, nogil=True)
+def _parent_motion(
+    J: FloatArray, dJ: FloatArray, qd: FloatArray, qdd: FloatArray, support: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """World angular velocity [rad/s] and acceleration [rad/s²] of a link from Pinocchio's world
+    Jacobian ``J`` and its derivative ``dJ`` (rows [v; ω]), masked by the link's supporting joints."""
+    w = np.zeros(3)
+    wd = np.zeros(3)
+    for k in range(qd.shape[0]):
+        if support[k] == 0.0:
+            continue
+        for i in range(3):
+            w[i] += J[3 + i, k] * qd[k]
+            wd[i] += J[3 + i, k] * qdd[k] + dJ[3 + i, k] * qd[k]
+    return w, wd
+
+
+@njit(cache=True, nogil=True)
+def ee_drift_world(
+    J: FloatArray,
+    dJ: FloatArray,
+    qd: FloatArray,
+    support: FloatArray,
+    ee_pos_world: FloatArray,
+) -> FloatArray:
+    """J̇ q̇ of the end-effector point [m/s²] (its classical acceleration at q̈ = 0), world frame.
+
+    From Pinocchio's world Jacobian ``J`` and ``dJ`` (after ``computeJointJacobiansTimeVariation``)
+    masked by the end effector's supporting joints: with (v₀, ω) = J q̇ the spatial velocity at the
+    world origin and p the point, a = J̇_v q̇ + (J̇_ω q̇) × p + ω × (v₀ + ω × p).
+    """
+    v0 = np.zeros(3)
+    w = np.zeros(3)
+    a0 = np.zeros(3)
+    wd = np.zeros(3)
+    for k in range(qd.shape[0]):
+        if support[k] == 0.0:
+            continue
+        for i in range(3):
+            v0[i] += J[i, k] * qd[k]
+            w[i] += J[3 + i, k] * qd[k]
+            a0[i] += dJ[i, k] * qd[k]
+            wd[i] += dJ[3 + i, k] * qd[k]
+    p = ee_pos_world
+    vp0 = v0[0] + w[1] * p[2] - w[2] * p[1]
+    vp1 = v0[1] + w[2] * p[0] - w[0] * p[2]
+    vp2 = v0[2] + w[0] * p[1] - w[1] * p[0]
+    out = np.empty(3)
+    out[0] = a0[0] + wd[1] * p[2] - wd[2] * p[1] + w[1] * vp2 - w[2] * vp1
+    out[1] = a0[1] + wd[2] * p[0] - wd[0] * p[2] + w[2] * vp0 - w[0] * vp2
+    out[2] = a0[2] + wd[0] * p[1] - wd[1] * p[0] + w[0] * vp1 - w[1] * vp0
+    return out
+
+
+@njit(cache=True, nogil=True)
+def vertical_thrust_angles_from_jacobians(
+    J: FloatArray,
+    dJ: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    rotations_parent_world: tuple[FloatArray, ...],
+    support: FloatArray,
+    slots: IntArray,
+    q_out: FloatArray,
+    qd_out: FloatArray,
+    qdd_out: FloatArray,
+) -> None:
+    """:func:`vertical_thrust_angles` with the parent links' motion from the world Jacobians.
+
+    ``support[g]`` (Nq,) is 1 at the joints that move gimbal g's parent link; ``J``, ``dJ`` as in
+    :func:`ee_drift_world`. The local angular velocity and acceleration are ᴸRᵀ ω and ᴸRᵀ ω̇
+    (d/dt(Rᵀω) = Rᵀω̇ since Ṙᵀω = −Rᵀ[ω]×ω = 0).
+    """
+    n = slots.shape[0]
+    motions = np.empty((2 * n, 3))  # rows 2g, 2g + 1: ω, ω̇ of gimbal g's parent, local frame
+    for g in range(n):
+        R = rotations_parent_world[g]
+        w_world, wd_world = _parent_motion(J, dJ, qd, qdd, support[g])
+        for i in range(3):
+            motions[2 * g, i] = R[0, i] * w_world[0] + R[1, i] * w_world[1] + R[2, i] * w_world[2]
+            motions[2 * g + 1, i] = (
+                R[0, i] * wd_world[0] + R[1, i] * wd_world[1] + R[2, i] * wd_world[2]
+            )
+    _angles(rotations_parent_world, motions, slots, q_out, qd_out, qdd_out)

@@ -24,7 +24,10 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.model.robot import RobotModel
-from dynarm_cli.planning.kernels import vertical_thrust_angles
+from dynarm_cli.planning.kernels import (
+    vertical_thrust_angles,
+    vertical_thrust_angles_from_jacobians,
+)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -43,6 +46,18 @@ class VerticalThrustRule:
         for g, rotor in enumerate(gimbals):
             for k, j in enumerate(rotor.vectoring_idx):
                 self._slots[g, k] = pos[j]
+        model = robot.model
+        frames = [model.frames[fid] for fid in self._parent_frames]
+        self._parent_joints = tuple(int(f.parentJoint) for f in frames)
+        #: Velocity indices moving each parent link (Pinocchio ``supports``), as 0/1 rows.
+        self._support: FloatArray = np.zeros((len(gimbals), robot.nq))
+        for g, joint in enumerate(self._parent_joints):
+            for j in model.supports[joint]:
+                if j > 0:
+                    self._support[g, j - 1] = 1.0
+        #: The parent links' frames coincide with their joints' frames (true for URDF links), so
+        #: :meth:`targets_from_jacobians` can read the joints' placements.
+        self.from_jacobians = all(f.placement.isIdentity() for f in frames)
 
     def targets(self, data: pin.Data) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(q [rad], q̇ [rad/s], q̈ [rad/s²]) of the vectoring joints in ``robot.vectoring_idx`` order.
@@ -65,6 +80,26 @@ class VerticalThrustRule:
         if self._parent_frames:
             vertical_thrust_angles(rotations, tuple(motions), self._slots, q, qd, qdd)
         return q, qd, qdd
+
+    def targets_from_jacobians(
+        self, data: pin.Data, qd: FloatArray, qdd: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The same as :meth:`targets`, from ``computeJointJacobiansTimeVariation(q, q̇)`` in ``data``.
+
+        The parent links' angular velocity and acceleration come from Pinocchio's world Jacobian
+        and its derivative (``data.J``, ``data.dJ``) and ``qd`` [rad/s], ``qdd`` [rad/s²]: two array
+        reads and one placement per gimbal instead of three frame queries. Requires
+        :attr:`from_jacobians`.
+        """
+        n = self.robot.vectoring_idx.size
+        q_v, qd_v, qdd_v = np.empty(n), np.empty(n), np.empty(n)
+        if self._parent_joints:
+            oMi = data.oMi
+            rotations = tuple([oMi[j].rotation for j in self._parent_joints])
+            vertical_thrust_angles_from_jacobians(
+                data.J, data.dJ, qd, qdd, rotations, self._support, self._slots, q_v, qd_v, qdd_v
+            )
+        return q_v, qd_v, qdd_v
 
 
 def thrust_axes_world(robot: RobotModel, data: pin.Data) -> FloatArray:
