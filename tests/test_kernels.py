@@ -221,3 +221,30 @@ def test_predict_configuration() -> None:
     out = predict_configuration(q, qd, 1e-3)
     np.testing.assert_allclose(out, q + 1e-3 * qd, atol=1e-15)
     assert out is not q and np.all(q == [0.1, -0.2, 0.3])
+
+
+def test_reduced_qp_result_matches_numpy() -> None:
+    from dynarm_cli.control.kernels import reduced_qp_result
+
+    rng = np.random.default_rng(16)
+    nq, nr = 7, 3
+    B, rnea, thrust = rng.normal(size=(nq, nr)), rng.normal(size=nq), rng.normal(size=nr)
+    lam = rng.normal(size=nr + nq)
+    w1, w2 = rng.uniform(0.5, 2, nq), rng.uniform(0.01, 1, nr)
+    tau = rnea - B @ thrust
+    x = np.concatenate([tau, thrust])
+    lo, hi = x - rng.uniform(0.1, 1, nq + nr), x + rng.uniform(0.1, 1, nq + nr)
+    hi[1], lo[nq + 2] = x[1], x[nq + 2]  # one active upper, one active lower limit
+    out = np.empty(5 * nq + nr)
+    residual, objective, n_active = reduced_qp_result(
+        B, rnea, thrust, lam, pack_parameters(w1, w2, lo, hi), 1e-6, out
+    )
+    np.testing.assert_allclose(out[:nq], tau, atol=1e-14)
+    np.testing.assert_allclose(out[nq : 2 * nq], B @ thrust, atol=1e-14)
+    np.testing.assert_array_equal(out[2 * nq : 3 * nq], np.maximum(lam[nr:], 0.0))
+    np.testing.assert_array_equal(out[3 * nq : 4 * nq], np.maximum(-lam[nr:], 0.0))
+    expected_codes = np.zeros(nq + nr)
+    expected_codes[1], expected_codes[nq + 2] = 1.0, -1.0
+    np.testing.assert_array_equal(out[4 * nq :], expected_codes)
+    assert n_active == 2 and residual <= 1e-14
+    assert objective == pytest.approx(tau @ (w1 * tau) + thrust @ (w2 * thrust), rel=1e-12)

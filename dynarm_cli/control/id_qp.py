@@ -32,6 +32,7 @@ from dynarm_cli.control.kernels import (
     INSIDE,
     pack_parameters,
     reduced_qp_data,
+    reduced_qp_result,
     unconstrained_optimum,
 )
 from dynarm_cli.control.polish import polish
@@ -284,18 +285,7 @@ class TorqueThrustID:
         if self.direct_api:
             direct = self._solve_daqp(terms)
             if direct is not None:
-                thrust, lam = direct
-                tau = terms.rnea - terms.thrust_map @ thrust
-                nr = self.robot.nr
-                # daqp: lam > 0 at an upper bound, < 0 at a lower one; qpsolvers' reduced form
-                # has G = [B; −B], so the upper rows are the first block.
-                ineq = lam[nr:]
-                duals = (
-                    None,
-                    np.concatenate([np.maximum(ineq, 0.0), np.maximum(-ineq, 0.0)]),
-                    lam[:nr],
-                )
-                return self._result(terms, tau, thrust, "optimal", start, *duals)
+                return self._direct_result(terms, *direct, start)
             return self._infeasible(terms, t, start)
         problem = build_id_problem(terms, self.weights, self.limits, self.form)
         sol = qpsolvers.solve_problem(problem, solver=self.solver, **self.options)
@@ -390,6 +380,43 @@ class TorqueThrustID:
             dual_eq=dual_eq,
             dual_ineq=dual_ineq,
             dual_box=dual_box,
+            form=self.form,
+            solver=self.solver,
+        )
+
+    def _direct_result(
+        self, terms: DynamicsTerms, thrust: FloatArray, lam: FloatArray, start: float
+    ) -> IDResult:
+        """:class:`IDResult` of daqp's reduced-form solution (one compiled pass, see
+        :func:`~dynarm_cli.control.kernels.reduced_qp_result`). daqp's multipliers are > 0 at an
+        upper bound and < 0 at a lower one; qpsolvers' reduced form has G = [B; −B], so its
+        upper rows are the first block."""
+        nq, nr = self._nq, self._nr
+        out = np.empty(5 * nq + nr)
+        residual, objective, n_active = reduced_qp_result(
+            terms.thrust_map, terms.rnea, thrust, lam, self._kernel_params, ACTIVE_TOL, out
+        )
+        active: tuple[str, ...] = ()
+        if n_active:
+            codes = out[4 * nq :]
+            active = tuple(
+                f"{self._labels[i]}:{'max' if codes[i] > 0 else 'min'}"
+                for i in np.flatnonzero(codes)
+            )
+        return IDResult(
+            tau=out[:nq],
+            thrust=thrust,
+            tau_by_thrust=out[nq : 2 * nq],
+            rnea=terms.rnea,
+            status="optimal",
+            flagged=False,
+            active_limits=active,
+            residual=residual,
+            solve_time=time.perf_counter() - start,
+            objective=objective,
+            dual_eq=None,
+            dual_ineq=out[2 * nq : 4 * nq],
+            dual_box=lam[:nr],
             form=self.form,
             solver=self.solver,
         )

@@ -169,3 +169,57 @@ def reduced_qp_data(
     for k in range(nq):
         upper_out[nr + k] = rnea[k] - lo[k]
         lower_out[nr + k] = rnea[k] - hi[k]
+
+
+@njit(cache=True, nogil=True)
+def reduced_qp_result(
+    B: FloatArray,
+    rnea: FloatArray,
+    thrust: FloatArray,
+    lam: FloatArray,
+    params: FloatArray,
+    active_tol: float,
+    out: FloatArray,
+) -> tuple[float, float, int]:
+    """Everything :class:`IDResult` needs from daqp's reduced-form solution, in one pass.
+
+    ``thrust`` λ [N] and ``lam`` (daqp's multipliers: Nr bounds, then the Nq rows B λ; > 0 at an
+    upper, < 0 at a lower bound). Writes ``out`` (5 Nq + Nr,): τ = rnea − Bλ [N·m], Bλ [N·m],
+    the multipliers of qpsolvers' G = [B; −B] rows (max(lam, 0), then max(−lam, 0)), and one code
+    per entry of x = [τ; λ]: +1 within ``active_tol`` of its upper limit, −1 of its lower, else 0.
+    Returns (residual ‖rnea − τ − Bλ‖∞ [N·m], objective τᵀW1τ + λᵀW2λ, number of active limits).
+    """
+    nq, nr = B.shape
+    w = params[0]
+    lo = params[1]
+    hi = params[2]
+    residual = 0.0
+    objective = 0.0
+    n_active = 0
+    for k in range(nq):
+        s = 0.0
+        for i in range(nr):
+            s += B[k, i] * thrust[i]
+        t = rnea[k] - s
+        out[k] = t
+        out[nq + k] = s
+        r = abs(rnea[k] - t - s)
+        if r > residual:
+            residual = r
+        objective += w[k] * t * t
+        m = lam[nr + k]
+        out[2 * nq + k] = max(m, 0.0)
+        out[3 * nq + k] = max(-m, 0.0)
+    for j in range(nq + nr):
+        v = out[j] if j < nq else thrust[j - nq]
+        if j >= nq:
+            objective += w[j] * v * v
+        code = 0.0
+        if v >= hi[j] - active_tol:
+            code = 1.0
+        elif v <= lo[j] + active_tol:
+            code = -1.0
+        if code != 0.0:
+            n_active += 1
+        out[4 * nq + j] = code
+    return residual, objective, n_active

@@ -220,7 +220,7 @@ def pinv_acceleration(
 @njit(cache=True, nogil=True)
 def _angles(
     rotations_parent_world: Sequence[FloatArray],
-    angular_parent_local: Sequence[FloatArray],
+    angular_parent_local: Sequence[FloatArray] | FloatArray,
     slots: IntArray,
     q_out: FloatArray,
     qd_out: FloatArray,
