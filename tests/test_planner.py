@@ -232,10 +232,7 @@ def test_ee_drift_from_jacobians_is_pinocchios_classical_acceleration(robot: Rob
     rng = np.random.default_rng(22)
     model, data = robot.model, robot.model.createData()
     fid = robot.ee_frame_id
-    support = np.zeros(robot.nq)
-    for j in model.supports[model.frames[fid].parentJoint]:
-        if j > 0:
-            support[j - 1] = 1.0
+    support = robot.support_mask(fid)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for _ in range(20):
         q = _random_skeleton(robot, rng)

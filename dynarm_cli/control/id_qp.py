@@ -328,6 +328,9 @@ class TorqueThrustID:
         inside: NDArray[np.bool_] = np.all((x >= self._lo) & (x <= self._hi), axis=1)
         if not self.skip_qp_when_inactive:
             inside[:] = False
+        residual = np.abs(rnea - tau - tau_by_thrust).max(axis=1)
+        objective = (x * x) @ self._w_all
+        per_step = (time.perf_counter() - start) / max(n, 1)
         batch = BatchIDResult(
             tau=tau,
             thrust=thrust,
@@ -336,15 +339,14 @@ class TorqueThrustID:
             status=["unconstrained"] * n,
             flagged=np.zeros(n, dtype=bool),
             active_limits=[()] * n,
-            residual=np.abs(rnea - tau - tau_by_thrust).max(axis=1),
-            solve_time=np.zeros(n),
-            objective=(x * x) @ self._w_all,
+            residual=residual,
+            solve_time=np.full(n, per_step),
+            objective=objective,
             qp_steps={},
             form=self.form,
             solver=self.solver,
             torque_weights=self._w1,
         )
-        batch.solve_time[:] = (time.perf_counter() - start) / max(n, 1)
         for k in np.flatnonzero(~inside):
             res = self.solve(DynamicsTerms(rnea=rnea[k], thrust_map=thrust_map[k]), float(times[k]))
             batch.set_step(int(k), res)

@@ -16,6 +16,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from dynarm_cli.numerics import cholesky_solve_inplace
+
 FloatArray = NDArray[np.float64]
 
 #: Return codes of :func:`unconstrained_optimum`.
@@ -47,65 +49,64 @@ def unconstrained_optimum(
     lo = params[1]
     hi = params[2]
     H = np.empty((nr, nr))
-    g = np.empty(nr)
+    thrust = out[nq : nq + nr]
+    _normal_equations(B, rnea, w, H, thrust)
+    if not cholesky_solve_inplace(H, thrust.reshape(nr, 1)):
+        return NOT_POSITIVE_DEFINITE, np.inf, np.inf
+    residual, objective = _torque_of_thrust(B, rnea, thrust, w, out[:nq], out[nq + nr :])
+    code = INSIDE
+    for j in range(nq + nr):
+        v = out[j]
+        if not lo[j] <= v <= hi[j]:
+            code = OUTSIDE
+    return code, residual, objective
+
+
+@njit(cache=True, nogil=True)
+def _normal_equations(
+    B: FloatArray, rnea: FloatArray, w: FloatArray, H_out: FloatArray, g_out: FloatArray
+) -> None:
+    """H = Bᵀ W1 B + W2 (full, symmetric) and g = Bᵀ W1 rnea; ``w`` = [diag W1; diag W2]."""
+    nq, nr = B.shape
     for i in range(nr):
         s = 0.0
         for k in range(nq):
             s += B[k, i] * w[k] * rnea[k]
-        g[i] = s
+        g_out[i] = s
         for j in range(i + 1):
             s = 0.0
             for k in range(nq):
                 s += B[k, i] * w[k] * B[k, j]
-            H[i, j] = s
-        H[i, i] += w[nq + i]
-    # In-place lower Cholesky factor of H.
-    for j in range(nr):
-        s = H[j, j]
-        for k in range(j):
-            s -= H[j, k] * H[j, k]
-        if not s > 0.0:
-            return NOT_POSITIVE_DEFINITE, np.inf, np.inf
-        d = np.sqrt(s)
-        H[j, j] = d
-        for i in range(j + 1, nr):
-            s = H[i, j]
-            for k in range(j):
-                s -= H[i, k] * H[j, k]
-            H[i, j] = s / d
-    thrust = out[nq : nq + nr]
-    for i in range(nr):  # L y = g
-        s = g[i]
-        for k in range(i):
-            s -= H[i, k] * thrust[k]
-        thrust[i] = s / H[i, i]
-    for i in range(nr - 1, -1, -1):  # Lᵀ λ = y
-        s = thrust[i]
-        for k in range(i + 1, nr):
-            s -= H[k, i] * thrust[k]
-        thrust[i] = s / H[i, i]
-    code = INSIDE
+            H_out[i, j] = s
+            H_out[j, i] = s
+        H_out[i, i] += w[nq + i]
+
+
+@njit(cache=True, nogil=True)
+def _torque_of_thrust(
+    B: FloatArray,
+    rnea: FloatArray,
+    thrust: FloatArray,
+    w: FloatArray,
+    tau_out: FloatArray,
+    tau_by_thrust_out: FloatArray,
+) -> tuple[float, float]:
+    """τ = rnea − Bλ and Bλ [N·m] into the outputs; (‖rnea − τ − Bλ‖∞ [N·m], τᵀW1τ + λᵀW2λ)."""
+    nq, nr = B.shape
     residual = 0.0
     objective = 0.0
     for k in range(nq):
         s = 0.0
         for i in range(nr):
             s += B[k, i] * thrust[i]
-        out[nq + nr + k] = s
         t = rnea[k] - s
-        out[k] = t
-        r = abs(rnea[k] - t - s)
-        if r > residual:
-            residual = r
+        tau_by_thrust_out[k] = s
+        tau_out[k] = t
+        residual = max(residual, abs(rnea[k] - t - s))
         objective += w[k] * t * t
-        if not lo[k] <= t <= hi[k]:
-            code = OUTSIDE
     for i in range(nr):
-        v = thrust[i]
-        objective += w[nq + i] * v * v
-        if not lo[nq + i] <= v <= hi[nq + i]:
-            code = OUTSIDE
-    return code, residual, objective
+        objective += w[nq + i] * thrust[i] * thrust[i]
+    return residual, objective
 
 
 @njit(cache=True, nogil=True)
@@ -151,21 +152,13 @@ def reduced_qp_data(
     :func:`pack_parameters`.
     """
     nq, nr = B.shape
-    w = params[0]
     lo = params[1]
     hi = params[2]
+    _normal_equations(B, rnea, params[0], H_out, f_out)
     for i in range(nr):
-        s = 0.0
-        for k in range(nq):
-            s += B[k, i] * w[k] * rnea[k]
-        f_out[i] = -2.0 * s
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(nq):
-                s += B[k, i] * w[k] * B[k, j]
-            H_out[i, j] = 2.0 * s
-            H_out[j, i] = 2.0 * s
-        H_out[i, i] += 2.0 * w[nq + i]
+        f_out[i] *= -2.0
+        for j in range(nr):
+            H_out[i, j] *= 2.0
     for k in range(nq):
         upper_out[nr + k] = rnea[k] - lo[k]
         lower_out[nr + k] = rnea[k] - hi[k]
@@ -190,30 +183,16 @@ def reduced_qp_result(
     Returns (residual ‖rnea − τ − Bλ‖∞ [N·m], objective τᵀW1τ + λᵀW2λ, number of active limits).
     """
     nq, nr = B.shape
-    w = params[0]
     lo = params[1]
     hi = params[2]
-    residual = 0.0
-    objective = 0.0
-    n_active = 0
+    residual, objective = _torque_of_thrust(B, rnea, thrust, params[0], out[:nq], out[nq : 2 * nq])
     for k in range(nq):
-        s = 0.0
-        for i in range(nr):
-            s += B[k, i] * thrust[i]
-        t = rnea[k] - s
-        out[k] = t
-        out[nq + k] = s
-        r = abs(rnea[k] - t - s)
-        if r > residual:
-            residual = r
-        objective += w[k] * t * t
         m = lam[nr + k]
         out[2 * nq + k] = max(m, 0.0)
         out[3 * nq + k] = max(-m, 0.0)
+    n_active = 0
     for j in range(nq + nr):
         v = out[j] if j < nq else thrust[j - nq]
-        if j >= nq:
-            objective += w[j] * v * v
         code = 0.0
         if v >= hi[j] - active_tol:
             code = 1.0

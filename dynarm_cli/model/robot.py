@@ -93,8 +93,7 @@ class RobotModel:
         self.q_lower: FloatArray = np.array(m.lowerPositionLimit, dtype=float)
         self.q_upper: FloatArray = np.array(m.upperPositionLimit, dtype=float)
         self.ee_frame_id = self._frame_id(spec.end_effector_frame, "end_effector_frame")
-        ee_joint = m.frames[self.ee_frame_id].parentJoint
-        moved_by = {int(j) - 1 for j in m.supports[ee_joint] if j > 0}
+        moved_by = set(np.flatnonzero(self.support_mask(self.ee_frame_id)).tolist())
         gimbal = moved_by & {self.index[n] for n in self.vectoring_joints}
         if gimbal:
             raise RobotModelError(
@@ -165,6 +164,14 @@ class RobotModel:
             gimbal_axes=tuple(axes),
             parent_frame_id=parent_frame,
         )
+
+    def support_mask(self, frame_id: int) -> FloatArray:
+        """(Nq,) 1.0 at the joints that move frame ``frame_id`` (Pinocchio ``supports``), else 0."""
+        mask = np.zeros(self.nq)
+        for j in self.model.supports[self.model.frames[frame_id].parentJoint]:
+            if j > 0:
+                mask[j - 1] = 1.0
+        return mask
 
     def torque_limits(self, limit_set: LimitSet) -> tuple[FloatArray, FloatArray]:
         """Joint-torque bounds (lower, upper) [N·m] of the named limit set."""

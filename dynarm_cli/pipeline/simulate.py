@@ -173,7 +173,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         target = np.minimum(np.maximum(thrust_cmd, lam_lo), lam_hi)
         if lam_state is None:
             lam_state = target.copy()
-        thrust_sum: np.ndarray | None = None
+        thrust_sum = np.zeros(robot.nr)
         for _ in range(n_sub):
             # first-order rotor lag (alpha = 1: none), then thrust noise
             lam_state = target if alpha == 1.0 else lam_state + alpha * (target - lam_state)
@@ -184,9 +184,8 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
                 )
             arm.apply(tau_applied, applied)
             arm.step()
-            thrust_sum = applied if thrust_sum is None else thrust_sum + applied
-        assert thrust_sum is not None  # n_sub ≥ 1
-        thrust_applied = thrust_sum if n_sub == 1 else thrust_sum / n_sub
+            thrust_sum += applied
+        thrust_applied = thrust_sum / n_sub if n_sub > 1 else thrust_sum
         wall += time.perf_counter() - t0
         ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
         ee_delta = ee_pos - pos[k]

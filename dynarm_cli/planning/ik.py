@@ -98,12 +98,7 @@ class PositionIK:
             # One call: forward kinematics and the Jacobian at q (6×Nq, rows [v; ω]).
             J6 = pin.computeFrameJacobian(model, data, q, fid, lwa)
             p = pin.updateFramePlacement(model, data, fid).translation
-            if it == n_iter:
-                e = target_world - p
-                err2 = float(e @ e)
-                if err2 <= tol2:
-                    return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
-                break
+            # Checks convergence first; a step taken after the last allowed iteration is unused.
             code, err2 = dls_step(
                 J6, target_world, p, q, sk, self._lo, self._hi, s.damping, s.max_step, tol2
             )
@@ -111,6 +106,8 @@ class PositionIK:
                 return IKResult(q, math.sqrt(err2), it, (), J6, p)
             if code == CONVERGED_AT_LIMIT:
                 return IKResult(q, math.sqrt(err2), it, self._at_limit(q), J6, p)
+            if it == n_iter:
+                break
             if code != STEPPED:  # the plain step leaves the limits, or J Jᵀ + δI is singular
                 self._bounded_step(J6[:3, sk], target_world - p, q)
         err = math.sqrt(err2)

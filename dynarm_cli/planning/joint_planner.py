@@ -80,12 +80,7 @@ class JointPlanner:
         self._q_prev: FloatArray = q_seed.copy()
         self._q_hold = q_seed[robot.vectoring_idx].copy()
         self._first = True
-        #: 1 at the joints that move the end effector (Pinocchio ``supports``).
-        self._ee_support = np.zeros(robot.nq)
-        model = robot.model
-        for j in model.supports[model.frames[robot.ee_frame_id].parentJoint]:
-            if j > 0:
-                self._ee_support[j - 1] = 1.0
+        self._ee_support = robot.support_mask(robot.ee_frame_id)
         self._pinv = np.empty((robot.skeleton_idx.size, 3))  # J⁺ of the current cycle
         self._y = np.empty(3)  # (J Jᵀ + δI)⁻¹ v of the current cycle
         self._zeros = np.zeros(robot.nq)
@@ -147,7 +142,7 @@ class JointPlanner:
             drift = Jdot[:3, sk] @ qd_act[sk]
             pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, Jdot, True, qdd_ff)
         elif planning and self.vectoring.from_jacobians:
-            # J̇ q̇ from the world Jacobian and its derivative (no extra kinematics pass).
+            # J̇ q̇ from the world Jacobian and its derivative: the pass eq. (8) below needs anyway.
             pin.computeJointJacobiansTimeVariation(model, data, q_des, qd_des)
             shared = True
             drift = ee_drift_world(data.J, data.dJ, qd_des, self._ee_support, ik.ee_pos_world)

@@ -15,6 +15,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from dynarm_cli.numerics import cholesky_solve_inplace
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
@@ -25,8 +27,9 @@ AT_LIMIT_TOL = 1e-9
 
 
 @njit(cache=True, nogil=True)
-def _solve_damped_3(J: FloatArray, sk: IntArray, damping: float, rhs: FloatArray) -> FloatArray:
-    """(J Jᵀ + damping I)⁻¹ rhs for the 3×Ns block ``J[:3, sk]``; rhs (3, m). NaN if singular."""
+def _solve_damped_3(J: FloatArray, sk: IntArray, damping: float, rhs: FloatArray) -> bool:
+    """rhs ← (J Jᵀ + damping I)⁻¹ rhs for the 3×Ns block ``J[:3, sk]``; rhs (3, m). False if
+    J Jᵀ + damping I is not positive definite."""
     A = np.empty((3, 3))
     for i in range(3):
         for j in range(i + 1):
@@ -35,33 +38,7 @@ def _solve_damped_3(J: FloatArray, sk: IntArray, damping: float, rhs: FloatArray
                 s += J[i, k] * J[j, k]
             A[i, j] = s
         A[i, i] += damping
-    for j in range(3):  # in-place lower Cholesky factor
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        if not s > 0.0:
-            return np.full(rhs.shape, np.nan)
-        d = math.sqrt(s)
-        A[j, j] = d
-        for i in range(j + 1, 3):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
-    m = rhs.shape[1]
-    X = np.empty((3, m))
-    for c in range(m):
-        for i in range(3):
-            s = rhs[i, c]
-            for k in range(i):
-                s -= A[i, k] * X[k, c]
-            X[i, c] = s / A[i, i]
-        for i in range(2, -1, -1):
-            s = X[i, c]
-            for k in range(i + 1, 3):
-                s -= A[k, i] * X[k, c]
-            X[i, c] = s / A[i, i]
-    return X
+    return cholesky_solve_inplace(A, rhs)
 
 
 @njit(cache=True, nogil=True)
@@ -106,10 +83,9 @@ def dls_step(
             if v <= q_lower_sk[c] + AT_LIMIT_TOL or v >= q_upper_sk[c] - AT_LIMIT_TOL:
                 return CONVERGED_AT_LIMIT, err2
         return CONVERGED, err2
-    rhs = np.empty((3, 1))
-    rhs[0, 0], rhs[1, 0], rhs[2, 0] = e[0], e[1], e[2]
-    y = _solve_damped_3(jacobian_ee_world, sk, damping, rhs)
-    if not np.isfinite(y[0, 0]):
+    y = np.empty((3, 1))
+    y[0, 0], y[1, 0], y[2, 0] = e[0], e[1], e[2]
+    if not _solve_damped_3(jacobian_ee_world, sk, damping, y):
         return SINGULAR, err2
     ns = sk.size
     dq = np.empty(ns)
@@ -152,13 +128,12 @@ def pinv_velocity(
     entries of ``qd_out`` are untouched. J is ``jacobian_ee_world[:3, sk]``.
     """
     ns = sk.size
-    rhs = np.empty((3, ns + 1))
+    X = np.empty((3, ns + 1))  # [J | v], then (J Jᵀ + δI)⁻¹ [J | v]
     for i in range(3):
         for c in range(ns):
-            rhs[i, c] = jacobian_ee_world[i, sk[c]]
-        rhs[i, ns] = vel_world[i]
-    X = _solve_damped_3(jacobian_ee_world, sk, damping, rhs)
-    if not np.isfinite(X[0, 0]):
+            X[i, c] = jacobian_ee_world[i, sk[c]]
+        X[i, ns] = vel_world[i]
+    if not _solve_damped_3(jacobian_ee_world, sk, damping, X):
         return False
     for i in range(3):
         y_out[i] = X[i, ns]

@@ -49,12 +49,10 @@ class VerticalThrustRule:
         model = robot.model
         frames = [model.frames[fid] for fid in self._parent_frames]
         self._parent_joints = tuple(int(f.parentJoint) for f in frames)
-        #: Velocity indices moving each parent link (Pinocchio ``supports``), as 0/1 rows.
-        self._support: FloatArray = np.zeros((len(gimbals), robot.nq))
-        for g, joint in enumerate(self._parent_joints):
-            for j in model.supports[joint]:
-                if j > 0:
-                    self._support[g, j - 1] = 1.0
+        #: Joints moving each parent link, as 0/1 rows.
+        self._support: FloatArray = np.array(
+            [robot.support_mask(fid) for fid in self._parent_frames]
+        ).reshape(len(gimbals), robot.nq)
         #: The parent links' frames coincide with their joints' frames (true for URDF links), so
         #: :meth:`targets_from_jacobians` can read the joints' placements.
         self.from_jacobians = all(f.placement.isIdentity() for f in frames)

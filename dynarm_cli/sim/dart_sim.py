@@ -69,8 +69,7 @@ class DartArm:
                     f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
                 )
             self._rotor_bodies.append(body)
-        self._sigma = robot.sigma.copy()
-        self._sigma_list = [float(v) for v in robot.sigma]
+        self._sigma = [float(v) for v in robot.sigma]  # plain floats: read once per rotor per step
         if mass_scale != 1.0 or inertia_scale != 1.0:
             self._scale_inertia(mass_scale, inertia_scale)
         self._forces = np.zeros(robot.nq)
@@ -119,7 +118,7 @@ class DartArm:
         for i, body in enumerate(self._rotor_bodies):
             lam = float(thrust[i])
             f[2] = lam
-            m[2] = self._sigma_list[i] * lam
+            m[2] = self._sigma[i] * lam
             body.setExtForce(f, zero, True, True)
             body.setExtTorque(m, True)
 
