@@ -1,0 +1,153 @@
+"""The ``dynarm`` application object and what its commands share.
+
+Commands live in one module per group (``cli/run_cmds.py``, ``cli/log_cmds.py``,
+``cli/sweep_cmds.py``, ``cli/misc_cmds.py``) and register on :data:`app`; ``cli/main.py`` imports
+them and holds the single error boundary.
+"""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from dynarm_cli import __version__
+
+if TYPE_CHECKING:
+    from dynarm_cli.scenario import Scenario
+
+app = typer.Typer(
+    name="dynarm",
+    help="Torque-thrust integrated inverse dynamics for rotor-distributed manipulators.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+class Case(str, enum.Enum):
+    """Weight cases of the paper's Table III."""
+
+    A = "A"
+    B = "B"
+    C = "C"
+    D = "D"
+
+
+class Form(str, enum.Enum):
+    """ID QP form."""
+
+    reduced = "reduced"
+    full = "full"
+
+
+class ExportFormat(str, enum.Enum):
+    """Export file formats."""
+
+    csv = "csv"
+    parquet = "parquet"
+    rosbag1 = "rosbag1"
+    rosbag2 = "rosbag2"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"dynarm {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Show the version."),
+    ] = False,
+) -> None:
+    """Plan, simulate, log and report torque-thrust motions of rotor-distributed manipulators."""
+
+
+def _load(scenario: Path | None, **overrides: Any) -> Scenario:
+    from dynarm_cli.scenario import default_scenario, load_scenario, with_overrides
+
+    s = default_scenario() if scenario is None else load_scenario(scenario)
+    return with_overrides(s, **overrides)
+
+
+ScenarioArg = Annotated[
+    Path | None,
+    typer.Argument(
+        help="Scenario YAML; omitted: the embedded default (paper Fig. 5/6 task, case C).",
+        dir_okay=False,
+    ),
+]
+
+
+def _progress(label: str) -> Any:
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    console = Console(stderr=True)
+    return Progress(
+        TextColumn(f"[bold]{label}[/] {{task.description}}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    )
+
+
+class Controller(str, enum.Enum):
+    """Controllers of the paper's Table I."""
+
+    integrated = "integrated"
+    separated = "separated"
+    quasi_static = "quasi_static"
+
+
+class Objective(str, enum.Enum):
+    """Objectives of ``dynarm tune``."""
+
+    peak_torque_ratio = "peak_torque_ratio"
+    electric_power = "electric_power"
+    peak_thrust_ratio = "peak_thrust_ratio"
+
+
+class Mode(str, enum.Enum):
+    """Plan or simulate."""
+
+    plan = "plan"
+    simulate = "simulate"
+
+
+def _write_report(logs: list[Any], out: Path, formats: tuple[str, ...]) -> None:
+    """Draw the report of ``logs`` into ``out``; say which figures were skipped and why."""
+    from dynarm_cli.report import build_report
+
+    result = build_report(logs, out, formats)
+    for skipped in result.skipped:
+        typer.echo(f"figure {skipped.figure} not drawn: {skipped.reason}", err=True)
+    for path in result.files:
+        typer.echo(f"report: {path}")
+
+
+def _formats(value: str) -> tuple[str, ...]:
+    from dynarm_cli.report import FORMATS
+    from dynarm_cli.report.errors import ReportError
+
+    formats = tuple(f.strip() for f in value.split(",") if f.strip())
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ReportError(
+            f"--format {value}: unknown format {', '.join(bad) or '(none)'} "
+            f"(allowed: {', '.join(FORMATS)}, comma-separated)"
+        )
+    return formats
+
+
+def _runs(logs: list[Path]) -> list[list[Path]]:
+    """Each argument is one run; ``a.bag,b.bag`` joins the files of one split run."""
+    return [[Path(p) for p in str(arg).split(",") if p] for arg in logs]

@@ -1,0 +1,205 @@
+"""``dynarm export``, ``info``, ``analyze`` and ``report``: logs of dynarm and of robots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from dynarm_cli.cli.app import Case, ExportFormat, _formats, _runs, _write_report, app
+
+
+def _is_dynarm_log(path: Path) -> bool:
+    from dynarm_cli.ingest.reader import detect_format
+
+    return bool(detect_format(path) == "dynarm")
+
+
+@app.command()
+def export(
+    logs: Annotated[
+        list[Path],
+        typer.Argument(help="A dynarm MCAP log, or the bag file(s) of one run (ROS 1 / ROS 2)."),
+    ],
+    fmt: Annotated[
+        ExportFormat, typer.Option("--format", help="Output format.")
+    ] = ExportFormat.csv,
+    out: Annotated[
+        Path | None, typer.Option("-o", "--out", help="Output file [default: LOG with suffix].")
+    ] = None,
+    topics: Annotated[
+        Path | None, typer.Option("--topics", help="Topic-map YAML for bags (default: authors').")
+    ] = None,
+) -> None:
+    """Export a log as one row per control step (columns in docs/log-format.md)."""
+    first = logs[0]
+    if len(logs) == 1 and _is_dynarm_log(first):
+        from dynarm_cli.log import read_log
+
+        data = read_log(first)
+        suffix = {"rosbag1": ".bag", "rosbag2": "_bag"}.get(fmt.value, f".{fmt.value}")
+        target = out if out is not None else first.with_name(first.stem + suffix)
+        if fmt is ExportFormat.csv:
+            from dynarm_cli.log import export_csv
+
+            export_csv(data, target)
+        elif fmt is ExportFormat.parquet:
+            from dynarm_cli.log.export import export_parquet
+
+            export_parquet(data, target)
+        else:
+            from dynarm_cli.ingest import dynarm_log_to_bag
+
+            dynarm_log_to_bag(data, target, 1 if fmt is ExportFormat.rosbag1 else 2)
+        typer.echo(str(target))
+        return
+    if fmt not in (ExportFormat.csv, ExportFormat.parquet):
+        from dynarm_cli.errors import LogFormatError
+
+        raise LogFormatError(f"--format {fmt.value}: bags export to csv or parquet only")
+    from dynarm_cli.ingest import export_dataset, load_dataset
+
+    dataset = load_dataset(logs, topic_map=topics)
+    target = out if out is not None else first.with_name(first.stem + f".{fmt.value}")
+    export_dataset(dataset, target, fmt.value)
+    typer.echo(str(target))
+
+
+@app.command()
+def info(
+    logs: Annotated[list[Path], typer.Argument(help="A dynarm log or the bag file(s) of one run.")],
+) -> None:
+    """Topics, types, message counts, duration and rates of a log (like ``rosbag info``)."""
+    from dynarm_cli.ingest import bag_info, format_info
+
+    typer.echo(format_info(bag_info(logs)))
+
+
+def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:
+    """The robot model of ``--robot`` (file or built-in name), with ``--urdf`` replacing its URDF."""
+    if robot is None:
+        return None
+    from dynarm_cli.errors import RobotModelError
+    from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.model.robot_spec import load_robot_spec
+    from dynarm_cli.scenario import REPO_ROOT, resolve_robot_file
+
+    path = resolve_robot_file(robot, Path.cwd())
+    if path is None:
+        path = resolve_robot_file(robot, REPO_ROOT)
+    if path is None:
+        raise RobotModelError(
+            f"--robot {robot}: no such robot file or built-in robot (built-in: dynarm3, dynarm4x2)"
+        )
+    if urdf is None:
+        return RobotModel.from_file(path)
+    if not urdf.is_file():
+        raise RobotModelError(f"--urdf {urdf}: file not found")
+    spec = load_robot_spec(path).model_copy(update={"urdf": str(urdf.resolve())})
+    return RobotModel(spec, path.resolve())
+
+
+@app.command()
+def analyze(
+    logs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="Runs to analyse: each a dynarm log, a bag, or 'a.bag,b.bag' for a split run."
+        ),
+    ],
+    topics: Annotated[
+        Path | None, typer.Option("--topics", help="Topic-map YAML (default: the authors' map).")
+    ] = None,
+    robot: Annotated[
+        str | None,
+        typer.Option("--robot", help="Robot YAML or built-in name for FK and the ID check."),
+    ] = "dynarm3",
+    urdf: Annotated[
+        Path | None,
+        typer.Option("--urdf", help="URDF to use instead of the robot file's (same joint names)."),
+    ] = None,
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
+        "out/analysis"
+    ),
+    msg_dir: Annotated[
+        list[Path] | None, typer.Option("--msg-dir", help="Extra .msg definitions (repeatable).")
+    ] = None,
+    namespace: Annotated[
+        str | None, typer.Option("--namespace", help="Robot namespace of the topics.")
+    ] = None,
+    rate: Annotated[
+        float | None, typer.Option("--rate", help="Resample onto this rate [Hz].")
+    ] = None,
+    id_case: Annotated[
+        Case | None, typer.Option("--id-case", help="Weights for the ID consistency check.")
+    ] = None,
+    report: Annotated[bool, typer.Option(help="Also draw the report.")] = True,
+) -> None:
+    """Metrics (summary.json) and the report for robot logs: ROS 1/2 bags or dynarm MCAP."""
+    import json
+
+    from dynarm_cli.analysis.summary import write_summary
+    from dynarm_cli.ingest import analyze as analyze_dataset
+    from dynarm_cli.ingest import compare_runs, dataset_to_log, load_dataset
+    from dynarm_cli.log.atomic import atomic_write
+
+    model = _robot_for(robot, urdf)
+    results, log_datas = [], []
+    for files in _runs(logs):
+        dataset = load_dataset(
+            files, topic_map=topics, msg_dirs=msg_dir or (), rate_hz=rate, namespace=namespace
+        )
+        result = analyze_dataset(dataset, model, id_case=id_case.value if id_case else None)
+        results.append(result)
+        log_datas.append(dataset_to_log(dataset, model))
+    out.mkdir(parents=True, exist_ok=True)
+    summary: dict[str, Any] = results[0] if len(results) == 1 else {"runs": results}
+    write_summary(summary, out / "summary.json")
+    if len(results) > 1:
+        rows = compare_runs(results)
+        with atomic_write(out / "comparison.json") as tmp:
+            tmp.write_text(json.dumps(rows, indent=2, default=str) + "\n")
+        _print_rows(rows)
+    for result in results:
+        for item in result.get("skipped", []):
+            what = item.get("what", "") if isinstance(item, dict) else str(item)
+            why = item.get("reason", "") if isinstance(item, dict) else ""
+            typer.echo(f"skipped {what}: {why}", err=True)
+    if report:
+        _write_report(log_datas, out, ("pdf", "html"))
+    typer.echo(f"summary: {out / 'summary.json'}")
+
+
+def _print_rows(rows: list[dict[str, Any]]) -> None:
+    """The multi-run comparison: one column per run, one row per metric."""
+    from rich.console import Console
+    from rich.table import Table
+
+    if not rows:
+        return
+    table = Table(title="runs compared")
+    table.add_column("metric")
+    for i, row in enumerate(rows):
+        table.add_column(str(row.get("run", i)))
+    for key in rows[0]:
+        if key in ("run", "files", "skipped"):
+            continue
+        cells = [row.get(key) for row in rows]
+        table.add_row(key, *(f"{c:.4g}" if isinstance(c, float) else str(c) for c in cells))
+    Console().print(table)
+
+
+@app.command()
+def report(
+    logs: Annotated[list[Path], typer.Argument(help="dynarm MCAP logs (plan and/or sim).")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
+        "reports/report"
+    ),
+    fmt: Annotated[str, typer.Option("--format", help="pdf, html or pdf,html.")] = "pdf,html",
+) -> None:
+    """Draw the paper's figures from logs: one PDF (a figure a page) and one self-contained HTML."""
+    from dynarm_cli.log import read_log
+
+    formats = _formats(fmt)
+    _write_report([read_log(p) for p in logs], out, formats)
