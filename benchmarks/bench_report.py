@@ -15,8 +15,9 @@ import warnings
 from pathlib import Path
 
 from dynarm_cli.log import read_log
-from dynarm_cli.pipeline.suite import PAPER_SUITE, load_suite, run_suite
+from dynarm_cli.pipeline.suite import load_suite, run_suite
 from dynarm_cli.report import build_report
+from dynarm_cli.resources import paper_suite_file
 
 
 def main() -> None:
@@ -26,7 +27,7 @@ def main() -> None:
     warnings.simplefilter("ignore")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        _, runs = load_suite(PAPER_SUITE)
+        _, runs = load_suite(paper_suite_file())
         files = run_suite(runs, out / "runs")
         reads, builds = [], []
         for i in range(args.repeat):

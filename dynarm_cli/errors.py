@@ -40,3 +40,7 @@ class LogFormatError(DynarmError):
 
 class SimulationDivergedError(DynarmError):
     """The closed-loop simulation diverged (non-finite state, joint limits blown, ID failing)."""
+
+
+class ResourceError(DynarmError):
+    """dynarm's own shipped data files are missing: a broken installation."""

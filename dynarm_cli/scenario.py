@@ -50,12 +50,15 @@ from pydantic.fields import FieldInfo
 from pydantic_core import PydanticCustomError
 
 from dynarm_cli.errors import ScenarioError
+from dynarm_cli.resources import (
+    ROBOT_FILE,
+    builtin_robot_file,
+    builtin_robot_names,
+    default_scenario_file,
+)
 
 __all__ = [
     "DEFAULT_CASE",
-    "DEFAULT_SCENARIO_FILE",
-    "REPO_ROOT",
-    "ROBOTS_DIR",
     "TABLE_III_WEIGHTS",
     "CircleTask",
     "FigureEightTask",
@@ -83,15 +86,6 @@ __all__ = [
     "scenario_to_yaml",
     "with_overrides",
 ]
-
-REPO_ROOT: Path = Path(__file__).resolve().parents[1]
-"""Repository root; builtin robots live in ``REPO_ROOT / "robots" / <name> / "robot.yaml"``."""
-
-ROBOTS_DIR: Path = REPO_ROOT / "robots"
-"""Directory of the builtin robot descriptions."""
-
-DEFAULT_SCENARIO_FILE: Path = Path(__file__).resolve().parent / "data" / "default_scenario.yaml"
-"""The embedded default scenario (paper Fig. 5/6 task), parsed with ``base_dir = REPO_ROOT``."""
 
 TABLE_III_WEIGHTS: dict[str, tuple[float, float]] = {
     "A": (1.0, 10.0),
@@ -942,27 +936,24 @@ def _parse_yaml(text: str, source: str) -> object:
 
 
 def builtin_robots() -> list[str]:
-    """Names of the robots shipped in ``<repo>/robots/<name>/robot.yaml``, sorted."""
-    try:
-        return sorted(p.parent.name for p in ROBOTS_DIR.glob("*/robot.yaml") if p.is_file())
-    except OSError:
-        return []
+    """Names of the built-in robots (shipped in the package's ``data/robots/``), sorted."""
+    return builtin_robot_names()
 
 
 def resolve_robot_file(robot: str, base_dir: Path) -> Path | None:
     """Resolve a scenario's ``robot`` value to an existing robot YAML, or ``None``.
 
-    A bare name (no path separator) naming a builtin robot wins; otherwise ``robot`` is a path,
+    A bare name (no path separator) naming a built-in robot wins; otherwise ``robot`` is a path,
     relative to ``base_dir`` unless absolute. A directory is accepted if it has a ``robot.yaml``.
     """
-    if "/" not in robot and "\\" not in robot and robot not in (".", ".."):
-        builtin = ROBOTS_DIR / robot / "robot.yaml"
-        if builtin.is_file():
+    if "/" not in robot and "\\" not in robot:
+        builtin = builtin_robot_file(robot)
+        if builtin is not None:
             return builtin
     try:
         candidate = (base_dir / robot).resolve()
         if candidate.is_dir():
-            candidate = candidate / "robot.yaml"
+            candidate = candidate / ROBOT_FILE
         return candidate if candidate.is_file() else None
     except (OSError, ValueError, RuntimeError):
         return None
@@ -1094,18 +1085,19 @@ def load_scenario(path: Path) -> Scenario:
 def default_scenario() -> Scenario:
     """The embedded default: the paper's Fig. 5/6 min-jerk swing-up on dynarm3, case C.
 
-    Read from ``dynarm_cli/data/default_scenario.yaml`` with ``base_dir`` = the repository root;
-    its ``scenario_hash`` is the sha256 of its canonical YAML (:func:`scenario_to_yaml`).
+    Read from the package's ``data/default_scenario.yaml`` with ``base_dir`` = that folder; its
+    ``scenario_hash`` is the sha256 of its canonical YAML (:func:`scenario_to_yaml`).
     """
-    source = str(DEFAULT_SCENARIO_FILE)
+    path = default_scenario_file()
+    source = str(path)
     try:
-        text = DEFAULT_SCENARIO_FILE.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise _error(source, f"cannot read the embedded default scenario: {exc}") from None
     return _build(
         _parse_yaml(text, source),
         source,
-        REPO_ROOT,
+        path.parent,
         source_text=text,
         scenario_hash=None,
     )

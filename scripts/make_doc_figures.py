@@ -16,9 +16,11 @@ from dynarm_cli.log import LogData, StepRecord
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import prepare_simulation, run_simulation
 from dynarm_cli.report import render_png
-from dynarm_cli.scenario import REPO_ROOT, load_scenario
+from dynarm_cli.resources import scenarios_dir
+from dynarm_cli.scenario import load_scenario
 
-SCENARIOS = REPO_ROOT / "scenarios"
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = scenarios_dir()
 
 
 def plan(name: str) -> LogData:

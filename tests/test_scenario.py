@@ -16,9 +16,8 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from dynarm_cli.errors import DynarmError, ScenarioError
+from dynarm_cli.resources import default_scenario_file, robots_dir
 from dynarm_cli.scenario import (
-    DEFAULT_SCENARIO_FILE,
-    REPO_ROOT,
     TABLE_III_WEIGHTS,
     CircleTask,
     FigureEightTask,
@@ -39,8 +38,9 @@ MIN_JERK: dict[str, Any] = {
     "goal": [1.5, 0, 0.8],
     "duration": 1,
 }
-DYNARM3 = REPO_ROOT / "robots" / "dynarm3" / "robot.yaml"
-DYNARM4X2 = REPO_ROOT / "robots" / "dynarm4x2" / "robot.yaml"
+DYNARM3 = robots_dir() / "dynarm3" / "robot.yaml"
+DYNARM4X2 = robots_dir() / "dynarm4x2" / "robot.yaml"
+DEFAULT_SCENARIO_FILE = default_scenario_file()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -707,7 +707,7 @@ def test_default_scenario() -> None:
     s = default_scenario()
     assert s.name == "fig5_default"
     assert s.robot_file == DYNARM3
-    assert s.base_dir == REPO_ROOT
+    assert s.base_dir == DEFAULT_SCENARIO_FILE.parent.resolve()
     assert s.rate_hz == 1000.0
     assert isinstance(s.task, MinJerkTask)
     assert s.task.start == (1.5, 0.0, -0.5) and s.task.goal == (1.5, 0.0, 0.8)

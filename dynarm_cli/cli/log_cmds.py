@@ -83,14 +83,13 @@ def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:
     from dynarm_cli.errors import RobotModelError
     from dynarm_cli.model.robot import RobotModel
     from dynarm_cli.model.robot_spec import load_robot_spec
-    from dynarm_cli.scenario import REPO_ROOT, resolve_robot_file
+    from dynarm_cli.scenario import builtin_robots, resolve_robot_file
 
     path = resolve_robot_file(robot, Path.cwd())
     if path is None:
-        path = resolve_robot_file(robot, REPO_ROOT)
-    if path is None:
         raise RobotModelError(
-            f"--robot {robot}: no such robot file or built-in robot (built-in: dynarm3, dynarm4x2)"
+            f"--robot {robot}: no such robot file or built-in robot "
+            f"(allowed: a robot YAML or one of {', '.join(builtin_robots()) or 'none installed'})"
         )
     if urdf is None:
         return RobotModel.from_file(path)

@@ -149,12 +149,15 @@ def run(
 ) -> None:
     """Plan → simulate → report in one command."""
     from dynarm_cli.log import read_log
-    from dynarm_cli.pipeline.suite import PAPER_SUITE, load_suite, run_suite, scenario_suite
+    from dynarm_cli.pipeline.suite import load_suite, run_suite, scenario_suite
+    from dynarm_cli.resources import paper_suite_file
     from dynarm_cli.scenario import load_scenario
 
     formats = _formats(fmt)
     name, runs = (
-        load_suite(PAPER_SUITE) if scenario is None else scenario_suite(load_scenario(scenario))
+        load_suite(paper_suite_file())
+        if scenario is None
+        else scenario_suite(load_scenario(scenario))
     )
     out_dir = out if out is not None else Path("reports") / name
     with _progress("run") as bar:

@@ -1,6 +1,6 @@
 # The embedded default of `dynarm run`: everything needed to reproduce the paper's Figs. 5-9
 # (Sugihara & Okada, SII 2026), plus the Table I baselines on both tasks. Scenario paths are
-# relative to the repository root.
+# relative to this file's folder (the package's data/, where scenarios/ ships).
 name: paper
 runs:
   - {scenario: scenarios/fig5_case_A.yaml, mode: plan}       # Fig. 5 and Fig. 6, case A

@@ -1,9 +1,9 @@
 """Suites: several runs (plan or simulate) reported together — the default of ``dynarm run``.
 
-A suite file lists runs, each a scenario (path relative to the suite's ``base_dir``), a mode and
+A suite file lists runs, each a scenario (path relative to the suite file's folder), a mode and
 an optional controller override. ``dynarm run SCENARIO`` is the one-scenario suite
 (plan + simulate of it); ``dynarm run`` with no scenario runs the embedded paper suite
-(``dynarm_cli/data/paper_suite.yaml``).
+(:func:`dynarm_cli.resources.paper_suite_file`).
 """
 
 from __future__ import annotations
@@ -18,9 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
-from dynarm_cli.scenario import REPO_ROOT, Scenario, load_scenario, with_overrides
-
-PAPER_SUITE = Path(__file__).resolve().parents[1] / "data" / "paper_suite.yaml"
+from dynarm_cli.scenario import Scenario, load_scenario, with_overrides
 
 
 class SuiteRun(BaseModel):
@@ -49,8 +47,12 @@ class PlannedRun:
     folder: str
 
 
-def load_suite(path: Path, base_dir: Path = REPO_ROOT) -> tuple[str, list[PlannedRun]]:
-    """Read a suite file and validate every scenario in it (fails before anything runs)."""
+def load_suite(path: Path) -> tuple[str, list[PlannedRun]]:
+    """Read a suite file and validate every scenario in it (fails before anything runs).
+
+    Scenario paths in the suite are relative to the suite file's folder.
+    """
+    base_dir = path.resolve().parent
     try:
         spec = SuiteSpec.model_validate(yaml.safe_load(path.read_text()))
     except (OSError, yaml.YAMLError, ValidationError) as exc:

@@ -45,13 +45,13 @@ class Snapshot:
 
 def _robot_file(log: LogData) -> Path:
     """Robot YAML of the log, or raise :class:`SnapshotUnavailableError` naming what was tried."""
-    from dynarm_cli.scenario import REPO_ROOT, resolve_robot_file
+    from dynarm_cli.scenario import resolve_robot_file
 
     meta = log.meta
     logged = meta.settings.get("robot_file", "")
     if logged and Path(logged).is_file():
         return Path(logged)
-    builtin = resolve_robot_file(meta.robot_name, REPO_ROOT) if meta.robot_name else None
+    builtin = resolve_robot_file(meta.robot_name, Path.cwd()) if meta.robot_name else None
     if builtin is not None and builtin.is_file():
         return builtin
     tried = f"robot file {logged!r} does not exist and " if logged else ""
