@@ -1,0 +1,76 @@
+"""The controllers compared: end-effector error, peak torque and largest thrust overlaid."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import FigureBase
+
+from dynarm_cli.report.figures.axes import (
+    mark_incomplete,
+    thrust_limits,
+    time_series_axes,
+    torque_limits,
+)
+from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
+from dynarm_cli.report.figures.style import PALETTE
+from dynarm_cli.report.figures.views import relevant_columns, sample_index, skeleton_index, task_end
+from dynarm_cli.report.select import PlannedFigure
+
+#: Colours of the controllers in the baselines figure.
+CONTROLLER_COLORS = {"integrated": "#0072B2", "separated": "#D55E00", "quasi_static": "#009E73"}
+
+
+def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> None:
+    """Controllers overlaid: ee error, peak applied torque per joint, largest applied thrust."""
+    sims = planned.logs
+    first = sims[0].log
+    sk, _ = relevant_columns(
+        [s.log.tau_applied for s in sims if s.log.tau_applied is not None], skeleton_index(first)
+    )
+    names = [first.meta.joint_names[j] for j in sk]
+    gs = parent.add_gridspec(2, 2, height_ratios=[1.0, 1.15])
+    ax_e = parent.add_subplot(gs[0, :])
+    ax_b = parent.add_subplot(gs[1, 0])
+    ax_l = parent.add_subplot(gs[1, 1], sharex=ax_e)
+    width = 0.8 / len(sims)
+    x = np.arange(len(sk))
+    t_end = 0.0
+    peaks_err: list[float] = []
+    for k, info in enumerate(sims):
+        log = info.log
+        if log.tau_applied is None or log.thrust_applied is None:
+            raise CannotDrawError(f"log {info.source}: no applied joint torque or thrust channel")
+        color = CONTROLLER_COLORS.get(info.controller, PALETTE[(k + 3) % len(PALETTE)])
+        label = info.controller + (" (incomplete)" if not log.complete else "")
+        idx = sample_index(log.n_steps)
+        t = log.t[idx]
+        t_end = max(t_end, float(log.t[-1]))
+        err = 1e3 * np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1)
+        peaks_err.append(float(np.max(err)))
+        ax_e.plot(t, err[idx], color=color, label=f"{label} (max {np.max(err):.3g} mm)")
+        peaks = np.max(np.abs(log.tau_applied[:, sk]), axis=0)
+        ax_b.bar(x + (k - (len(sims) - 1) / 2) * width, peaks, width, color=color, label=label)
+        ax_l.plot(t, np.max(log.thrust_applied[idx], axis=1), color=color, label=label)
+        for ax in (ax_e, ax_l):
+            mark_incomplete(ax, log, color)
+    planned_end = task_end(sims[0])
+    if planned_end is not None and any(not s.log.complete for s in sims):
+        t_end = max(t_end, planned_end)
+    time_series_axes(ax_e, "‖p − p_target‖ [mm]", first, title="(a) end-effector error")
+    ax_e.set_xlim(0.0, t_end if t_end > 0 else 1.0)
+    positive = [p for p in peaks_err if p > 0]
+    if positive and max(positive) > 20 * min(positive):
+        ax_e.set_yscale("log")
+        ax_e.set_ylim(bottom=max(min(positive) * 1e-2, 1e-4))
+        ax_e.set_ylabel("‖p − p_target‖ [mm] (log)")
+    else:
+        ax_e.set_ylim(bottom=0.0)
+    ax_e.legend(loc="lower right", ncol=len(sims))
+    ax_b.set_xticks(x, names, rotation=30, ha="right", fontsize=6.5)
+    ax_b.set_ylabel("peak |τ| [N·m]")
+    ax_b.set_title("(b) peak applied torque", loc="left")
+    ax_b.grid(axis="x", visible=False)
+    torque_limits(ax_b, first, sk, symmetric=False)
+    time_series_axes(ax_l, "largest λ [N]", first, title="(c) largest applied thrust")
+    ax_l.set_xlim(0.0, t_end if t_end > 0 else 1.0)
+    thrust_limits(ax_l, first)

@@ -1,0 +1,124 @@
+"""A report figure on its canvas: size, caption, one layout pass, drawn by kind."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
+from matplotlib.figure import Figure, FigureBase, SubFigure
+
+from dynarm_cli.report.figures.baselines import draw_baselines
+from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
+from dynarm_cli.report.figures.motion import draw_fig5, moving_joints
+from dynarm_cli.report.figures.tracking import draw_fig7, draw_fig8, draw_fig9
+from dynarm_cli.report.figures.weights import draw_fig6
+from dynarm_cli.report.select import PlannedFigure
+
+#: Figure width [in] (a two-column paper's text width).
+FIG_WIDTH = 7.2
+#: Most tick intervals per axis (fewer, larger tick labels lay out and draw faster).
+TICK_BINS = 6
+
+
+#: Drawing function and size ``(width, height)`` [in] of each figure kind.
+_DRAW: dict[str, Callable[[FigureBase, PlannedFigure, DrawContext], None]] = {
+    "fig5": draw_fig5,
+    "fig6": draw_fig6,
+    "fig7": draw_fig7,
+    "fig8": draw_fig8,
+    "fig9": draw_fig9,
+    "baselines": draw_baselines,
+}
+
+
+def figure_size(planned: PlannedFigure) -> tuple[float, float]:
+    """Width and height [in] of a figure (without caption)."""
+    kind = planned.kind
+    if kind == "fig5":
+        rows = max(1, math.ceil(len(moving_joints(planned.logs[0].log)) / 3))
+        return FIG_WIDTH, 3.1 + 1.75 * rows
+    if kind == "fig6":
+        return FIG_WIDTH, 1.45 * len(planned.logs) + 1.3
+    if kind == "fig7":
+        return FIG_WIDTH, 5.4
+    if kind == "fig8":
+        return FIG_WIDTH, 3.3
+    if kind == "fig9":
+        return FIG_WIDTH, 5.6
+    return FIG_WIDTH, 5.4
+
+
+def _caption_lines(planned: PlannedFigure, width: int = 125) -> list[str]:
+    """Title and caption wrapped for the bottom of a PDF page."""
+    spec = planned.spec
+    number = spec.key.replace("fig", "Fig. ") if spec.key.startswith("fig") else spec.key
+    return textwrap.wrap(f"{number}: {spec.title}. {spec.caption}", width)
+
+
+@dataclass
+class DrawnFigure:
+    """A drawn figure; with a caption, ``caption`` is the bottom subfigure holding it.
+
+    Attributes:
+        planned: what was drawn.
+        figure: the matplotlib figure.
+        caption: subfigure with the wrapped title and caption (PDF pages), or ``None``.
+        body_fraction: fraction of the figure height above the caption (1 without caption).
+    """
+
+    planned: PlannedFigure
+    figure: Figure
+    caption: SubFigure | None = None
+    body_fraction: float = 1.0
+
+
+def make_figure(planned: PlannedFigure, ctx: DrawContext, *, caption: bool = False) -> DrawnFigure:
+    """Draw ``planned`` on a new figure (call inside :func:`report_style`).
+
+    Args:
+        planned: the figure to draw.
+        ctx: shared caches; panels skipped while drawing are recorded in ``ctx.skipped``.
+        caption: add the title and caption below the figure (PDF pages).
+
+    Raises:
+        CannotDrawError: the figure's logs lack what it needs.
+    """
+    if planned.kind not in _DRAW:
+        raise CannotDrawError(f"unknown figure kind {planned.kind!r}")
+    width, height = figure_size(planned)
+    lines = _caption_lines(planned) if caption else []
+    cap_h = 0.15 * len(lines) + 0.2 if lines else 0.0
+    fig = Figure(figsize=(width, height + cap_h), layout="constrained")
+    if not lines:
+        _DRAW[planned.kind](fig, planned, ctx)
+        _freeze_layout(fig)
+        return DrawnFigure(planned, fig)
+    subs = cast(np.ndarray, fig.subfigures(2, 1, height_ratios=[height, cap_h], hspace=0.0))
+    body, foot = subs[0], subs[1]
+    foot.text(0.012, 0.92, "\n".join(lines), va="top", ha="left", fontsize=7.5)
+    _DRAW[planned.kind](body, planned, ctx)
+    _freeze_layout(fig)
+    return DrawnFigure(planned, fig, foot, height / (height + cap_h))
+
+
+def _freeze_layout(fig: Figure) -> None:
+    """Run the constrained layout once, then drop the engine.
+
+    ``savefig`` with a layout engine draws the figure twice and lays it out each time; with
+    the positions fixed up front every output format (PDF page, SVG, PNG) is a single draw.
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in fig.get_axes():
+        for axis in (ax.xaxis, ax.yaxis):
+            locator = axis.get_major_locator()
+            if type(locator).__name__ == "AutoLocator" and isinstance(locator, MaxNLocator):
+                locator.set_params(nbins=TICK_BINS)
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)
+        fig.set_layout_engine(None)
