@@ -14,7 +14,14 @@ of times as three ``(N, 3)`` arrays. Times are clamped to ``[0, duration]`` [s].
 from __future__ import annotations
 
 from dynarm_cli.trajectory.base import EEReference, FloatArray, Trajectory
-from dynarm_cli.trajectory.circle import PLANES, Circle, Plane, arc_curve, plane_axes
+from dynarm_cli.trajectory.circle import (
+    PLANES,
+    Circle,
+    PlanarCirclePath,
+    Plane,
+    arc_curve,
+    plane_axes,
+)
 from dynarm_cli.trajectory.figure_eight import FigureEight
 from dynarm_cli.trajectory.minjerk import (
     MinimumJerk,
@@ -33,6 +40,7 @@ __all__ = [
     "FloatArray",
     "MinimumJerk",
     "PathTrajectory",
+    "PlanarCirclePath",
     "Plane",
     "SpeedProfile",
     "Trajectory",

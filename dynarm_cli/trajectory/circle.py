@@ -15,7 +15,7 @@ from dynarm_cli.trajectory.base import (
 )
 from dynarm_cli.trajectory.path import PathTrajectory
 
-__all__ = ["PLANES", "Circle", "Plane", "arc_curve", "plane_axes"]
+__all__ = ["PLANES", "Circle", "PlanarCirclePath", "Plane", "arc_curve", "plane_axes"]
 
 Plane = Literal["xy", "yz", "xz"]
 """World coordinate plane of a planar trajectory, named by its (first, second) axes."""
@@ -71,7 +71,45 @@ def arc_curve(
     return c, dc, ddc
 
 
-class Circle(PathTrajectory):
+class PlanarCirclePath(PathTrajectory):
+    """Base of the paths made of circles of one radius in a world plane (:class:`Circle`,
+    :class:`~dynarm_cli.trajectory.figure_eight.FigureEight`): their centre, radius and plane.
+
+    A subclass calls :meth:`_init_plane` first in its ``__init__``, then
+    ``super().__init__(length, speed, ramp_time)``.
+    """
+
+    _center: FloatArray
+    _radius: float
+    _plane: Plane
+    _u: FloatArray
+    _w: FloatArray
+
+    def _init_plane(self, center: ArrayLike, radius: float, plane: Plane) -> None:
+        """Check and keep ``center`` [m], ``radius`` [m] (> 0) and ``plane`` with its in-plane
+        axes ``(u, w)`` (:func:`plane_axes`)."""
+        self._center = as_vec3(center, "center")
+        self._radius = require_positive(radius, "radius")
+        self._plane = plane
+        self._u, self._w = plane_axes(plane)
+
+    @property
+    def center(self) -> FloatArray:
+        """Centre point [m] (a copy): of a circle, or a figure-eight's crossing point."""
+        return self._center.copy()
+
+    @property
+    def radius(self) -> float:
+        """Radius [m] (of each circle of a figure-eight)."""
+        return self._radius
+
+    @property
+    def plane(self) -> Plane:
+        """World plane of the path."""
+        return self._plane
+
+
+class Circle(PlanarCirclePath):
     """Circle traversed at constant speed, with smooth (C² speed) start and stop ramps.
 
     The point at angle ``a`` is ``center + radius·(cos a·u + sin a·w)``, where ``(u, w)`` are the
@@ -105,30 +143,12 @@ class Circle(PathTrajectory):
         ramp_time: float = 0.5,
         start_angle: float = 0.0,
     ) -> None:
-        self._center = as_vec3(center, "center")
-        self._radius = require_positive(radius, "radius")
-        self._plane: Plane = plane
-        self._u, self._w = plane_axes(plane)
+        self._init_plane(center, radius, plane)
         self._laps = require_positive(laps, "laps")
         self._start_angle = require_finite(start_angle, "start_angle")
         super().__init__(
             length=self._laps * 2.0 * np.pi * self._radius, speed=speed, ramp_time=ramp_time
         )
-
-    @property
-    def center(self) -> FloatArray:
-        """Circle centre [m] (a copy)."""
-        return self._center.copy()
-
-    @property
-    def radius(self) -> float:
-        """Radius [m]."""
-        return self._radius
-
-    @property
-    def plane(self) -> Plane:
-        """World plane of the circle."""
-        return self._plane
 
     @property
     def laps(self) -> float:

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from dynarm_cli.trajectory.base import FloatArray, as_vec3, require_positive
-from dynarm_cli.trajectory.circle import Plane, arc_curve, plane_axes
-from dynarm_cli.trajectory.path import PathTrajectory
+from dynarm_cli.trajectory.base import FloatArray, require_positive
+from dynarm_cli.trajectory.circle import PlanarCirclePath, Plane, arc_curve
 
 __all__ = ["FigureEight"]
 
 
-class FigureEight(PathTrajectory):
+class FigureEight(PlanarCirclePath):
     """Figure-eight of two circles of ``radius`` that touch at ``center``, at constant speed.
 
     With ``(u, w)`` the first and second axis of ``plane``, circle 1 has its centre at
@@ -55,10 +54,7 @@ class FigureEight(PathTrajectory):
         laps: int = 1,
         ramp_time: float = 0.5,
     ) -> None:
-        self._center = as_vec3(center, "center")
-        self._radius = require_positive(radius, "radius")
-        self._plane: Plane = plane
-        self._u, self._w = plane_axes(plane)
+        self._init_plane(center, radius, plane)
         n_laps = require_positive(laps, "laps")
         if not n_laps.is_integer():
             raise ValueError(f"laps must be a positive integer for a figure-eight, got {laps!r}")
@@ -67,21 +63,6 @@ class FigureEight(PathTrajectory):
         super().__init__(
             length=self._laps * 2.0 * self._circumference, speed=speed, ramp_time=ramp_time
         )
-
-    @property
-    def center(self) -> FloatArray:
-        """Crossing point [m] (a copy)."""
-        return self._center.copy()
-
-    @property
-    def radius(self) -> float:
-        """Radius of each circle [m]."""
-        return self._radius
-
-    @property
-    def plane(self) -> Plane:
-        """World plane of the eight."""
-        return self._plane
 
     @property
     def laps(self) -> int:
