@@ -76,6 +76,33 @@ class Channel:
         return tuple(rec for _, rec in self.fields)
 
 
+def _effort(
+    topic: str, record_field: str, names: str, description: str, *, optional: bool = False
+) -> Channel:
+    """A ``JointState`` channel carrying one StepRecord field in ``effort``."""
+    return Channel(
+        topic,
+        JOINT_STATE,
+        (("effort", record_field),),
+        names=names,
+        optional=optional,
+        description=description,
+    )
+
+
+def _in_world(topic: str, msgtype: str, record_field: str, description: str) -> Channel:
+    """A world-frame ``PointStamped`` (in ``point``) or ``Vector3Stamped`` (in ``vector``)."""
+    member = "point" if msgtype == POINT_STAMPED else "vector"
+    return Channel(
+        topic, msgtype, ((member, record_field),), frame_id=WORLD_FRAME, description=description
+    )
+
+
+def _float64(topic: str, record_field: str, description: str) -> Channel:
+    """A ``Float64`` channel carrying one scalar StepRecord field in ``data``."""
+    return Channel(topic, FLOAT64, (("data", record_field),), description=description)
+
+
 CHANNELS: tuple[Channel, ...] = (
     Channel(
         "/dynarm/joints",
@@ -91,74 +118,37 @@ CHANNELS: tuple[Channel, ...] = (
         names="joints",
         description="joint targets q_des [rad], q̇_des [rad/s]; effort = q̈ the ID used [rad/s²]",
     ),
-    Channel(
+    _effort(
         "/dynarm/tau_by_thrust",
-        JOINT_STATE,
-        (("effort", "tau_by_thrust"),),
-        names="joints",
-        description="B(q)λ, moment of the thrust on each joint [N·m]",
+        "tau_by_thrust",
+        "joints",
+        "B(q)λ, moment of the thrust on each joint [N·m]",
     ),
-    Channel(
-        "/dynarm/rnea",
-        JOINT_STATE,
-        (("effort", "rnea"),),
-        names="joints",
-        description="M(q)q̈ + h(q, q̇), joint moment the motion needs [N·m]",
+    _effort(
+        "/dynarm/rnea", "rnea", "joints", "M(q)q̈ + h(q, q̇), joint moment the motion needs [N·m]"
     ),
-    Channel(
-        "/dynarm/thrust",
-        JOINT_STATE,
-        (("effort", "thrust"),),
-        names="rotors",
-        description="rotor thrust λ [N], names = rotors",
+    _effort("/dynarm/thrust", "thrust", "rotors", "rotor thrust λ [N], names = rotors"),
+    _in_world("/dynarm/ee/pos", POINT_STAMPED, "ee_pos", "actual end-effector position [m]"),
+    _in_world(
+        "/dynarm/ee/vel", VECTOR3_STAMPED, "ee_vel", "actual end-effector linear velocity [m/s]"
     ),
-    Channel(
-        "/dynarm/ee/pos",
-        POINT_STAMPED,
-        (("point", "ee_pos"),),
-        frame_id=WORLD_FRAME,
-        description="actual end-effector position [m]",
+    _in_world(
+        "/dynarm/ee/pos_target", POINT_STAMPED, "ee_pos_target", "end-effector target position [m]"
     ),
-    Channel(
-        "/dynarm/ee/vel",
-        VECTOR3_STAMPED,
-        (("vector", "ee_vel"),),
-        frame_id=WORLD_FRAME,
-        description="actual end-effector linear velocity [m/s]",
-    ),
-    Channel(
-        "/dynarm/ee/pos_target",
-        POINT_STAMPED,
-        (("point", "ee_pos_target"),),
-        frame_id=WORLD_FRAME,
-        description="end-effector target position [m]",
-    ),
-    Channel(
+    _in_world(
         "/dynarm/ee/vel_target",
         VECTOR3_STAMPED,
-        (("vector", "ee_vel_target"),),
-        frame_id=WORLD_FRAME,
-        description="end-effector target linear velocity [m/s]",
+        "ee_vel_target",
+        "end-effector target linear velocity [m/s]",
     ),
-    Channel(
+    _in_world(
         "/dynarm/ee/acc_target",
         VECTOR3_STAMPED,
-        (("vector", "ee_acc_target"),),
-        frame_id=WORLD_FRAME,
-        description="end-effector target linear acceleration [m/s²]",
+        "ee_acc_target",
+        "end-effector target linear acceleration [m/s²]",
     ),
-    Channel(
-        "/dynarm/id/solve_time",
-        FLOAT64,
-        (("data", "solve_time"),),
-        description="wall time of the inverse-dynamics solve [s]",
-    ),
-    Channel(
-        "/dynarm/id/residual",
-        FLOAT64,
-        (("data", "residual"),),
-        description="equality residual ‖τ + Bλ − (Mq̈ + h)‖∞ [N·m]",
-    ),
+    _float64("/dynarm/id/solve_time", "solve_time", "wall time of the inverse-dynamics solve [s]"),
+    _float64("/dynarm/id/residual", "residual", "equality residual ‖τ + Bλ − (Mq̈ + h)‖∞ [N·m]"),
     Channel(
         "/dynarm/id/status",
         DIAGNOSTIC_STATUS,
@@ -176,37 +166,33 @@ CHANNELS: tuple[Channel, ...] = (
         optional=True,
         description="measured joint state [rad], [rad/s] (simulator)",
     ),
-    Channel(
+    _effort(
         "/dynarm/joints_cmd",
-        JOINT_STATE,
-        (("effort", "tau_cmd"),),
-        names="joints",
+        "tau_cmd",
+        "joints",
+        "joint torque command before saturation (feed-forward + PD) [N·m]",
         optional=True,
-        description="joint torque command before saturation (feed-forward + PD) [N·m]",
     ),
-    Channel(
+    _effort(
         "/dynarm/thrust_cmd",
-        JOINT_STATE,
-        (("effort", "thrust_cmd"),),
-        names="rotors",
+        "thrust_cmd",
+        "rotors",
+        "thrust command before saturation and rotor lag [N]",
         optional=True,
-        description="thrust command before saturation and rotor lag [N]",
     ),
-    Channel(
+    _effort(
         "/dynarm/joints_applied",
-        JOINT_STATE,
-        (("effort", "tau_applied"),),
-        names="joints",
+        "tau_applied",
+        "joints",
+        "joint torque the simulator applied [N·m]",
         optional=True,
-        description="joint torque the simulator applied [N·m]",
     ),
-    Channel(
+    _effort(
         "/dynarm/thrust_applied",
-        JOINT_STATE,
-        (("effort", "thrust_applied"),),
-        names="rotors",
+        "thrust_applied",
+        "rotors",
+        "thrust the simulator applied [N] (simulator)",
         optional=True,
-        description="thrust the simulator applied [N] (simulator)",
     ),
 )
 
