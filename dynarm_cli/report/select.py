@@ -283,8 +283,9 @@ def _with_note(title: str, infos: Sequence[LogInfo]) -> str:
     return title if not notes else f"{title} [{'; '.join(notes)}]"
 
 
-def _fig5(key: str, rep: LogInfo) -> PlannedFigure:
-    caption = (
+#: Caption of each figure kind: what its panels, lines and limits show.
+CAPTIONS: dict[str, str] = {
+    "fig5": (
         "(1) Robot snapshots along the planned trajectory, side view in the plane the arm "
         "moves most in, early (light) to late (dark): links as lines between joint origins, "
         "joints as dots, each rotor as a bar across its thrust axis with an arrow proportional "
@@ -292,66 +293,73 @@ def _fig5(key: str, rep: LogInfo) -> PlannedFigure:
         "velocity along the axis it moves most in: target (dashed) and planned (solid). "
         "(3)– Angle (left axis) and velocity (right axis) of each skeleton joint whose range "
         "exceeds 0.05 rad."
-    )
-    title = f"Planned dynamic motion: {rep.log.meta.scenario_name}, {rep.variant_label}"
-    return PlannedFigure(FigureSpec(key, _with_note(title, [rep]), caption), "fig5", (rep,))
-
-
-def _fig6(key: str, rows: Sequence[LogInfo]) -> PlannedFigure:
-    cases = ", ".join(r.short_variant for r in rows)
-    caption = (
+    ),
+    "fig6": (
         "One row per weight case (Table III order, then by decreasing W2). Left: planned thrust "
         "λ of every rotor, with the thrust limits (dashed). Middle: planned joint torque τ of "
         "the skeleton joints, with the peak and rated torque limits (dashed). Right: moment of "
         "the thrust on each skeleton joint, Bλ. Axes are shared per column."
-    )
-    robot = rows[0].log.meta.robot_name
-    title = f"Thrust, joint torque and thrust moment per weight case ({cases}): {_task_text(rows[0])}, {robot}"
-    return PlannedFigure(FigureSpec(key, _with_note(title, rows), caption), "fig6", tuple(rows))
-
-
-def _fig7(key: str, info: LogInfo) -> PlannedFigure:
-    caption = (
+    ),
+    "fig7": (
         "Closed-loop simulation of the point-to-point task. Top: end-effector position along "
         "the axis it moves most in, target (dashed) and simulated (solid). Middle: the same for "
         "the velocity. Bottom: norm of the end-effector position error ‖p − p_target‖."
-    )
-    title = f"End-effector tracking in simulation: {info.label}"
-    return PlannedFigure(FigureSpec(key, _with_note(title, [info]), caption), "fig7", (info,))
-
-
-def _fig8(key: str, info: LogInfo) -> PlannedFigure:
-    caption = (
+    ),
+    "fig8": (
         "Reference end-effector path of the task: left in 3D, right in the task's plane; colour "
         "runs from start to end, arrows give the direction of travel, the circle marks the start."
-    )
-    title = f"Reference path of the {_task_text(info)}: {info.log.meta.scenario_name}"
-    return PlannedFigure(FigureSpec(key, title, caption), "fig8", (info,))
-
-
-def _fig9(key: str, info: LogInfo) -> PlannedFigure:
-    caption = (
+    ),
+    "fig9": (
         "Closed-loop simulation of the path task. (a) Target (dashed) and simulated (solid) "
         "end-effector path in the task's plane. (b) Joint torque applied to the skeleton joints "
         "with the peak and rated limits (dashed). (c) Skeleton joint velocity with the speed "
         "limits (dashed). (d) Thrust applied by each rotor with the thrust limit (dashed)."
-    )
-    title = f"Path tracking in simulation: {info.label}"
-    return PlannedFigure(FigureSpec(key, _with_note(title, [info]), caption), "fig9", (info,))
-
-
-def _baselines(key: str, sims: Sequence[LogInfo]) -> PlannedFigure:
-    names = ", ".join(s.controller for s in sims)
-    caption = (
+    ),
+    "baselines": (
         "The same task and weights simulated with each controller (paper Table I). Top: norm of "
         "the end-effector position error. Bottom left: peak applied torque |τ| per skeleton "
         "joint and controller, with the rated and peak limits (dashed). Bottom right: the "
         "largest applied rotor thrust at each instant, with the thrust limit (dashed)."
-    )
-    title = f"Controller comparison ({names}): {sims[0].log.meta.scenario_name}, {sims[0].short_variant}"
+    ),
+}
+
+
+def _planned(key: str, kind: str, title: str, infos: Sequence[LogInfo]) -> PlannedFigure:
+    """The figure ``kind`` of ``infos``; the title carries their incomplete notes."""
     return PlannedFigure(
-        FigureSpec(key, _with_note(title, sims), caption), "baselines", tuple(sims)
+        FigureSpec(key, _with_note(title, infos), CAPTIONS[kind]), kind, tuple(infos)
     )
+
+
+def _fig5(key: str, rep: LogInfo) -> PlannedFigure:
+    title = f"Planned dynamic motion: {rep.log.meta.scenario_name}, {rep.variant_label}"
+    return _planned(key, "fig5", title, [rep])
+
+
+def _fig6(key: str, rows: Sequence[LogInfo]) -> PlannedFigure:
+    cases = ", ".join(r.short_variant for r in rows)
+    robot = rows[0].log.meta.robot_name
+    title = f"Thrust, joint torque and thrust moment per weight case ({cases}): {_task_text(rows[0])}, {robot}"
+    return _planned(key, "fig6", title, rows)
+
+
+def _fig7(key: str, info: LogInfo) -> PlannedFigure:
+    return _planned(key, "fig7", f"End-effector tracking in simulation: {info.label}", [info])
+
+
+def _fig8(key: str, info: LogInfo) -> PlannedFigure:
+    title = f"Reference path of the {_task_text(info)}: {info.log.meta.scenario_name}"
+    return PlannedFigure(FigureSpec(key, title, CAPTIONS["fig8"]), "fig8", (info,))
+
+
+def _fig9(key: str, info: LogInfo) -> PlannedFigure:
+    return _planned(key, "fig9", f"Path tracking in simulation: {info.label}", [info])
+
+
+def _baselines(key: str, sims: Sequence[LogInfo]) -> PlannedFigure:
+    names = ", ".join(s.controller for s in sims)
+    title = f"Controller comparison ({names}): {sims[0].log.meta.scenario_name}, {sims[0].short_variant}"
+    return _planned(key, "baselines", title, sims)
 
 
 def _first_per_variant(infos: Sequence[LogInfo]) -> list[LogInfo]:
