@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,13 +38,10 @@ from dynarm_cli.pipeline.build import (
     per_name_vector,
     planner_settings,
 )
-from dynarm_cli.pipeline.plan import step_times
+from dynarm_cli.pipeline.plan import Progress, StepSink, step_times
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
-
-StepSink = Callable[[StepRecord], None]
-Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True)
