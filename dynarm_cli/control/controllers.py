@@ -20,7 +20,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from dynarm_cli.control.id_qp import IDResult, TorqueThrustID
+from dynarm_cli.control.id_qp import TorqueThrustID
+from dynarm_cli.control.id_result import IDResult, evaluated_result
 from dynarm_cli.control.kernels import joint_pd_torque
 from dynarm_cli.model.dynamics import DynamicsTerms, compute_dynamics_terms
 from dynarm_cli.model.robot import RobotModel
@@ -85,23 +86,8 @@ class FeedforwardPolicy:
             thrust = self.ident.solve(static, t).thrust
             tau = terms.rnea - terms.thrust_map @ thrust
             status = "quasi_static"
-        tau_by_thrust = terms.thrust_map @ thrust
-        result = IDResult(
-            tau=tau,
-            thrust=thrust,
-            tau_by_thrust=tau_by_thrust,
-            rnea=terms.rnea,
-            status=status,
-            flagged=False,
-            active_limits=(),
-            residual=float(np.max(np.abs(terms.rnea - tau - tau_by_thrust))),
-            solve_time=0.0,
-            objective=float("nan"),
-            dual_eq=None,
-            dual_ineq=None,
-            dual_box=None,
-            form="",
-            solver="",
+        result = evaluated_result(
+            terms, tau, thrust, status, objective=float("nan"), solve_time=0.0
         )
         return Feedforward(tau, thrust, result)
 

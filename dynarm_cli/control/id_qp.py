@@ -20,7 +20,6 @@ names the binding limits; the scenario decides whether that stops the run or is 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import daqp
@@ -28,6 +27,14 @@ import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
 
+from dynarm_cli.control.id_result import (
+    BatchIDResult,
+    IDLimits,
+    IDResult,
+    IDWeights,
+    evaluated_result,
+    unconstrained_result,
+)
 from dynarm_cli.control.kernels import (
     INSIDE,
     pack_parameters,
@@ -41,6 +48,20 @@ from dynarm_cli.errors import InfeasibleIDError
 from dynarm_cli.model.dynamics import DynamicsTerms
 from dynarm_cli.model.robot import RobotModel
 
+__all__ = [
+    "ACTIVE_TOL",
+    "LEAST_VIOLATION_PENALTY",
+    "BatchIDResult",
+    "IDForm",
+    "IDLimits",
+    "IDResult",
+    "IDWeights",
+    "InfeasiblePolicy",
+    "TorqueThrustID",
+    "build_id_problem",
+    "build_least_violation_problem",
+]
+
 FloatArray = NDArray[np.float64]
 IDForm = Literal["reduced", "full"]
 InfeasiblePolicy = Literal["stop", "least_violation"]
@@ -49,129 +70,6 @@ InfeasiblePolicy = Literal["stop", "least_violation"]
 LEAST_VIOLATION_PENALTY = 1e6
 #: A limit counts as active when the value is within this of it [N·m] or [N].
 ACTIVE_TOL = 1e-6
-
-
-@dataclass(frozen=True)
-class IDWeights:
-    """Diagonals of W1 (joint torque, (Nq,)) and W2 (thrust, (Nr,)); all > 0."""
-
-    torque: FloatArray
-    thrust: FloatArray
-
-
-@dataclass(frozen=True)
-class IDLimits:
-    """Bounds of eqs. (5)-(6): torque [N·m] (Nq,), thrust [N] (Nr,)."""
-
-    tau_min: FloatArray
-    tau_max: FloatArray
-    thrust_min: FloatArray
-    thrust_max: FloatArray
-
-
-@dataclass(slots=True)
-class IDResult:
-    """Solution of one ID QP with diagnostics; treat as read-only.
-
-    Not ``frozen``: a frozen dataclass's ``__init__`` sets each of these 15 fields through
-    ``object.__setattr__`` and costs ~3 µs more per control step (measured).
-    """
-
-    tau: FloatArray  # joint torque [N·m] (Nq,)
-    thrust: FloatArray  # λ [N] (Nr,)
-    tau_by_thrust: FloatArray  # B λ, moment on each joint by thrust [N·m] (Nq,)
-    rnea: FloatArray  # M q̈ + C q̇ + g [N·m] (Nq,)
-    status: str  # "unconstrained": the unconstrained optimum meets every limit (QP skipped);
-    # "optimal"; "unverified": the backend reported failure but its point passes the limit
-    # checks; "least_violation": the limits could not all be met
-    flagged: bool  # True when the limits could not all be met
-    active_limits: tuple[str, ...]  # e.g. "tau.joint1_pitch:max", "thrust.thrust2:max"
-    residual: float  # ‖rnea − τ − Bλ‖∞ [N·m]
-    solve_time: float  # wall time of build + solve [s]
-    objective: float  # τᵀW1τ + λᵀW2λ
-    dual_eq: FloatArray | None  # multipliers of (4) (full form) or None
-    dual_ineq: FloatArray | None  # multipliers of the torque-limit rows (reduced form) or None
-    dual_box: FloatArray | None  # multipliers of the box bounds
-    form: str
-    solver: str
-
-
-@dataclass(slots=True)
-class BatchIDResult:
-    """Solutions of N steps solved together (:meth:`TorqueThrustID.solve_batch`), as arrays.
-
-    Rows are steps; the fields mean what they mean in :class:`IDResult`. ``qp_steps`` holds the
-    full :class:`IDResult` (multipliers included) of the steps where the QP ran.
-    """
-
-    tau: FloatArray  # [N·m] (N, Nq)
-    thrust: FloatArray  # [N] (N, Nr)
-    tau_by_thrust: FloatArray  # [N·m] (N, Nq)
-    rnea: FloatArray  # [N·m] (N, Nq)
-    status: list[str]
-    flagged: NDArray[np.bool_]  # (N,)
-    active_limits: list[tuple[str, ...]]
-    residual: FloatArray  # [N·m] (N,)
-    solve_time: FloatArray  # [s] (N,)
-    objective: FloatArray  # (N,)
-    qp_steps: dict[int, IDResult]
-    form: str
-    solver: str
-    torque_weights: FloatArray  # diagonal of W1 (Nq,), for the multipliers of :meth:`step`
-
-    def __len__(self) -> int:
-        return len(self.status)
-
-    def set_step(self, k: int, res: IDResult) -> None:
-        """Overwrite row ``k`` with a single-step result."""
-        self.tau[k], self.thrust[k], self.tau_by_thrust[k] = res.tau, res.thrust, res.tau_by_thrust
-        self.status[k], self.flagged[k], self.active_limits[k] = (
-            res.status,
-            res.flagged,
-            res.active_limits,
-        )
-        self.residual[k], self.solve_time[k], self.objective[k] = (
-            res.residual,
-            res.solve_time,
-            res.objective,
-        )
-        self.qp_steps[k] = res
-
-    def step(self, k: int) -> IDResult:
-        """Row ``k`` as an :class:`IDResult` (the QP's own result where it ran)."""
-        if k in self.qp_steps:
-            return self.qp_steps[k]
-        dual_eq, dual_ineq, dual_box = free_duals(
-            self.form, self.torque_weights, self.tau[k], self.thrust.shape[1]
-        )
-        return IDResult(
-            tau=self.tau[k],
-            thrust=self.thrust[k],
-            tau_by_thrust=self.tau_by_thrust[k],
-            rnea=self.rnea[k],
-            status=self.status[k],
-            flagged=bool(self.flagged[k]),
-            active_limits=self.active_limits[k],
-            residual=float(self.residual[k]),
-            solve_time=float(self.solve_time[k]),
-            objective=float(self.objective[k]),
-            dual_eq=dual_eq,
-            dual_ineq=dual_ineq,
-            dual_box=dual_box,
-            form=self.form,
-            solver=self.solver,
-        )
-
-
-def free_duals(
-    form: str, torque_weights: FloatArray, tau: FloatArray, nr: int
-) -> tuple[FloatArray | None, FloatArray | None, FloatArray]:
-    """(dual_eq, dual_ineq, dual_box) of an unconstrained optimum: no limit is active, so only
-    the equality (4) of the full form has a multiplier, −2 W1 τ."""
-    nq = tau.shape[0]
-    if form == "full":
-        return -2.0 * torque_weights * tau, None, np.zeros(nq + nr)
-    return None, np.zeros(2 * nq), np.zeros(nr)
 
 
 def build_id_problem(
@@ -366,24 +264,17 @@ class TorqueThrustID:
         )
         if code != INSIDE:
             return None
-        tau, thrust, tau_by_thrust = out[:nq], out[nq : nq + nr], out[nq + nr :]
-        dual_eq, dual_ineq, dual_box = free_duals(self.form, self._w1, tau, nr)
-        return IDResult(
-            tau=tau,
-            thrust=thrust,
-            tau_by_thrust=tau_by_thrust,
-            rnea=terms.rnea,
-            status="unconstrained",
-            flagged=False,
-            active_limits=(),
-            residual=residual,
-            solve_time=time.perf_counter() - start,
-            objective=objective,
-            dual_eq=dual_eq,
-            dual_ineq=dual_ineq,
-            dual_box=dual_box,
-            form=self.form,
-            solver=self.solver,
+        return unconstrained_result(
+            self.form,
+            self.solver,
+            self._w1,
+            out[:nq],
+            out[nq : nq + nr],
+            out[nq + nr :],
+            terms.rnea,
+            residual,
+            objective,
+            time.perf_counter() - start,
         )
 
     def _direct_result(
@@ -456,22 +347,15 @@ class TorqueThrustID:
         dual_ineq: FloatArray | None,
         dual_box: FloatArray | None,
     ) -> IDResult:
-        flagged = status == "least_violation"
-        tau_by_thrust = terms.thrust_map @ thrust
-        residual = float(np.abs(terms.rnea - tau - tau_by_thrust).max())
         x = np.concatenate([tau, thrust])
-        active = () if status == "unconstrained" else self._active(x)
-        return IDResult(
-            tau=tau,
-            thrust=thrust,
-            tau_by_thrust=tau_by_thrust,
-            rnea=terms.rnea,
-            status=status,
-            flagged=flagged,
-            active_limits=active,
-            residual=residual,
-            solve_time=time.perf_counter() - start,
+        return evaluated_result(
+            terms,
+            tau,
+            thrust,
+            status,
+            active_limits=() if status == "unconstrained" else self._active(x),
             objective=float(x @ (self._w_all * x)),
+            solve_time=time.perf_counter() - start,
             dual_eq=dual_eq,
             dual_ineq=dual_ineq,
             dual_box=dual_box,
