@@ -144,23 +144,12 @@ def unconstrained_result(
         dual_eq, dual_ineq, dual_box = -2.0 * torque_weights * tau, None, np.zeros(nq + nr)
     else:
         dual_eq, dual_ineq, dual_box = None, np.zeros(2 * nq), np.zeros(nr)
+    # In field order: tau, thrust, tau_by_thrust, rnea, status, flagged, active_limits,
+    # residual, solve_time, objective, dual_eq, dual_ineq, dual_box, form, solver.
     return IDResult(
-        tau=tau,
-        thrust=thrust,
-        tau_by_thrust=tau_by_thrust,
-        rnea=rnea,
-        status="unconstrained",
-        flagged=False,
-        active_limits=(),
-        residual=residual,
-        solve_time=solve_time,
-        objective=objective,
-        dual_eq=dual_eq,
-        dual_ineq=dual_ineq,
-        dual_box=dual_box,
-        form=form,
-        solver=solver,
-    )
+        tau, thrust, tau_by_thrust, rnea, "unconstrained", False, (), residual, solve_time,
+        objective, dual_eq, dual_ineq, dual_box, form, solver,
+    )  # fmt: skip
 
 
 def evaluated_result(

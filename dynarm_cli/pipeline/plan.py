@@ -13,6 +13,7 @@ import numpy as np
 
 from dynarm_cli.log.records import LogMeta, StepRecord
 from dynarm_cli.model.dynamics import rnea_batch, thrust_map_at
+from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import (
     build_id,
     build_trajectory,
@@ -45,14 +46,20 @@ def step_times(s: Scenario, traj: Trajectory) -> np.ndarray:
     return np.arange(n) / s.rate_hz
 
 
-def prepare_plan(s: Scenario) -> LogMeta:
-    """Build and check everything a plan needs (robot, names, solver) without running it."""
+def check_plan_inputs(s: Scenario) -> RobotModel:
+    """Build and check everything a plan needs (robot, names, solver, planner gains, initial
+    posture, trajectory) without running it; the scenario's robot."""
     robot = load_robot(s)
     build_id(s, robot)
     planner_settings(s, robot)
     initial_posture(s, robot)
     build_trajectory(s)
-    return log_meta(s, robot, "plan")
+    return robot
+
+
+def prepare_plan(s: Scenario) -> LogMeta:
+    """Build and check everything a plan needs (robot, names, solver) without running it."""
+    return log_meta(s, check_plan_inputs(s), "plan")
 
 
 def run_plan(s: Scenario, sink: StepSink, progress: Progress | None = None) -> PlanOutcome:

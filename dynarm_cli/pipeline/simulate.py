@@ -38,7 +38,7 @@ from dynarm_cli.pipeline.build import (
     per_name_vector,
     planner_settings,
 )
-from dynarm_cli.pipeline.plan import Progress, StepSink, step_times
+from dynarm_cli.pipeline.plan import Progress, StepSink, check_plan_inputs, step_times
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
@@ -84,11 +84,7 @@ def substeps(s: Scenario) -> int:
 
 def prepare_simulation(s: Scenario) -> LogMeta:
     """Check everything a simulation needs without running it."""
-    robot = load_robot(s)
-    build_id(s, robot)
-    planner_settings(s, robot)
-    initial_posture(s, robot)
-    build_trajectory(s)
+    robot = check_plan_inputs(s)
     _pd_gains(s, robot)
     substeps(s)
     return log_meta(s, robot, "sim")
