@@ -819,13 +819,13 @@ def test_bulk_and_per_message_decoding_agree(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The numpy bulk decoder of fixed-layout channels equals rosbags' per-message decoding."""
-    import dynarm_cli.log.mcap_reader as reader
+    import dynarm_cli.log.mcap_decode as decode
 
     meta = make_meta(12, 3, kind="sim")
     records = make_records(meta, 20, seed=9, sim=True)
     path = write(tmp_path / "bulk.mcap", meta, records)
     bulk = read_log(path)
-    monkeypatch.setattr(reader, "_bulk_decode", lambda *args: False)
+    monkeypatch.setattr(decode, "bulk_decode", lambda *args: False)
     slow = read_log(path)
     for name in (
         "t",

@@ -9,32 +9,30 @@ log, missing channel, inconsistent channel lengths or names) raises
 
 from __future__ import annotations
 
-import functools
 import json
-from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 from mcap.reader import McapReader, make_reader
 
-from dynarm_cli.errors import LogFormatError
-from dynarm_cli.log.cdr import joint_state_offsets, xyz_stamped_offsets
 from dynarm_cli.log.channels import (
     CHANNELS,
-    DIAGNOSTIC_STATUS,
-    FLAGGED_KEY,
-    FLOAT64,
     FORMAT_VERSION,
-    JOINT_STATE,
     METADATA_NAME,
-    POINT_STAMPED,
     SCENARIO_ATTACHMENT,
-    VECTOR3_STAMPED,
     Channel,
 )
-from dynarm_cli.log.mcap_writer import join_limit
+from dynarm_cli.log.mcap_decode import (
+    ChannelSeries,
+    corrupt_error,
+    decode_series,
+    fill_fields,
+    format_error,
+    iter_raw,
+    typestore,
+)
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
     OPTIONAL_FIELDS,
@@ -47,7 +45,6 @@ __all__ = ["ChannelInfo", "LogData", "log_channels", "read_log"]
 
 #: MCAP magic, at the start and at the end of every complete file.
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-_NS = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -59,24 +56,19 @@ class ChannelInfo:
     count: int
 
 
-def _fail(path: Path, problem: str) -> LogFormatError:
-    """A one-line :class:`LogFormatError` naming the file."""
-    return LogFormatError(f"log {path}: {problem}".replace("\n", " "))
-
-
 def _check_magic(path: Path, f: IO[bytes]) -> None:
     """Raise when the file is not a complete MCAP file (start and end magic)."""
     head = f.read(len(MCAP_MAGIC))
     if head != MCAP_MAGIC:
         what = "is empty" if not head else "is not an MCAP file (bad magic)"
-        raise _fail(path, what)
+        raise format_error(path, what)
     f.seek(0, 2)
     size = f.tell()
     if size < 2 * len(MCAP_MAGIC):
-        raise _fail(path, "is truncated (no MCAP footer)")
+        raise format_error(path, "is truncated (no MCAP footer)")
     f.seek(size - len(MCAP_MAGIC))
     if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-        raise _fail(path, "is truncated or was not closed (no MCAP end magic)")
+        raise format_error(path, "is truncated or was not closed (no MCAP end magic)")
     f.seek(0)
 
 
@@ -86,13 +78,13 @@ class _OpenLog:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         if not self.path.exists():
-            raise _fail(self.path, "file not found")
+            raise format_error(self.path, "file not found")
         if self.path.is_dir():
-            raise _fail(self.path, "is a directory, not an MCAP file")
+            raise format_error(self.path, "is a directory, not an MCAP file")
         try:
             self.file: IO[bytes] = open(self.path, "rb")  # noqa: SIM115 - closed in __exit__
         except OSError as exc:
-            raise _fail(self.path, f"cannot open: {exc.strerror}") from exc
+            raise format_error(self.path, f"cannot open: {exc.strerror}") from exc
 
     def __enter__(self) -> McapReader:
         try:
@@ -106,12 +98,6 @@ class _OpenLog:
         self.file.close()
 
 
-def _corrupt(path: Path, exc: Exception) -> LogFormatError:
-    """LogFormatError for an error raised while parsing the file."""
-    detail = str(exc).strip() or type(exc).__name__
-    return _fail(path, f"is corrupt ({type(exc).__name__}: {detail})")
-
-
 def log_channels(path: Path) -> list[ChannelInfo]:
     """Channels of any MCAP file: topic, message type (schema name) and message count.
 
@@ -123,9 +109,9 @@ def log_channels(path: Path) -> list[ChannelInfo]:
         try:
             summary = reader.get_summary()
         except Exception as exc:
-            raise _corrupt(path, exc) from exc
+            raise corrupt_error(path, exc) from exc
         if summary is None:
-            raise _fail(path, "has no MCAP summary section")
+            raise format_error(path, "has no MCAP summary section")
         counts = summary.statistics.channel_message_counts if summary.statistics else {}
         out = []
         for channel_id, channel in sorted(summary.channels.items()):
@@ -168,198 +154,13 @@ def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> Lo
         key = "rate_hz"
         kwargs["rate_hz"] = float(data["rate_hz"])
     except KeyError as exc:
-        raise _fail(path, f"'{METADATA_NAME}' metadata lacks key {key!r}") from exc
+        raise format_error(path, f"'{METADATA_NAME}' metadata lacks key {key!r}") from exc
     except (ValueError, TypeError) as exc:
-        raise _fail(path, f"'{METADATA_NAME}' metadata has a bad {key!r}: {exc}") from exc
+        raise format_error(path, f"'{METADATA_NAME}' metadata has a bad {key!r}: {exc}") from exc
     try:
         return LogMeta(scenario_yaml=scenario_yaml, **kwargs)
     except ValueError as exc:
-        raise _fail(path, f"'{METADATA_NAME}' metadata is inconsistent: {exc}") from exc
-
-
-# -- messages -----------------------------------------------------------------------------------
-
-
-@dataclass
-class _Series:
-    """Messages of one channel: raw bytes, then either bulk-decoded arrays or decoded messages."""
-
-    channel: Channel
-    stamps: list[int]
-    log_times: list[int]
-    messages: list[Any]
-    raw: list[bytes] = field(default_factory=list)
-    #: StepRecord field -> (N, k) array (None: optional field not written), when bulk-decoded
-    arrays: dict[str, np.ndarray | None] | None = None
-
-    @property
-    def count(self) -> int:
-        """Number of messages."""
-        return len(self.raw) if self.raw else len(self.messages)
-
-
-@functools.cache
-def _typestore() -> Any:
-    """rosbags' ROS 2 Humble type store: its generated CDR deserialisers are ~10× faster than
-    ``mcap_ros2``'s generic decoder on dynarm's messages."""
-    from rosbags.typesys import Stores, get_typestore
-
-    return get_typestore(Stores.ROS2_HUMBLE)
-
-
-def _iter_raw(
-    path: Path, reader: McapReader, topics: list[str]
-) -> Iterator[tuple[str, int, bytes]]:
-    """``(topic, log_time, CDR bytes)`` in file order (dynarm writes steps in time order, so each
-    channel's messages are in time order)."""
-    try:
-        for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
-            yield channel.topic, message.log_time, message.data
-    except LogFormatError:
-        raise
-    except Exception as exc:
-        raise _corrupt(path, exc) from exc
-
-
-_JOINT_STATE_FIELDS = ("position", "velocity", "effort")
-
-
-def _bulk_decode(s: _Series, meta: LogMeta, deserialize: Any) -> bool:
-    """Decode a fixed-layout channel with numpy in one go (dynarm writes every message of a
-    channel with the same byte layout, ``log/cdr.py``); False when the channel does not qualify
-    (other type, lengths or constant bytes differ), so the per-message decoder takes over."""
-    n, msgtype = len(s.raw), s.channel.msgtype
-    if n == 0 or msgtype == DIAGNOSTIC_STATUS:
-        return False
-    try:
-        first = deserialize(s.raw[0], msgtype)
-    except Exception:
-        return False
-    if msgtype == FLOAT64:
-        size, value_slots = 12, [(s.channel.fields[0][1], 4, 1)]
-        stamp_off = None
-    elif msgtype == JOINT_STATE:
-        names = list(meta.joint_names if s.channel.names == "joints" else meta.rotor_names)
-        if list(first.name) != names:
-            return False
-        lengths = tuple(len(getattr(first, f)) for f in _JOINT_STATE_FIELDS)
-        size, offsets = joint_state_offsets(names, lengths, first.header.frame_id)  # type: ignore[arg-type]
-        stamp_off, array_offs = offsets[0], iter(offsets[1:])
-        slot_of = {
-            f: (next(array_offs) if k else None)
-            for f, k in zip(_JOINT_STATE_FIELDS, lengths, strict=True)
-        }
-        value_slots = []
-        for msg_field, rec_field in s.channel.fields:
-            off = slot_of[msg_field]
-            if off is None:
-                if rec_field not in OPTIONAL_FIELDS:
-                    return False
-                value_slots.append((rec_field, -1, 0))
-            else:
-                value_slots.append((rec_field, off, len(names)))
-    else:  # PointStamped / Vector3Stamped
-        size, offsets = xyz_stamped_offsets(first.header.frame_id)
-        stamp_off, value_slots = offsets[0], [(s.channel.fields[0][1], offsets[1], 3)]
-    if any(len(raw) != size for raw in s.raw):
-        return False
-    rows = np.frombuffer(b"".join(s.raw), dtype=np.uint8).reshape(n, size)
-    variable = np.zeros(size, dtype=bool)
-    if stamp_off is not None:
-        variable[stamp_off : stamp_off + 8] = True
-    for _, off, k in value_slots:
-        if off >= 0:
-            variable[off : off + 8 * k] = True
-    constant = ~variable
-    if not (rows[:, constant] == rows[0, constant]).all():
-        return False
-    arrays: dict[str, np.ndarray | None] = {}
-    for rec_field, off, k in value_slots:
-        if off < 0:
-            arrays[rec_field] = None
-            continue
-        values = np.ascontiguousarray(rows[:, off : off + 8 * k]).view("<f8")
-        arrays[rec_field] = values.reshape(n) if msgtype == FLOAT64 else values.reshape(n, k)
-    if stamp_off is not None:
-        sec = np.ascontiguousarray(rows[:, stamp_off : stamp_off + 4]).view("<i4")[:, 0]
-        nsec = np.ascontiguousarray(rows[:, stamp_off + 4 : stamp_off + 8]).view("<u4")[:, 0]
-        s.stamps = (sec.astype(np.int64) * _NS + nsec.astype(np.int64)).tolist()
-    s.arrays = arrays
-    return True
-
-
-def _stamp_ns(msg: Any) -> int:
-    """``header.stamp`` of a message in ns."""
-    stamp = msg.header.stamp
-    return int(stamp.sec) * _NS + int(stamp.nanosec)
-
-
-def _stack(path: Path, series: _Series, attr: str, width: int, what: str) -> np.ndarray:
-    """Stack one array field of every message into ``(N, width)``.
-
-    Raises:
-        LogFormatError: some message has another length.
-    """
-    rows = [getattr(m, attr) for m in series.messages]
-    bad = next((i for i, r in enumerate(rows) if len(r) != width), None)
-    if bad is not None:
-        raise _fail(
-            path,
-            f"channel {series.channel.topic} message {bad} has {len(rows[bad])} {attr} values, "
-            f"expected {width} ({what})",
-        )
-    return np.array(rows, dtype=np.float64).reshape(len(rows), width)
-
-
-def _read_joint_state(path: Path, series: _Series, meta: LogMeta, out: dict[str, Any]) -> None:
-    """Fill ``out`` with the StepRecord fields of a ``JointState`` channel."""
-    channel = series.channel
-    names = list(meta.joint_names if channel.names == "joints" else meta.rotor_names)
-    for i, msg in enumerate(series.messages):
-        if list(msg.name) != names:
-            raise _fail(
-                path,
-                f"channel {channel.topic} message {i} names {list(msg.name)} differ from the "
-                f"metadata's {channel.names} {names}",
-            )
-    for msg_field, rec_field in channel.fields:
-        if rec_field in OPTIONAL_FIELDS and all(
-            len(getattr(m, msg_field)) == 0 for m in series.messages
-        ):
-            out[rec_field] = None
-            continue
-        out[rec_field] = _stack(path, series, msg_field, len(names), str(channel.names))
-
-
-def _read_xyz(path: Path, series: _Series, out: dict[str, Any]) -> None:
-    """Fill ``out`` from a ``PointStamped`` / ``Vector3Stamped`` channel."""
-    msg_field, rec_field = series.channel.fields[0]
-    out[rec_field] = np.array(
-        [
-            (getattr(m, msg_field).x, getattr(m, msg_field).y, getattr(m, msg_field).z)
-            for m in series.messages
-        ],
-        dtype=np.float64,
-    ).reshape(len(series.messages), 3)
-
-
-def _read_status(series: _Series, out: dict[str, Any]) -> None:
-    """Fill ``status``, ``flagged`` and ``active_limits`` from the ``DiagnosticStatus`` channel."""
-    status: list[str] = []
-    flagged: list[bool] = []
-    limits: list[tuple[str, ...]] = []
-    for msg in series.messages:
-        values = [(kv.key, kv.value) for kv in msg.values]
-        if values and values[0][0] == FLAGGED_KEY:
-            flagged.append(values[0][1] == "true")
-            values = values[1:]
-        else:  # not written by dynarm: fall back on the level
-            flagged.append(int(msg.level) == 1)
-        status.append(str(msg.message))
-        limits.append(tuple(join_limit(k, v) for k, v in values))
-    out["status"] = status
-    out["flagged"] = np.array(flagged, dtype=bool)
-    out["active_limits"] = limits
+        raise format_error(path, f"'{METADATA_NAME}' metadata is inconsistent: {exc}") from exc
 
 
 def read_log(path: Path) -> LogData:
@@ -385,26 +186,28 @@ def read_log(path: Path) -> LogData:
             metadata = [m for m in reader.iter_metadata() if m.name == METADATA_NAME]
             attachments = [a for a in reader.iter_attachments() if a.name == SCENARIO_ATTACHMENT]
         except Exception as exc:
-            raise _corrupt(path, exc) from exc
+            raise corrupt_error(path, exc) from exc
         if summary is None:
-            raise _fail(path, "has no MCAP summary section")
+            raise format_error(path, "has no MCAP summary section")
         if not metadata:
-            raise _fail(path, f"has no '{METADATA_NAME}' metadata record (not a dynarm log?)")
+            raise format_error(
+                path, f"has no '{METADATA_NAME}' metadata record (not a dynarm log?)"
+            )
         data = dict(metadata[-1].metadata)
         try:
             version = int(data.get("format_version", ""))
         except ValueError:
-            raise _fail(path, "has no valid format_version in its metadata") from None
+            raise format_error(path, "has no valid format_version in its metadata") from None
         if version > FORMAT_VERSION:
-            raise _fail(
+            raise format_error(
                 path, f"has log format version {version}, this dynarm reads up to {FORMAT_VERSION}"
             )
         if not attachments:
-            raise _fail(path, f"has no '{SCENARIO_ATTACHMENT}' attachment")
+            raise format_error(path, f"has no '{SCENARIO_ATTACHMENT}' attachment")
         try:
             scenario_yaml = attachments[-1].data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise _fail(path, f"'{SCENARIO_ATTACHMENT}' attachment is not UTF-8") from exc
+            raise format_error(path, f"'{SCENARIO_ATTACHMENT}' attachment is not UTF-8") from exc
         meta = metadata_to_meta(path, data, scenario_yaml)
 
         topics_in_file = {c.topic: c for c in summary.channels.values()}
@@ -417,37 +220,29 @@ def read_log(path: Path) -> LogData:
             if channel.topic not in topics_in_file:
                 if channel.optional:
                     continue
-                raise _fail(path, f"lacks required channel {channel.topic}")
+                raise format_error(path, f"lacks required channel {channel.topic}")
             if types_in_file[channel.topic] != channel.msgtype:
-                raise _fail(
+                raise format_error(
                     path,
                     f"channel {channel.topic} has type {types_in_file[channel.topic]!r}, "
                     f"expected {channel.msgtype}",
                 )
             wanted.append(channel)
 
-        series = {c.topic: _Series(c, [], [], []) for c in wanted}
-        for topic, log_time, raw in _iter_raw(path, reader, [c.topic for c in wanted]):
+        series = {c.topic: ChannelSeries(c, [], [], []) for c in wanted}
+        for topic, log_time, raw in iter_raw(path, reader, [c.topic for c in wanted]):
             s = series[topic]
             s.log_times.append(log_time)
             s.raw.append(raw)
-        deserialize = _typestore().deserialize_cdr
+        deserialize = typestore().deserialize_cdr
         for s in series.values():
-            if _bulk_decode(s, meta, deserialize):
-                continue
-            try:
-                s.messages = [deserialize(raw, s.channel.msgtype) for raw in s.raw]
-            except Exception as exc:
-                raise _corrupt(path, exc) from exc
-            s.raw = []
-            if s.channel.msgtype != FLOAT64 and s.channel.msgtype != DIAGNOSTIC_STATUS:
-                s.stamps = [_stamp_ns(m) for m in s.messages]
+            decode_series(path, s, meta, deserialize)
 
     return _assemble(path, meta, data, series)
 
 
 def _assemble(
-    path: Path, meta: LogMeta, data: dict[str, str], series: dict[str, _Series]
+    path: Path, meta: LogMeta, data: dict[str, str], series: dict[str, ChannelSeries]
 ) -> LogData:
     """Check lengths and stamps across channels and build :class:`LogData`."""
     reference = series[CHANNELS[0].topic]
@@ -455,40 +250,28 @@ def _assemble(
     try:
         steps = int(data.get("steps", n))
     except ValueError:
-        raise _fail(path, "has a bad 'steps' in its metadata") from None
+        raise format_error(path, "has a bad 'steps' in its metadata") from None
     for s in series.values():
         if s.count != n:
-            raise _fail(
+            raise format_error(
                 path,
                 f"has inconsistent lengths: {s.channel.topic} has {s.count} messages, "
                 f"{reference.channel.topic} has {n}",
             )
     if steps != n:
-        raise _fail(path, f"has {n} steps but its metadata says {steps}")
+        raise format_error(path, f"has {n} steps but its metadata says {steps}")
     t_ns = np.array(reference.log_times, dtype=np.int64)
     for s in series.values():
         if not np.array_equal(np.array(s.log_times, dtype=np.int64), t_ns) or (
             s.stamps and not np.array_equal(np.array(s.stamps, dtype=np.int64), t_ns)
         ):
-            raise _fail(
+            raise format_error(
                 path, f"channel {s.channel.topic} time stamps differ from {reference.channel.topic}"
             )
 
     out: dict[str, Any] = dict.fromkeys(OPTIONAL_FIELDS)
     for s in series.values():
-        msgtype = s.channel.msgtype
-        if s.arrays is not None:
-            out.update(s.arrays)
-        elif msgtype == JOINT_STATE:
-            _read_joint_state(path, s, meta, out)
-        elif msgtype in (POINT_STAMPED, VECTOR3_STAMPED):
-            _read_xyz(path, s, out)
-        elif msgtype == FLOAT64:
-            out[s.channel.fields[0][1]] = np.array(
-                [m.data for m in s.messages], dtype=np.float64
-            ).reshape(n)
-        elif msgtype == DIAGNOSTIC_STATUS:
-            _read_status(s, out)
+        fill_fields(path, s, meta, out)
 
     return LogData(
         meta=meta,
