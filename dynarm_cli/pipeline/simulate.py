@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,13 +38,10 @@ from dynarm_cli.pipeline.build import (
     per_name_vector,
     planner_settings,
 )
-from dynarm_cli.pipeline.plan import step_times
+from dynarm_cli.pipeline.plan import Progress, StepSink, check_plan_inputs, step_times
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
-
-StepSink = Callable[[StepRecord], None]
-Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True)
@@ -88,11 +84,7 @@ def substeps(s: Scenario) -> int:
 
 def prepare_simulation(s: Scenario) -> LogMeta:
     """Check everything a simulation needs without running it."""
-    robot = load_robot(s)
-    build_id(s, robot)
-    planner_settings(s, robot)
-    initial_posture(s, robot)
-    build_trajectory(s)
+    robot = check_plan_inputs(s)
     _pd_gains(s, robot)
     substeps(s)
     return log_meta(s, robot, "sim")
