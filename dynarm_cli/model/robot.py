@@ -1,7 +1,11 @@
 """The robot: a fixed-base Pinocchio model plus rotor data, in one read-only object.
 
-Vectors over joints use Pinocchio's joint order (``RobotModel.joint_names``); every actuated joint is
-a 1-DoF revolute joint, so configuration and velocity indices coincide. Rotors keep the order of the
+The robot file's ``urdf`` may be a URDF or a xacro file (``xacro_args``); it is expanded once
+(:mod:`dynarm_cli.model.xacro_file`) and its ``locked_joints`` welded (:func:`dynamics_urdf`);
+:attr:`RobotModel.urdf_xml` is the text every engine loads.
+
+Vectors over joints use Pinocchio's joint order (``RobotModel.joint_names``); every actuated joint
+is a 1-DoF revolute joint, so configuration and velocity indices coincide. Rotors keep the order of the
 robot file. Frames: the world frame {W} is the root module's frame (z up, gravity -z); each rotor
 frame has its thrust axis along local +z (paper eq. 1).
 """
@@ -18,6 +22,8 @@ from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
 from dynarm_cli.model.robot_spec import JointEntry, RobotSpec, RotorEntry, load_robot_spec
+from dynarm_cli.model.urdf_tree import dynamics_urdf
+from dynarm_cli.model.xacro_file import RobotDescription, load_robot_description
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -27,6 +33,10 @@ LimitSet = Literal["peak", "rated"]
 #: gimbal joint frames: roll about the parent link's x, then pitch about the rolled y.
 SUPPORTED_GIMBALS = {("x",), ("x", "y")}
 _PRINCIPAL_REVOLUTE = {"JointModelRX": "x", "JointModelRY": "y", "JointModelRZ": "z"}
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split())
 
 
 @dataclass(frozen=True)
@@ -46,22 +56,47 @@ class Rotor:
 class RobotModel:
     """Pinocchio model + rotor data; immutable after construction."""
 
-    def __init__(self, spec: RobotSpec, spec_path: Path) -> None:
+    def __init__(
+        self, spec: RobotSpec, spec_path: Path, description: RobotDescription | None = None
+    ) -> None:
+        """Build the model of ``spec`` (read from ``spec_path``).
+
+        Args:
+            spec: the validated robot file.
+            spec_path: its path; ``urdf`` is relative to its directory.
+            description: the already expanded robot description file, reused when it is the
+                file and xacro arguments of ``spec`` (no second xacro run).
+        """
         urdf = (spec_path.parent / spec.urdf).resolve()
         if not urdf.is_file():
-            raise RobotModelError(f"{spec_path}: urdf: file not found: {urdf}")
+            what = "is a directory" if urdf.is_dir() else "file not found"
+            raise RobotModelError(f"{spec_path}: urdf: {what}: {urdf}")
+        #: The robot description, expanded once (xacro) and shared by every engine.
+        same = description is not None and (
+            description.path == urdf and dict(description.xacro_args) == dict(spec.xacro_args)
+        )
+        if description is None or not same:
+            description = load_robot_description(urdf, spec.xacro_args)
+        self.description: RobotDescription = description
+        #: URDF text Pinocchio and DART load: locked joints welded, geometry dropped.
+        self.urdf_xml = dynamics_urdf(self.description.urdf_xml, spec.locked_joints, str(urdf))
         try:
-            self.model: pin.Model = pin.buildModelFromUrdf(str(urdf))
+            self.model: pin.Model = pin.buildModelFromXML(self.urdf_xml)
         except (RuntimeError, ValueError) as exc:
-            raise RobotModelError(f"{urdf}: cannot parse URDF: {exc}") from exc
+            raise RobotModelError(f"{urdf}: cannot parse URDF: {_one_line(exc)}") from exc
         self.name = spec.name
         self.spec = spec
         self.spec_path = spec_path
         self.urdf_path = urdf
         m = self.model
         self.joint_names: tuple[str, ...] = tuple(m.names[i] for i in range(1, m.njoints))
-        if m.nq != m.nv or m.nv != len(self.joint_names):
-            raise RobotModelError(f"{urdf}: every joint must be a 1-DoF revolute joint")
+        for i in range(1, m.njoints):
+            if m.joints[i].nq != 1 or m.joints[i].nv != 1:
+                raise RobotModelError(
+                    f"{urdf}: joint {m.names[i]} ({m.joints[i].shortname()}) is not a 1-DoF "
+                    "revolute joint (allowed: revolute; weld it with locked_joints, or import a "
+                    "rotorN/thrustN robot with `dynarm robot import`)"
+                )
         self.nq = m.nv
         entries: dict[str, tuple[JointEntry, str]] = {
             j.name: (j, "skeleton") for j in spec.skeleton_joints

@@ -1,6 +1,8 @@
 """Robot description file (``robots/<name>/robot.yaml``): rotor data and actuator limits.
 
-The file names the URDF, the end-effector frame, the skeleton joints, and the rotors *in the order
+The file names the URDF or xacro file (``urdf``, with ``xacro_args`` for a xacro file), the
+end-effector frame, the skeleton joints, the joints locked out of the dynamics (``locked_joints``:
+welded at angle 0, e.g. the propeller joints of an imported robot) and the rotors *in the order
 written* (never sorted): each rotor's frame (thrust along its +z), thrust bounds [N], signed
 counter-torque coefficient sigma [m] and its thrust-vectoring joints. Every joint carries both limit
 sets (rated and peak torque [N·m]) and a velocity limit [rad/s]; the scenario selects the set.
@@ -9,6 +11,7 @@ sets (rated and peak torque [N·m]) and a velocity limit [rad/s]; the scenario s
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import yaml
@@ -71,15 +74,49 @@ class RobotSpec(_Strict):
     """Validated content of a robot description file."""
 
     name: str = Field(pattern=_NAME)
-    urdf: str
+    urdf: str  # URDF or xacro file, relative to the robot file
+    xacro_args: dict[str, str] = Field(default_factory=dict)  # xacro arguments of ``urdf``
     end_effector_frame: str
     skeleton_joints: tuple[JointEntry, ...] = Field(min_length=1)
+    locked_joints: tuple[str, ...] = ()  # welded at angle 0: not degrees of freedom
     rotors: tuple[RotorEntry, ...] = Field(min_length=1)
+
+    @field_validator("xacro_args", mode="before")
+    @classmethod
+    def _arg_strings(cls, v: object) -> object:
+        """YAML scalars (``n_links: 3``, ``mirror: true``) as the strings xacro receives."""
+        if not isinstance(v, dict):
+            return v
+        out: dict[object, object] = {}
+        for key, value in v.items():
+            if isinstance(value, bool):
+                value = "true" if value else "false"
+            elif isinstance(value, int | float):
+                value = str(value)
+            out[key] = value
+        return out
+
+    @field_validator("xacro_args")
+    @classmethod
+    def _arg_names(cls, v: dict[str, str]) -> dict[str, str]:
+        bad = [k for k in v if not re.match(_NAME, k)]
+        if bad:
+            raise ValueError(f"xacro argument name {bad[0]!r} is not an identifier")
+        return v
+
+    @field_validator("locked_joints")
+    @classmethod
+    def _locked_names(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        bad = [n for n in v if not re.match(_NAME, n)]
+        if bad:
+            raise ValueError(f"joint name {bad[0]!r} is not an identifier")
+        return v
 
     @model_validator(mode="after")
     def _unique(self) -> RobotSpec:
         names = [j.name for j in self.skeleton_joints]
         names += [j.name for r in self.rotors for j in r.vectoring_joints]
+        names += list(self.locked_joints)
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"joint listed more than once: {', '.join(dup)}")

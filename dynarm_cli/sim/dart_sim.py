@@ -1,5 +1,8 @@
-"""The robot in DART (``dartpy``), built from the same URDF as the Pinocchio model.
+"""The robot in DART (``dartpy``), built from the same URDF text as the Pinocchio model.
 
+* DART parses :attr:`RobotModel.urdf_xml <dynarm_cli.model.robot.RobotModel.urdf_xml>`: the
+  robot file after xacro expansion, with the locked joints (propellers) welded, so both engines
+  see the same degrees of freedom.
 * The root is welded to the world (``DartLoaderRootJointType.FIXED``; dartpy's default would be a
   floating joint). Gravity is (0, 0, −9.81) m/s², as in the Pinocchio model.
 * Joints are mapped to DART degrees of freedom **by name**, never by index; vectors in and out
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import dartpy as dart
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
@@ -38,7 +42,9 @@ class DartArm:
         options = dart.utils.DartLoaderOptions()
         options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FIXED
         loader.setOptions(options)
-        skel = loader.parseSkeleton(str(robot.urdf_path))
+        # The text Pinocchio loaded (xacro expanded once, locked joints welded), never the file.
+        base = dart.common.Uri.createFromPath(str(robot.urdf_path))
+        skel = loader.parseSkeletonString(robot.urdf_xml, base)
         if skel is None:
             raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
         self.robot = robot
@@ -64,7 +70,9 @@ class DartArm:
         for rotor in robot.rotors:
             frame = model.frames[rotor.frame_id]
             body = skel.getBodyNode(frame.name)
-            if body is None or not frame.placement.isIdentity():
+            # A link frame (BODY) is the frame of DART's body node of that name, wherever the
+            # link sits on its Pinocchio joint (a welded propeller link is offset from it).
+            if body is None or frame.type != pin.FrameType.BODY:
                 raise RobotModelError(
                     f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
                 )
