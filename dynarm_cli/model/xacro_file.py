@@ -100,7 +100,7 @@ def _expand(path: Path, args: dict[str, str]) -> tuple[str, tuple[str, ...]]:
         with contextlib.redirect_stderr(stderr):
             doc = xacro.process_file(str(path), mappings=dict(args), verbosity=0)
     except xacro.XacroException as exc:
-        raise RobotModelError(f"{path}: xacro: {_one_line(str(exc))}{_where(path, exc)}") from exc
+        raise RobotModelError(f"{path}: xacro: {_one_line(str(exc))}{_where(path)}") from exc
     except xml.parsers.expat.ExpatError as exc:
         where = _current_file(path)
         inside = "" if where == path else f" (in {where})"
@@ -129,13 +129,15 @@ def _current_file(top: Path) -> Path:
     return Path(stack[-1]).resolve() if stack else top
 
 
-def _where(top: Path, exc: Exception) -> str:
+def _where(top: Path) -> str:
     """`` (in macro m, file inc.xacro)`` context of a xacro error, empty when at the top level."""
+    import xacro
+
     parts = []
-    macros = getattr(exc, "macros", None) or []
-    names = [m.body.getAttribute("name") for m in macros if getattr(m, "body", None) is not None]
-    if names:
-        parts.append(f"macro {names[0]}")
+    # xacro leaves the macros being instantiated on its stack when one fails (innermost last).
+    stack = [m for m in (xacro.macrostack or []) if getattr(m, "body", None) is not None]
+    if stack:
+        parts.append(f"macro {stack[-1].body.getAttribute('name')}")
     where = _current_file(top)
     if where != top:
         parts.append(f"file {where}")
