@@ -226,6 +226,29 @@ def test_the_small_robot_imports(tmp_path: Path) -> None:
     assert result.spec.name == "mini"
 
 
+def test_a_rotor_without_gimbal_sits_on_its_link(tmp_path: Path) -> None:
+    """HYDRUS-style: rotor1 mounted on link1 directly, no vectoring joint; both engines agree."""
+    rotor = _j("rotor1", "continuous", "g1p", "thrust1", "0 0 1", ROTOR_LIMIT)
+    on_link = rotor.replace('"g1p"', '"link1"').replace('xyz="0 0 0"', 'xyz="0.3 0 0.05"')
+    lines = [line for line in BASE.splitlines() if "gimbal1" not in line and 'name="g1' not in line]
+    text = "\n".join(lines).replace(rotor, on_link)
+    out = tmp_path / "robot.yaml"
+    result = import_robot(_variant(tmp_path, text), out)
+    assert result.spec.rotors[0].vectoring_joints == ()
+    out.write_text(render_robot_yaml(result))
+    robot = RobotModel.from_file(out)
+    assert robot.nq == 1
+    arm = DartArm(robot, 1000.0)
+    data = robot.model.createData()
+    q, qd, lam = np.array([0.4]), np.array([0.3]), np.array([7.0])
+    arm.set_state(q, qd)
+    arm.apply(np.zeros(1), lam)
+    B = compute_dynamics_terms(robot, data, q, qd, np.zeros(1)).thrust_map
+    # thrust 7 N at 0.3 m along the link, pitch about +y: moment -0.3 * 7 N·m
+    np.testing.assert_allclose(B @ lam, [-2.1], atol=1e-12)
+    np.testing.assert_allclose(arm.external_generalized_forces(), B @ lam, atol=1e-9)
+
+
 def test_no_fixed_link_at_the_tip_picks_the_tip_link(tmp_path: Path) -> None:
     text = BASE.replace(_l("ee"), "").split('<joint name="ee_mount"')[0] + "</robot>"
     result = import_robot(_variant(tmp_path, text), tmp_path / "robot.yaml")
