@@ -37,8 +37,8 @@ def import_(
     moment_ratio: Annotated[
         float | None,
         typer.Option(
-            help="Counter-torque per thrust m [m] > 0; sigma = -m * sign(rotor axis z). "
-            "Default: the file's <m_f_rate>, else 0.0156 (dynarm3).",
+            help="Counter-torque per newton of thrust, m > 0, in metres; sigma = -m * sign(rotor "
+            "axis z). Default: the file's <m_f_rate>, else 0.0156 (dynarm3).",
             show_default=False,
         ),
     ] = None,
