@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import re
+import threading
 import xml.dom.minidom
 import xml.parsers.expat
 from collections.abc import Iterable, Mapping
@@ -23,6 +24,7 @@ from pathlib import Path
 from dynarm_cli.errors import RobotModelError
 
 _ARG_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_XACRO_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -94,18 +96,23 @@ def load_robot_description(
 def _expand(path: Path, args: dict[str, str]) -> tuple[str, tuple[str, ...]]:
     import xacro  # light, but only needed for xacro files
 
-    first_include = len(xacro.all_includes)
     stderr = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(stderr):
-            doc = xacro.process_file(str(path), mappings=dict(args), verbosity=0)
-    except xacro.XacroException as exc:
-        raise RobotModelError(f"{path}: xacro: {_one_line(str(exc))}{_where(path)}") from exc
-    except xml.parsers.expat.ExpatError as exc:
-        where = _current_file(path)
-        inside = "" if where == path else f" (in {where})"
-        raise RobotModelError(f"{path}: xacro: not well-formed XML{inside}: {exc}") from exc
-    files = [path, *(Path(p) for p in xacro.all_includes[first_include:])]
+    # xacro keeps its state (file and macro stacks, includes, arguments) in module globals.
+    with _XACRO_LOCK:
+        first_include = len(xacro.all_includes)
+        try:
+            with contextlib.redirect_stderr(stderr):
+                doc = xacro.process_file(str(path), mappings=dict(args), verbosity=0)
+        except xacro.XacroException as exc:
+            raise RobotModelError(f"{path}: xacro: {_one_line(str(exc))}{_where(path)}") from exc
+        except xml.parsers.expat.ExpatError as exc:
+            where = _current_file(path)
+            inside = "" if where == path else f" (in {where})"
+            raise RobotModelError(f"{path}: xacro: not well-formed XML{inside}: {exc}") from exc
+        finally:
+            included = [Path(p) for p in xacro.all_includes[first_include:]]
+            del xacro.all_includes[first_include:]
+    files = [path, *included]
     declared = _declared_args(files)
     unknown = [name for name in args if name not in declared]
     if unknown:
