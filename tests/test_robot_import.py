@@ -20,7 +20,7 @@ from dynarm_cli.model.robot_import import DEFAULT_MOMENT_RATIO, RobotImport, imp
 from dynarm_cli.model.robot_spec import load_robot_spec
 from dynarm_cli.model.robot_yaml import render_robot_yaml
 from dynarm_cli.sim.dart_sim import DartArm
-from tests.conftest import ROBOT_FILES, ROOT
+from tests.conftest import ONE_LINK_URDF, ONE_LINK_YAML, ROBOT_FILES, ROOT
 
 ARM_XACRO = ROOT / "tests" / "data" / "rotor_arm" / "rotor_arm.urdf.xacro"
 
@@ -366,6 +366,18 @@ _CASES = {
         ),
         r"joints rotor1 and rotor01: two rotors with index 1|joints rotor01 and rotor1: two rotors",
     ),
+    "rotor_on_rotor": (
+        BASE.replace(
+            '<parent link="g1p"/><child link="thrust1"/>',
+            '<parent link="thrust2"/><child link="thrust1"/>',
+        ).replace(
+            "</robot>",
+            _l("thrust2")
+            + _j("rotor2", "continuous", "g1p", "thrust2", "0 0 1", ROTOR_LIMIT)
+            + "</robot>",
+        ),
+        r"joint rotor2: a continuous joint between link1 and rotor1 \(only revolute vectoring",
+    ),
     "no_skeleton_joint": (
         BASE.replace('name="joint1_pitch" type="revolute"', 'name="joint1_pitch" type="fixed"'),
         r"no skeleton joint: every revolute joint is a vectoring joint",
@@ -454,3 +466,14 @@ def test_a_robot_that_does_not_load_is_not_imported(
         RobotModelError, match=r"robot.urdf: the imported robot does not load: x: refused"
     ):
         import_robot(_variant(tmp_path, BASE), tmp_path / "robot.yaml")
+
+
+def test_dart_refuses_a_rotor_frame_that_is_no_link(tmp_path: Path) -> None:
+    (tmp_path / "onelink.urdf").write_text(ONE_LINK_URDF)
+    path = tmp_path / "robot.yaml"
+    path.write_text(ONE_LINK_YAML.replace("frame: rotor", "frame: pitch"))
+    robot = RobotModel.from_file(path)
+    with pytest.raises(
+        RobotModelError, match=r"onelink.urdf: rotor frame pitch must be a URDF link in DART"
+    ):
+        DartArm(robot, 1000.0)

@@ -194,8 +194,12 @@ def _vectoring_chain(rotor: UrdfJoint, tree: UrdfTree, source: Path) -> tuple[st
     on_path = {j.name for j in chain} | {rotor.name}
     axes: list[str] = []
     for j in chain:
-        if j.type != "revolute":  # continuous and others were rejected before
-            raise _err(source, f"joint {j.name}: vectoring joint of {rotor.name} is {j.type}")
+        if j.type != "revolute":  # only another rotor gets here: other types were refused
+            raise _err(
+                source,
+                f"joint {j.name}: a {j.type} joint between {link} and {rotor.name} (only "
+                "revolute vectoring joints may carry a rotor)",
+            )
         for below in tree.joints_below(j.child):
             if below.type != "fixed" and below.name not in on_path:
                 raise _err(
