@@ -141,7 +141,8 @@ def _scenario_variant(tmp_path: Path, replace: dict[str, str]) -> Path:
 def test_unknown_solver_fails_cleanly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out_dir = tmp_path / "out"
     code, _, err = run(["plan", "--solver", "nosuch", "-o", str(out_dir)], capsys)
-    _assert_clean_failure(code, err, out_dir, "pip install 'qpsolvers[nosuch]'")
+    _assert_clean_failure(code, err, out_dir, "'nosuch' is not installed")
+    assert "qpsolvers[nosuch]" not in err
 
 
 def test_unreachable_target_fails_cleanly(

@@ -97,7 +97,7 @@ def test_least_violation_policy_flags_and_continues(one_link: RobotModel) -> Non
 
 def test_unknown_solver_says_how_to_install(one_link: RobotModel) -> None:
     with pytest.raises(
-        SolverNotAvailableError, match=r"'nosuch'.*pip install 'qpsolvers\[nosuch\]'"
+        SolverNotAvailableError, match=r"'nosuch' is not installed.*not a qpsolvers backend"
     ):
         TorqueThrustID(one_link, _weights(one_link, 1, 1), _limits(one_link), "reduced", "nosuch")
 

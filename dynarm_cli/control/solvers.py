@@ -11,6 +11,8 @@ checking it (status ``unverified``; see :mod:`dynarm_cli.control.id_qp`).
 
 from __future__ import annotations
 
+import importlib.metadata
+import re
 from typing import Any
 
 import qpsolvers
@@ -40,14 +42,44 @@ def installed_solvers() -> list[str]:
     return sorted(qpsolvers.available_solvers)
 
 
+#: qpsolvers extras that install a group of backends rather than the one they name.
+_GROUP_EXTRAS = frozenset({"open-source-solvers", "wheels-only"})
+
+#: What a backend name in a suggested command may look like (a pip extra name).
+_EXTRA_NAME = re.compile(r"[a-z0-9][a-z0-9-]*")
+
+
+def installable_backends() -> list[str]:
+    """Backends qpsolvers installs as a pip extra (``pip install 'qpsolvers[name]'``), sorted.
+
+    Read from qpsolvers' own package metadata, so the list follows the installed version.
+    """
+    try:
+        extras = importlib.metadata.metadata("qpsolvers").get_all("Provides-Extra") or []
+    except importlib.metadata.PackageNotFoundError:
+        return []
+    return sorted(e for e in extras if e not in _GROUP_EXTRAS and _EXTRA_NAME.fullmatch(e))
+
+
 def check_solver(name: str) -> None:
-    """Raise :class:`SolverNotAvailableError` unless ``name`` is an installed backend."""
+    """Raise :class:`SolverNotAvailableError` unless ``name`` is an installed backend.
+
+    The message suggests an install command only for a backend qpsolvers knows by that exact
+    name; any other input is shown escaped (``repr``) and never placed in a command.
+    """
     if name in qpsolvers.available_solvers:
         return
     installed = ", ".join(installed_solvers()) or "none"
+    known = installable_backends()
+    if name in known:
+        hint = f"install it with: pip install 'qpsolvers[{name}]'"
+    else:
+        hint = (
+            "not a qpsolvers backend; others are installed with pip install "
+            f"'qpsolvers[<backend>]', <backend> one of: {', '.join(known) or 'none known'}"
+        )
     raise SolverNotAvailableError(
-        f"id.solver: QP backend '{name}' is not installed (installed: {installed}); "
-        f"install it with: pip install 'qpsolvers[{name}]'"
+        f"id.solver: QP backend {name!r} is not installed (installed: {installed}); {hint}"
     )
 
 
