@@ -24,6 +24,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Plain click help: Rich markup mode ate "[default: ...]" in help strings, showed flags as
+    # "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py).
+    rich_markup_mode=None,
 )
 
 
@@ -82,6 +85,16 @@ ScenarioArg = Annotated[
         dir_okay=False,
     ),
 ]
+
+
+#: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of
+#: one scenario keep their own ``summary.json``.
+MODE_OUT_DIRS = {"plan": "plan", "simulate": "sim", "tune": "tune"}
+
+
+def default_out_dir(scenario_name: str, mode: str) -> Path:
+    """``out/<scenario name>/<plan|sim|tune>``, relative to the working directory."""
+    return Path("out") / scenario_name / MODE_OUT_DIRS.get(mode, mode)
 
 
 def _progress(label: str) -> Any:

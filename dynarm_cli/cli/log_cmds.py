@@ -20,19 +20,28 @@ def _is_dynarm_log(path: Path) -> bool:
 def export(
     logs: Annotated[
         list[Path],
-        typer.Argument(help="A dynarm MCAP log, or the bag file(s) of one run (ROS 1 / ROS 2)."),
+        typer.Argument(
+            help="A dynarm MCAP log, or the bag file(s) of one run (ROS 1 / ROS 2).",
+        ),
     ],
     fmt: Annotated[
         ExportFormat, typer.Option("--format", help="Output format.")
     ] = ExportFormat.csv,
     out: Annotated[
-        Path | None, typer.Option("-o", "--out", help="Output file [default: LOG with suffix].")
+        Path | None,
+        typer.Option(
+            "-o", "--out", help="Output file [default: the log's name with the format's suffix]."
+        ),
     ] = None,
     topics: Annotated[
         Path | None, typer.Option("--topics", help="Topic-map YAML for bags (default: authors').")
     ] = None,
 ) -> None:
-    """Export a log as one row per control step (columns in docs/log-format.md)."""
+    """Export a log as one row per control step.
+
+    CSV and Parquet columns are listed in docs/log-format.md; a dynarm log also exports to a ROS 1
+    bag or a ROS 2 bag in the authors' topic layout.
+    """
     first = logs[0]
     if len(logs) == 1 and _is_dynarm_log(first):
         from dynarm_cli.log import read_log
@@ -68,9 +77,15 @@ def export(
 
 @app.command()
 def info(
-    logs: Annotated[list[Path], typer.Argument(help="A dynarm log or the bag file(s) of one run.")],
+    logs: Annotated[
+        list[Path],
+        typer.Argument(help="A dynarm log or the bag file(s) of one run."),
+    ],
 ) -> None:
-    """Topics, types, message counts, duration and rates of a log (like ``rosbag info``)."""
+    """Topics, types, counts, duration and rates of a log.
+
+    Like 'rosbag info', for ROS 1 bags, ROS 2 bags and MCAP files.
+    """
     from dynarm_cli.ingest import bag_info, format_info
 
     typer.echo(format_info(bag_info(logs)))
@@ -104,7 +119,7 @@ def analyze(
     logs: Annotated[
         list[Path],
         typer.Argument(
-            help="Runs to analyse: each a dynarm log, a bag, or 'a.bag,b.bag' for a split run."
+            help="Runs to analyse: each a dynarm log, a bag, or 'a.bag,b.bag' for a split run.",
         ),
     ],
     topics: Annotated[
@@ -122,7 +137,8 @@ def analyze(
         "out/analysis"
     ),
     msg_dir: Annotated[
-        list[Path] | None, typer.Option("--msg-dir", help="Extra .msg definitions (repeatable).")
+        list[Path] | None,
+        typer.Option("--msg-dir", metavar="<dir>", help="Extra .msg definitions (repeatable)."),
     ] = None,
     namespace: Annotated[
         str | None, typer.Option("--namespace", help="Robot namespace of the topics.")
@@ -135,7 +151,11 @@ def analyze(
     ] = None,
     report: Annotated[bool, typer.Option(help="Also draw the report.")] = True,
 ) -> None:
-    """Metrics (summary.json) and the report for robot logs: ROS 1/2 bags or dynarm MCAP."""
+    """Metrics and report of recorded runs.
+
+    Reads ROS 1/2 bags (topics mapped by the authors' layout or --topics) or dynarm MCAP logs;
+    writes summary.json and the report to out/analysis/ unless -o is given.
+    """
     import json
 
     from dynarm_cli.analysis.summary import write_summary
@@ -195,9 +215,14 @@ def report(
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
         "reports/report"
     ),
-    fmt: Annotated[str, typer.Option("--format", help="pdf, html or pdf,html.")] = "pdf,html",
+    fmt: Annotated[
+        str, typer.Option("--format", help="Report formats: pdf, html or pdf,html.")
+    ] = "pdf,html",
 ) -> None:
-    """Draw the paper's figures from logs: one PDF (a figure a page) and one self-contained HTML."""
+    """Draw the paper's figures from dynarm logs.
+
+    One PDF (a figure a page) and one self-contained HTML, in reports/report/ unless -o is given.
+    """
     from dynarm_cli.log import read_log
 
     formats = _formats(fmt)

@@ -55,9 +55,29 @@ def main(argv: list[str] | None = None) -> int:
         print("dynarm: aborted", file=sys.stderr)
         return 130
     except _click_errors() as exc:
-        exc.show()  # type: ignore[attr-defined]
+        if type(exc).__name__ == "NoArgsIsHelpError":  # bare `dynarm`: the help, as asked
+            exc.show()  # type: ignore[attr-defined]
+        else:
+            print(f"dynarm: error: {_usage_error_line(exc)}", file=sys.stderr)
         return int(getattr(exc, "exit_code", 2))
     return 0
+
+
+def _usage_error_line(exc: Exception) -> str:
+    """A usage error (bad option value, missing argument...) as one line, like every other error.
+
+    Click's message names the option, the value and the allowed values (``Invalid value for
+    '--case': 'E' is not one of 'A', 'B', 'C', 'D'.``); the command's ``--help`` is named after it.
+    """
+    format_message = getattr(exc, "format_message", None)
+    message = format_message() if callable(format_message) else str(exc)
+    # typer coerces through pydantic, whose messages start "Value error, "
+    line = " ".join(str(message).split()).replace(": Value error, ", ": ")
+    ctx = getattr(exc, "ctx", None)
+    command_path = getattr(ctx, "command_path", None)
+    if command_path:
+        line += f" (see: {command_path} --help)"
+    return line
 
 
 def entry() -> None:

@@ -17,6 +17,7 @@ from dynarm_cli.cli.app import (
     _progress,
     _write_report,
     app,
+    default_out_dir,
 )
 
 
@@ -25,15 +26,24 @@ def plan(
     scenario: ScenarioArg = None,
     out: Annotated[
         Path | None,
-        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>]."),
+        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>/plan]."),
     ] = None,
     solver: Annotated[
-        str | None, typer.Option("--solver", help="QP backend (any installed qpsolvers one).")
+        str | None,
+        typer.Option(
+            "--solver",
+            metavar="<name>",
+            help="QP backend (any installed one, see 'dynarm solvers').",
+        ),
     ] = None,
     case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
     form: Annotated[Form | None, typer.Option("--form", help="ID QP form.")] = None,
 ) -> None:
-    """Plan joint torque and thrust for the scenario's task; write plan.mcap and summary.json."""
+    """Plan joint torque and thrust for a scenario's task.
+
+    Writes plan.mcap and summary.json to out/<scenario name>/plan/ unless -o is given, so a
+    simulation of the same scenario (out/<scenario name>/sim/) does not replace them.
+    """
     from dynarm_cli.pipeline.runs import plan_to_files
 
     s = _load(
@@ -42,7 +52,7 @@ def plan(
         case=case.value if case else None,
         form=form.value if form else None,
     )
-    out_dir = out if out is not None else Path("out") / s.name
+    out_dir = out if out is not None else default_out_dir(s.name, "plan")
     with _progress("plan") as bar:
         task = bar.add_task(s.name, total=None)
         files = plan_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
@@ -54,15 +64,25 @@ def simulate(
     scenario: ScenarioArg = None,
     out: Annotated[
         Path | None,
-        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>]."),
+        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>/sim]."),
     ] = None,
     controller: Annotated[
         Controller | None, typer.Option("--controller", help="Override sim.controller.")
     ] = None,
-    solver: Annotated[str | None, typer.Option("--solver", help="QP backend.")] = None,
+    solver: Annotated[
+        str | None,
+        typer.Option(
+            "--solver",
+            metavar="<name>",
+            help="QP backend (any installed one, see 'dynarm solvers').",
+        ),
+    ] = None,
     case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
 ) -> None:
-    """Closed-loop simulation in DART; write sim.mcap and summary.json."""
+    """Simulate the closed loop in DART.
+
+    Writes sim.mcap and summary.json to out/<scenario name>/sim/ unless -o is given.
+    """
     from dynarm_cli.pipeline.runs import simulate_to_files
 
     s = _load(
@@ -71,7 +91,7 @@ def simulate(
         case=case.value if case else None,
         controller=controller.value if controller else None,
     )
-    out_dir = out if out is not None else Path("out") / s.name
+    out_dir = out if out is not None else default_out_dir(s.name, "simulate")
     with _progress("simulate") as bar:
         task = bar.add_task(s.name, total=None)
         files = simulate_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
@@ -98,17 +118,21 @@ def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Pa
 
 def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     con = Console()
     totals = summary["totals"]
     table = Table(title=f"{summary['scenario_name']}: peaks vs limits")
-    for col in ("quantity", "peak", "at [s]", "limit", "steps at limit"):
-        table.add_column(col, justify="right" if col != "quantity" else "left")
+    for col in ("quantity", "unit", "peak", "at [s]", "limit", "steps at limit"):
+        table.add_column(  # escaped: "[s]" is not Rich markup
+            escape(col), justify="left" if col in ("quantity", "unit") else "right"
+        )
     for name, j in summary["joints"].items():
         table.add_row(
             f"|tau| {name}",
-            f"{j['peak_abs_tau']:.3f} N·m",
+            "N·m",
+            f"{j['peak_abs_tau']:.3f}",
             f"{j['t_peak_abs_tau']:.3f}",
             f"{j['limit']['tau_max']:g}",
             str(j["steps_at_limit"]),
@@ -116,7 +140,8 @@ def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: P
     for name, r in summary["rotors"].items():
         table.add_row(
             f"thrust {name}",
-            f"{r['max_thrust']:.3f} N",
+            "N",
+            f"{r['max_thrust']:.3f}",
             f"{r['t_max_thrust']:.3f}",
             f"{r['limit']['thrust_max']:g}",
             str(r["steps_at_max"]),
@@ -145,9 +170,14 @@ def run(
         Path | None,
         typer.Option("-o", "--out", help="Output directory [default: reports/<name>]."),
     ] = None,
-    fmt: Annotated[str, typer.Option("--format", help="pdf, html or pdf,html.")] = "pdf,html",
+    fmt: Annotated[
+        str, typer.Option("--format", help="Report formats: pdf, html or pdf,html.")
+    ] = "pdf,html",
 ) -> None:
-    """Plan → simulate → report in one command."""
+    """Plan, simulate and report in one command.
+
+    Writes the logs and the report (report.pdf, report.html) to reports/<name>/ unless -o is given.
+    """
     from dynarm_cli.log import read_log
     from dynarm_cli.pipeline.suite import load_suite, run_suite, scenario_suite
     from dynarm_cli.resources import paper_suite_file

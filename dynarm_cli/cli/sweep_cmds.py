@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 import typer
 
-from dynarm_cli.cli.app import Mode, Objective, ScenarioArg, _load, _progress, app
+from dynarm_cli.cli.app import Mode, Objective, ScenarioArg, _load, _progress, app, default_out_dir
 
 
 @app.command()
@@ -28,10 +28,16 @@ def sweep(
         int | None, typer.Option("--dask-local", help="Start a Dask LocalCluster of N workers.")
     ] = None,
     resume: Annotated[bool, typer.Option(help="Skip points already finished.")] = True,
-    rerun_failed: Annotated[bool, typer.Option(help="Run failed points again.")] = False,
+    rerun_failed: Annotated[
+        bool, typer.Option(help="Run failed points again (off by default).", show_default=False)
+    ] = False,
     report: Annotated[bool, typer.Option(help="Write the sweep report.")] = True,
 ) -> None:
-    """Run a batch of scenario variants (plan or simulate), locally or on Dask."""
+    """Run a batch of scenario variants, locally or on Dask.
+
+    Each point is planned or simulated as the sweep file says; the table (table.csv,
+    table.parquet) and the sweep report go to out/<sweep name>/ unless -o is given.
+    """
     from dynarm_cli.sweep import load_sweep, make_engine, run_sweep
 
     sw = load_sweep(sweep_file)
@@ -75,21 +81,33 @@ def sweep(
 @app.command()
 def tune(
     scenario: ScenarioArg = None,
-    objective: Annotated[Objective, typer.Option("--objective")] = Objective.peak_torque_ratio,
-    mode: Annotated[Mode, typer.Option("--mode")] = Mode.plan,
+    objective: Annotated[
+        Objective, typer.Option("--objective", help="What to minimise (docs/sweeps.md).")
+    ] = Objective.peak_torque_ratio,
+    mode: Annotated[
+        Mode, typer.Option("--mode", help="Score each W2 by a plan or a simulation.")
+    ] = Mode.plan,
     bounds: Annotated[
         tuple[float, float], typer.Option("--bounds", help="W2 search range LOW HIGH.")
     ] = (1e-3, 1e2),
-    grid_points: Annotated[int, typer.Option("--grid-points", min=2)] = 11,
+    grid_points: Annotated[
+        int, typer.Option("--grid-points", min=2, help="W2 values tried (log-spaced).")
+    ] = 11,
     max_tracking_error: Annotated[
-        float | None, typer.Option("--max-tracking-error", help="Bound in simulate mode [m].")
+        float | None,
+        typer.Option("--max-tracking-error", help="Largest ee error allowed in simulate mode [m]."),
     ] = None,
     refine: Annotated[bool, typer.Option(help="Refine around the best grid point.")] = True,
     out: Annotated[
-        Path | None, typer.Option("-o", "--out", help="Output dir [default: out/<name>/tune].")
+        Path | None,
+        typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>/tune]."),
     ] = None,
 ) -> None:
-    """Choose the ID weights W1/W2 automatically for a robot and task (docs/sweeps.md)."""
+    """Choose the ID weights W1/W2 for a robot and task.
+
+    Tries W2 over a log grid (then refines), scores each by the objective and writes the curve
+    and tuned.yaml (the scenario with the chosen weights); see docs/sweeps.md.
+    """
     from rich.console import Console
     from rich.table import Table
 
@@ -116,7 +134,9 @@ def tune(
     for row in rows[1:]:
         table.add_row(*row)
     Console().print(table)
-    paths = write_tune_outputs(result, s, out if out is not None else Path("out") / s.name / "tune")
+    paths = write_tune_outputs(
+        result, s, out if out is not None else default_out_dir(s.name, "tune")
+    )
     if result.w2 is None or result.best is None:
         typer.echo(f"no feasible W2 in [{bounds[0]:g}, {bounds[1]:g}]")
         raise typer.Exit(1)
