@@ -46,6 +46,14 @@ class Form(str, enum.Enum):
     full = "full"
 
 
+class BagCompression(str, enum.Enum):
+    """Chunk compression of ROS 1 bags (as ``rosbag record --lz4`` / ``--bz2``)."""
+
+    none = "none"
+    lz4 = "lz4"
+    bz2 = "bz2"
+
+
 class ExportFormat(str, enum.Enum):
     """Export file formats."""
 

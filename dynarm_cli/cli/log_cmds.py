@@ -7,7 +7,15 @@ from typing import Annotated, Any
 
 import typer
 
-from dynarm_cli.cli.app import Case, ExportFormat, _formats, _runs, _write_report, app
+from dynarm_cli.cli.app import (
+    BagCompression,
+    Case,
+    ExportFormat,
+    _formats,
+    _runs,
+    _write_report,
+    app,
+)
 
 
 def _is_dynarm_log(path: Path) -> bool:
@@ -36,6 +44,10 @@ def export(
     topics: Annotated[
         Path | None, typer.Option("--topics", help="Topic-map YAML for bags (default: authors').")
     ] = None,
+    compression: Annotated[
+        BagCompression,
+        typer.Option("--compression", help="Chunk compression of a rosbag1 export."),
+    ] = BagCompression.none,
 ) -> None:
     """Export a log as one row per control step.
 
@@ -43,6 +55,13 @@ def export(
     bag or a ROS 2 bag in the authors' topic layout.
     """
     first = logs[0]
+    if compression is not BagCompression.none and fmt is not ExportFormat.rosbag1:
+        from dynarm_cli.errors import LogFormatError
+
+        raise LogFormatError(
+            f"--compression {compression.value}: applies to --format rosbag1 only "
+            f"(got --format {fmt.value})"
+        )
     if len(logs) == 1 and _is_dynarm_log(first):
         from dynarm_cli.log import read_log
 
@@ -60,7 +79,12 @@ def export(
         else:
             from dynarm_cli.ingest import dynarm_log_to_bag
 
-            dynarm_log_to_bag(data, target, 1 if fmt is ExportFormat.rosbag1 else 2)
+            dynarm_log_to_bag(
+                data,
+                target,
+                1 if fmt is ExportFormat.rosbag1 else 2,
+                compression=compression.value,
+            )
         typer.echo(str(target))
         return
     if fmt not in (ExportFormat.csv, ExportFormat.parquet):

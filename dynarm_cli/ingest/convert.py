@@ -258,6 +258,7 @@ def dynarm_log_to_bag(
     joint_states_hz: float | None = None,
     ground_truth: bool = True,
     embed_definitions: bool = True,
+    compression: Literal["none", "lz4", "bz2"] = "none",
 ) -> Path:
     """Write ``log`` as an authors'-format bag (see the module docstring).
 
@@ -272,6 +273,7 @@ def dynarm_log_to_bag(
         ground_truth: also write ``<ns>/ee/ground_truth`` from the log's ee_pos / ee_vel.
         embed_definitions: ROS 2 sqlite3 only: ``False`` removes the stored message
             definitions, like a ROS 2 Humble bag (readers then need the ``.msg`` files).
+        compression: ROS 1 only: chunk compression, as ``rosbag record --lz4`` / ``--bz2``.
 
     Returns:
         ``out``. The bag appears only when complete (written next to it, then renamed).
@@ -290,6 +292,10 @@ def dynarm_log_to_bag(
         raise BagWriteError(f"{out}: exists; remove it or choose another path")
     if not embed_definitions and (ros_version != 2 or storage != "sqlite3"):
         raise BagWriteError("embed_definitions=False applies to ROS 2 sqlite3 bags only")
+    if compression not in ("none", "lz4", "bz2"):
+        raise BagWriteError(f"compression {compression!r}: unknown (allowed: none, lz4, bz2)")
+    if compression != "none" and ros_version != 1:
+        raise BagWriteError(f"compression {compression}: applies to ROS 1 bags only")
     store = writer_store(ros_version)
     msgs = _Msgs(store, ros_version)
     types, stream = _messages(log, msgs, namespace, t0_ns, joint_states_hz, ground_truth)
@@ -301,7 +307,10 @@ def dynarm_log_to_bag(
     tmp = temp_path_for(out)
     try:
         if ros_version == 1:
-            with Writer1(tmp) as w1:
+            writer1 = Writer1(tmp)
+            if compression != "none":
+                writer1.set_compression(Writer1.CompressionFormat[compression.upper()])
+            with writer1 as w1:
                 conns1 = {
                     topic: w1.add_connection(topic, typ, typestore=store)
                     for topic, typ in types.items()

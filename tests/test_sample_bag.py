@@ -1,0 +1,106 @@
+"""The shipped sample robot bag: what scripts/make_sample_bag.py makes, and the commands read it."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
+
+from dynarm_cli.cli.main import main
+from dynarm_cli.resources import samples_dir
+from tests.conftest import ROOT
+
+SAMPLE = samples_dir() / "robot_run.bag"
+
+#: Differ between two runs of the script: measured solve times, and the file's own name and path.
+_RUN_SPECIFIC = ("solve_time_us", "name", "scenario_name", "files")
+
+
+def _script() -> ModuleType:
+    spec = importlib.util.spec_from_file_location(
+        "make_sample_bag", ROOT / "scripts" / "make_sample_bag.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _analyze(bag: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
+    code = main(["analyze", str(bag), "--robot", "dynarm3", "--no-report", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    return dict(json.loads((out / "summary.json").read_text()))
+
+
+def _differences(a: Any, b: Any, path: str = "") -> list[str]:
+    """Paths where two JSON documents differ beyond 1e-9 relative, run-specific keys left out."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if set(a) != set(b):
+            return [f"{path}: keys {sorted(set(a) ^ set(b))}"]
+        return [
+            d for k in a if k not in _RUN_SPECIFIC for d in _differences(a[k], b[k], f"{path}.{k}")
+        ]
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: lengths {len(a)} != {len(b)}"]
+        return [
+            d
+            for i, (x, y) in enumerate(zip(a, b, strict=True))
+            for d in _differences(x, y, f"{path}[{i}]")
+        ]
+    if isinstance(a, float) and isinstance(b, float):
+        same = (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+        return [] if same else [f"{path}: {a} != {b}"]
+    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
+
+
+def test_sample_is_small_and_shipped_in_the_package() -> None:
+    assert SAMPLE.is_file()
+    assert SAMPLE.stat().st_size < 600_000  # well under 1 MB
+    assert SAMPLE.read_bytes().startswith(b"#ROSBAG V2.0\n")
+
+
+def test_info_reads_the_sample(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["info", str(SAMPLE)]) == 0
+    out = capsys.readouterr().out
+    assert "ros1" in out and "duration:  0.600 s" in out
+    for topic in ("/dynarm/joint_states", "/dynarm/four_axes/command", "/dynarm/rotor_wrench"):
+        assert topic in out
+
+
+def test_sample_is_what_the_script_makes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fresh = _script().make_sample_bag(tmp_path / "robot_run.bag")
+    capsys.readouterr()
+    shipped_metrics = _analyze(SAMPLE, tmp_path / "shipped", capsys)
+    fresh_metrics = _analyze(fresh, tmp_path / "fresh", capsys)
+    assert _differences(shipped_metrics, fresh_metrics) == []
+    # what the sample run is: 0.6 s at 500 Hz, the paper's controller tracking to well under 1 mm,
+    # rotor 3 (the tip) carrying most (~27.6 N of its 38 N)
+    assert shipped_metrics["steps"] == 301
+    assert shipped_metrics["duration"] == pytest.approx(0.6)
+    assert shipped_metrics["rotor_totals"]["max_thrust"] == pytest.approx(27.58, abs=0.01)
+    assert shipped_metrics["ee"]["pos_error"]["norm"]["max"] < 1e-3
+
+
+def test_analyze_writes_the_report_of_the_sample(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert main(["analyze", str(SAMPLE), "-o", str(out)]) == 0
+    assert (out / "summary.json").is_file() and (out / "report.html").is_file()
+
+
+def test_export_compression_is_for_rosbag1_only(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["export", "plan.mcap", "--format", "csv", "--compression", "bz2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "dynarm: error: --compression bz2: applies to --format rosbag1 only (got --format csv)"
+    )
