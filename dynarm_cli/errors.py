@@ -44,3 +44,7 @@ class SimulationDivergedError(DynarmError):
 
 class ResourceError(DynarmError):
     """dynarm's own shipped data files are missing: a broken installation."""
+
+
+class OutputExistsError(DynarmError):
+    """A file dynarm was asked to write already exists and may not be replaced."""

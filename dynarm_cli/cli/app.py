@@ -1,7 +1,7 @@
 """The ``dynarm`` application object and what its commands share.
 
 Commands live in one module per group (``cli/run_cmds.py``, ``cli/log_cmds.py``,
-``cli/sweep_cmds.py``, ``cli/misc_cmds.py``) and register on :data:`app`; ``cli/main.py`` imports
+``cli/sweep_cmds.py``, ``cli/misc_cmds.py``, ``cli/setup_cmds.py``) and register on :data:`app`; ``cli/main.py`` imports
 them and holds the single error boundary.
 """
 

@@ -77,7 +77,7 @@ class RobotSummary:
     fixed_base_mass: float  #: mass of the fixed root link [kg]
     gravity: float  #: |g| of the model [m/s²]
     thrust_max_total: float  #: Σ thrust_max over the rotors [N]
-    thrust_to_weight: float  #: Σ thrust_max / (moving_mass · gravity)
+    thrust_to_weight: float | None  #: Σ thrust_max / (moving_mass · gravity); None if massless
 
     @property
     def skeleton_joints(self) -> tuple[str, ...]:
@@ -148,5 +148,5 @@ def summarize_robot(robot: RobotModel) -> RobotSummary:
         fixed_base_mass=float(robot.model.inertias[0].mass),
         gravity=gravity,
         thrust_max_total=thrust_total,
-        thrust_to_weight=thrust_total / weight if weight > 0 else float("inf"),
+        thrust_to_weight=thrust_total / weight if weight > 0 else None,
     )
