@@ -176,3 +176,13 @@ def test_plan_and_simulate_keep_their_own_outputs(
     assert (plan_summary["kind"], sim_summary["kind"]) == ("plan", "sim")
     out = capsys.readouterr().out
     assert "out/short_move/plan/summary.json" in out and "out/short_move/sim/summary.json" in out
+
+
+def test_readme_usage_names_real_commands_and_the_sample() -> None:
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    usage = readme[readme.index("## Usage") :]
+    usage = usage[: usage.index("```", usage.index("```") + 3)]
+    used = re.findall(r"^dynarm (\w+)", usage, flags=re.MULTILINE)
+    assert set(used) <= set(COMMANDS), set(used) - set(COMMANDS)
+    assert {"sweep", "tune", "robots", "init", "info", "analyze"} <= set(used)
+    assert "samples/robot_run.bag" in usage and "robot_run.bag --robot" in usage
