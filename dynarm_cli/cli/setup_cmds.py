@@ -50,7 +50,7 @@ def robots(
         bool, typer.Option("--json", help="Print JSON (units in its 'units' key).")
     ] = False,
 ) -> None:
-    """List robots: joints, rotors, limits, mass and thrust-to-weight ratio.
+    """Joints, rotors, limits, mass and thrust-to-weight of robots.
 
     Mass is that of the links the joints move (the fixed root link apart), from the URDF;
     thrust-to-weight is the rotors' summed maximum thrust over that weight.
@@ -157,9 +157,9 @@ def init(
         bool, typer.Option("--force", help="Replace files of the set that already exist.")
     ] = False,
 ) -> None:
-    """Write a starter set to edit: scenarios, a robot template, a sample bag.
+    """Write a starter set: scenarios, a robot template, a sample bag.
 
-    DIR gets the paper's scenarios and sweeps (scenarios/), a robot template with every key
+    The folder gets the paper's scenarios and sweeps (scenarios/), a robot template with every key
     explained (robots/my_robot/), a scenario on it (my_robot_swing.yaml), the sample robot bag
     (samples/robot_run.bag) and README.txt saying what to run. Existing files are never
     replaced unless --force is given.
