@@ -1,7 +1,7 @@
 """The ``dynarm`` application object and what its commands share.
 
 Commands live in one module per group (``cli/run_cmds.py``, ``cli/log_cmds.py``,
-``cli/sweep_cmds.py``, ``cli/misc_cmds.py``) and register on :data:`app`; ``cli/main.py`` imports
+``cli/sweep_cmds.py``, ``cli/misc_cmds.py``, ``cli/setup_cmds.py``) and register on :data:`app`; ``cli/main.py`` imports
 them and holds the single error boundary.
 """
 
@@ -24,6 +24,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Plain click help: Rich markup mode ate "[default: ...]" in help strings, showed flags as
+    # "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py).
+    rich_markup_mode=None,
 )
 
 
@@ -41,6 +44,14 @@ class Form(str, enum.Enum):
 
     reduced = "reduced"
     full = "full"
+
+
+class BagCompression(str, enum.Enum):
+    """Chunk compression of ROS 1 bags (as ``rosbag record --lz4`` / ``--bz2``)."""
+
+    none = "none"
+    lz4 = "lz4"
+    bz2 = "bz2"
 
 
 class ExportFormat(str, enum.Enum):
@@ -82,6 +93,16 @@ ScenarioArg = Annotated[
         dir_okay=False,
     ),
 ]
+
+
+#: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of
+#: one scenario keep their own ``summary.json``.
+MODE_OUT_DIRS = {"plan": "plan", "simulate": "sim", "tune": "tune"}
+
+
+def default_out_dir(scenario_name: str, mode: str) -> Path:
+    """``out/<scenario name>/<plan|sim|tune>``, relative to the working directory."""
+    return Path("out") / scenario_name / MODE_OUT_DIRS.get(mode, mode)
 
 
 def _progress(label: str) -> Any:
