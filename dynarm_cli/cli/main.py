@@ -17,7 +17,7 @@ from dynarm_cli.cli.app import app
 from dynarm_cli.errors import DynarmError
 
 #: Command modules, imported for their registration on ``app``, in the order of ``--help``.
-COMMAND_MODULES = ("run_cmds", "log_cmds", "sweep_cmds", "setup_cmds", "robot_cmds", "misc_cmds")
+COMMAND_MODULES = ("run_cmds", "log_cmds", "sweep_cmds", "robot_cmds", "setup_cmds", "misc_cmds")
 for _module in COMMAND_MODULES:
     importlib.import_module(f"dynarm_cli.cli.{_module}")
 

@@ -11,7 +11,7 @@ from dynarm_cli.cli.app import app
 
 robot_app = typer.Typer(
     name="robot",
-    help="Robot files: import a URDF or xacro robot as a dynarm robot file.",
+    help="Import a URDF or xacro robot as a dynarm robot file.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
