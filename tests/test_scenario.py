@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -922,3 +923,47 @@ def test_junk_yaml_files_never_crash(module_base: Path, data: object) -> None:
         load_scenario(path)
     except ScenarioError as exc:
         assert_one_line(str(exc), str(path))
+
+
+# ----------------------------------------------------------------------------------------------
+# issue #11 §4 defects: YAML 1.2 numbers, a robot directory without robot.yaml
+# ----------------------------------------------------------------------------------------------
+
+SCENARIO_WITH_RATE = (
+    "robot: robot.yaml\n"
+    "rate_hz: {rate}\n"
+    "task: {{type: min_jerk, start: [0, 0, 0], goal: [0, 0, 1], duration: 1}}\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("rate", "expected"),
+    [("1.0e3", 1000.0), ("1e3", 1000.0), ("2E+2", 200.0), ("5.e2", 500.0), ("0x3E8", 1000.0)],
+)
+def test_yaml12_numbers_are_numbers(base: Path, rate: str, expected: float) -> None:
+    """Defect: PyYAML (YAML 1.1) reads ``1e3`` and ``1.0e3`` as strings; dynarm reads YAML 1.2."""
+    s = load_scenario(write(base, SCENARIO_WITH_RATE.format(rate=rate)))
+    assert s.rate_hz == expected
+
+
+@pytest.mark.parametrize("rate", ["1.0e9", "1e9"])
+def test_rate_1e9_gets_the_range_error(base: Path, rate: str) -> None:
+    """Defect: ``rate_hz: 1.0e9`` was reported as "must be a number, got string"."""
+    path = write(base, SCENARIO_WITH_RATE.format(rate=rate))
+    with pytest.raises(ScenarioError, match=r"rate_hz: must be <= 100000, got 1000000000\.0$"):
+        load_scenario(path)
+
+
+def test_robot_directory_without_robot_yaml(base: Path) -> None:
+    """Defect: a ``robot:`` naming a directory without robot.yaml said "file not found"."""
+    (base / "arm").mkdir()
+    expected = str((base / "arm").resolve())
+    with pytest.raises(
+        ScenarioError,
+        match=r"^scen\.yaml: robot: " + re.escape(expected) + r" is a directory without "
+        r"robot\.yaml \(allowed: a builtin robot name \(.*\), a robot YAML file or a directory "
+        r"holding robot\.yaml, relative to ",
+    ) as info:
+        parse(minimal(robot="arm"), base)
+    assert "file not found" not in str(info.value)
+    assert_one_line(str(info.value), "scen.yaml")

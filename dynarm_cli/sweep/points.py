@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from dynarm_cli.errors import DynarmError
-from dynarm_cli.scenario import Scenario, WeightSpec, load_scenario, parse_scenario
+from dynarm_cli.scenario import Scenario, WeightSpec, load_scenario, parse_scenario, set_dotted
 from dynarm_cli.sweep.errors import SweepError
 from dynarm_cli.sweep.spec import Sweep
 
@@ -116,52 +116,6 @@ def task_hash(scenario_hash: str, mode: str, robot_file: Path) -> str:
     except OSError:
         h.update(b"<unreadable robot file>")
     return h.hexdigest()
-
-
-def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``data[a][b][c] = value`` for ``key = "a.b.c"`` (in place).
-
-    Integer parts index lists (``task.start.2``). A missing or ``null`` intermediate becomes an
-    empty mapping (the scenario validation reports a key that does not exist).
-
-    Raises:
-        KeyError: a part cannot be followed; the message names the prefix and the reason.
-    """
-    parts = key.split(".")
-    cur: Any = data
-    for depth, part in enumerate(parts):
-        last = depth == len(parts) - 1
-        prefix = ".".join(parts[:depth]) or "(top level)"
-        if isinstance(cur, list):
-            if not part.isdigit():
-                raise KeyError(f"{prefix} is a list, so {part!r} must be an index")
-            index = int(part)
-            if index >= len(cur):
-                raise KeyError(f"{prefix} has {len(cur)} item(s), index {index} is out of range")
-            if last:
-                cur[index] = copy.deepcopy(value)
-            else:
-                cur = cur[index]
-            continue
-        if not isinstance(cur, dict):
-            raise KeyError(f"{prefix} is {_kind(cur)}, not a mapping, so it has no key {part!r}")
-        if last:
-            cur[part] = copy.deepcopy(value)
-        else:
-            if cur.get(part) is None:
-                cur[part] = {}
-            cur = cur[part]
-
-
-def _kind(value: Any) -> str:
-    """``a number``, ``a string`` …"""
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, (int, float)):
-        return "a number"
-    if isinstance(value, str):
-        return "a string"
-    return f"a {type(value).__name__}"
 
 
 def expand_values(sweep: Sweep) -> list[dict[str, Any]]:

@@ -1,0 +1,266 @@
+"""The scenario schema: planner, inverse-dynamics and simulation settings, and the scenario.
+
+A scenario names a robot, a control rate, an end-effector task (:mod:`~dynarm_cli.scenario.tasks`),
+the joint-motion planner settings (paper Sec. IV-A), the torque-thrust inverse-dynamics settings
+(paper Sec. III-C, eq. (3)-(6)) and the closed-loop simulation settings (Sec. IV-B).
+Units: lengths in m, times in s, angles in rad, rates in Hz, speeds in m/s.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, StrictBool, StrictInt, StrictStr
+
+from dynarm_cli.scenario.tasks import Task
+from dynarm_cli.scenario.values import (
+    Frozen,
+    GainField,
+    JointName,
+    NonNegativeReal,
+    OptionKey,
+    OptionValue,
+    PositiveReal,
+    Real,
+    WeightField,
+    WeightSpec,
+)
+
+__all__ = [
+    "DEFAULT_CASE",
+    "DERIVED_KEYS",
+    "TABLE_III_WEIGHTS",
+    "IDConfig",
+    "IKConfig",
+    "JointPD",
+    "ModelMismatch",
+    "PlannerConfig",
+    "Scenario",
+    "ScenarioSpec",
+    "SensorNoise",
+    "SimConfig",
+    "Weights",
+]
+
+TABLE_III_WEIGHTS: dict[str, tuple[float, float]] = {
+    "A": (1.0, 10.0),
+    "B": (1.0, 1.0),
+    "C": (1.0, 0.1),
+    "D": (1.0, 0.01),
+}
+"""Paper Table III: case -> (W1 scale for joint torque, W2 scale for thrust); W = scale * E."""
+
+DEFAULT_CASE: str = "C"
+"""Table III case used when a scenario gives neither ``id.case`` nor ``id.weights``."""
+
+
+class IKConfig(Frozen):
+    """Damped least-squares inverse kinematics used to seed and track the joint trajectory."""
+
+    max_iterations: StrictInt = Field(default=100, ge=1, description="integer >= 1")
+    tolerance: PositiveReal = Field(
+        default=1.0e-9, description="end-effector position error > 0 [m]"
+    )
+    damping: NonNegativeReal = Field(default=1.0e-8, description="number >= 0")
+    max_step: PositiveReal = Field(
+        default=0.2, description="largest joint step per iteration > 0 [rad]"
+    )
+
+
+class PlannerConfig(Frozen):
+    """Joint-motion generator (paper Sec. IV-A, eq. (7)-(8))."""
+
+    initial_posture: dict[JointName, Real] = Field(
+        default_factory=dict, description="mapping joint name -> angle [rad]"
+    )
+    acceleration: Literal["pinv", "consistent"] = Field(
+        default="pinv",
+        description="pinv (J+ (a - Jdot qdot)) or consistent (exact time derivative of J+ v)",
+    )
+    kp: GainField = Field(
+        default=0.0, description="number >= 0 or mapping joint -> number >= 0 [1/s^2]"
+    )
+    kd: GainField = Field(
+        default=0.0, description="number >= 0 or mapping joint -> number >= 0 [1/s]"
+    )
+    ik: IKConfig = Field(default_factory=IKConfig, description="mapping")
+    vectoring: Literal["vertical", "hold"] = Field(
+        default="vertical", description="vertical (thrust axes along world +z) or hold"
+    )
+
+
+class Weights(Frozen):
+    """Explicit QP weight diagonals; a missing entry falls back to the Table III case."""
+
+    torque: WeightField | None = Field(
+        default=None,
+        description="W1: number > 0, list of numbers > 0, or mapping joint -> number > 0",
+    )
+    thrust: WeightField | None = Field(
+        default=None,
+        description="W2: number > 0, list of numbers > 0, or mapping rotor -> number > 0",
+    )
+
+
+class IDConfig(Frozen):
+    """Torque-thrust integrated inverse dynamics (paper eq. (3)-(6))."""
+
+    form: Literal["reduced", "full"] = Field(
+        default="reduced", description="reduced (QP over lambda) or full (QP over [tau; lambda])"
+    )
+    solver: StrictStr = Field(
+        default="daqp", min_length=1, description="a qpsolvers backend name, e.g. daqp, osqp"
+    )
+    case: Literal["A", "B", "C", "D"] | None = Field(default=None, description="A, B, C, D or null")
+    weights: Weights | None = Field(default=None, description="mapping with keys torque, thrust")
+    torque_limits: Literal["peak", "rated"] = Field(default="peak", description="peak or rated")
+    on_infeasible: Literal["stop", "least_violation"] = Field(
+        default="stop", description="stop or least_violation"
+    )
+    solver_options: dict[OptionKey, OptionValue] = Field(
+        default_factory=dict, description="mapping option name -> string, bool or number"
+    )
+
+    def weights_resolved(self) -> tuple[WeightSpec, WeightSpec]:
+        """Return ``(W1, W2)`` diagonals: explicit weights first, else the Table III case scales.
+
+        With neither ``case`` nor ``weights`` the default is case C (paper Sec. V-C).
+        """
+        base_torque, base_thrust = TABLE_III_WEIGHTS[self.case or DEFAULT_CASE]
+        explicit = self.weights or Weights()
+        torque = explicit.torque if explicit.torque is not None else base_torque
+        thrust = explicit.thrust if explicit.thrust is not None else base_thrust
+        return torque, thrust
+
+
+# --------------------------------------------------------------------------------------------
+# Closed-loop simulation
+# --------------------------------------------------------------------------------------------
+
+
+class JointPD(Frozen):
+    """Joint torque PD added to the feed-forward command (paper Sec. IV-B)."""
+
+    kp: GainField = Field(description="number >= 0 or mapping joint -> number >= 0 [N·m/rad]")
+    kd: GainField = Field(description="number >= 0 or mapping joint -> number >= 0 [N·m·s/rad]")
+
+
+class SensorNoise(Frozen):
+    """Gaussian noise on the measured joint state (standard deviations)."""
+
+    q: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad]")
+    qd: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad/s]")
+
+
+class ModelMismatch(Frozen):
+    """Scale of the simulated robot's link masses and inertias vs the controller's model."""
+
+    mass_scale: PositiveReal = Field(default=1.0, description="number > 0")
+    inertia_scale: PositiveReal = Field(default=1.0, description="number > 0")
+
+
+class SimConfig(Frozen):
+    """Closed-loop dynamics simulation in DART (paper Sec. IV-B, V-C)."""
+
+    step_hz: PositiveReal = Field(
+        default=1000.0,
+        le=1_000_000.0,
+        description="physics rate, an integer multiple of rate_hz [Hz]",
+    )
+    controller: Literal["integrated", "separated", "quasi_static"] = Field(
+        default="integrated",
+        description="integrated (torque-thrust ID), separated or quasi_static (Table I baselines)",
+    )
+    joint_pd: JointPD = Field(
+        default_factory=lambda: JointPD(kp=100.0, kd=3.0), description="mapping with kp, kd"
+    )
+    gimbal_pd: JointPD = Field(
+        default_factory=lambda: JointPD(kp=5.0, kd=0.1), description="mapping with kp, kd"
+    )
+    gimbal_feedforward: StrictBool = Field(
+        default=False, description="add the ID torque of the thrust-vectoring joints"
+    )
+    actuator_limits: Literal["peak", "rated"] = Field(
+        default="peak", description="joint-torque saturation of the commands: peak or rated"
+    )
+    rotor_time_constant: NonNegativeReal = Field(
+        default=0.0, description="first-order thrust lag, 0 = none [s]"
+    )
+    thrust_noise: NonNegativeReal = Field(default=0.0, description="thrust noise std [N]")
+    sensor_noise: SensorNoise = Field(default_factory=SensorNoise, description="mapping")
+    model_mismatch: ModelMismatch = Field(default_factory=ModelMismatch, description="mapping")
+    seed: StrictInt = Field(default=0, ge=0, description="integer >= 0")
+    max_flagged_steps: StrictInt = Field(
+        default=50, ge=1, description="consecutive least-violation steps before stopping"
+    )
+    joint_limit_margin: NonNegativeReal = Field(
+        default=0.1, description="overshoot of a joint limit that counts as divergence [rad]"
+    )
+    max_ee_error: PositiveReal = Field(
+        default=0.5, description="end-effector tracking error that counts as divergence [m]"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Scenario
+# --------------------------------------------------------------------------------------------
+
+
+class ScenarioSpec(Frozen):
+    """The user-facing keys of a scenario file (exactly what a YAML file may contain)."""
+
+    name: StrictStr = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="[A-Za-z0-9_.-]+")
+    robot: StrictStr = Field(
+        min_length=1,
+        description="a builtin robot name or a path to a robot YAML relative to the scenario",
+    )
+    rate_hz: PositiveReal = Field(
+        default=1000.0, le=100_000.0, description="0 < number <= 100000 [Hz]"
+    )
+    task: Task = Field(
+        description="mapping with key type: min_jerk, circle, figure_eight, waypoints"
+    )
+    planner: PlannerConfig = Field(default_factory=PlannerConfig, description="mapping")
+    id: IDConfig = Field(default_factory=IDConfig, description="mapping")
+    sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
+
+
+class Scenario(ScenarioSpec):
+    """A validated scenario plus where it came from; build it with :func:`~dynarm_cli.scenario.load_scenario`.
+
+    Attributes beyond the file keys:
+        robot_file: absolute path of the robot description YAML.
+        source: the file the scenario was read from, as named in error messages.
+        base_dir: absolute directory relative robot paths are resolved against.
+        source_text: the raw scenario text (for embedding in logs).
+        scenario_hash: sha256 hex digest of the file bytes (of the canonical YAML when the
+            scenario did not come from a file, or after CLI overrides changed it).
+    """
+
+    robot_file: Path
+    source: str
+    base_dir: Path
+    source_text: str
+    scenario_hash: str
+
+    @property
+    def duration(self) -> float:
+        """Total run length [s]: the task's moving time plus ``task.hold_after``."""
+        return self.task.motion_time() + self.task.hold_after
+
+    @property
+    def dt(self) -> float:
+        """Control period [s] (``1 / rate_hz``)."""
+        return 1.0 / self.rate_hz
+
+    def weights_resolved(self) -> tuple[WeightSpec, WeightSpec]:
+        """Return the ``(W1, W2)`` weight diagonals; see :meth:`IDConfig.weights_resolved`."""
+        return self.id.weights_resolved()
+
+    def spec_dict(self) -> dict[str, Any]:
+        """The file-level keys as plain YAML/JSON data (lists, floats, strings)."""
+        return self.model_dump(mode="json", include=set(ScenarioSpec.model_fields))
+
+
+DERIVED_KEYS = frozenset(Scenario.model_fields) - frozenset(ScenarioSpec.model_fields)
