@@ -251,11 +251,11 @@ def test_unknown_message_type(tmp_path: Path, dynarm3: RobotModel) -> None:
         ),
         (
             "name: x\ntopics:\n  - topic: a\n    time: wall\n    fields: {p: q_meas}\n",
-            r"time: bad value 'wall' \(allowed: header, receive\)",
+            r"topics\[0\]\(a\)\.time: invalid value 'wall' \(allowed: header, receive\)",
         ),
         (
             "name: x\ntopics:\n  - topic: a\n    fields: {p: {quantity: tau, interp: cubic}}\n",
-            r"interp: bad value 'cubic' \(allowed: linear, hold\)",
+            r"fields\.p\.interp: invalid value 'cubic' \(allowed: linear, hold\)",
         ),
         (
             "name: x\ntopics:\n  - topic: a\n    names: thrust\n    fields: {p: tau}\n",
@@ -265,11 +265,13 @@ def test_unknown_message_type(tmp_path: Path, dynarm3: RobotModel) -> None:
             "name: x\ntopics: [{topic: a, fields: {p: tau}}, {topic: a, fields: {p: tau}}]\n",
             r"topics\[1\]\(a\)\.topic: duplicate topic",
         ),
-        ("name: [x\n", "YAML syntax error"),
-        ("- a\n- b\n", r"\(top level\): expected a mapping"),
+        ("name: [x\n", r"not valid YAML: while parsing a flow sequence: .*line 2, column 1"),
+        ("name: x\nname: y\ntopics: []\n", r"not valid YAML: .*found duplicate key 'name', line 2"),
+        ("- a\n- b\n", r"top level must be a mapping of keys to values, got a list of 2 item"),
+        ("", r"file is empty \(allowed: a YAML mapping with keys version, name"),
         (
             "version: 2\nname: x\ntopics: [{topic: a, fields: {p: tau}}]\n",
-            r"version: bad value 2 \(allowed: 1\)",
+            r"version: invalid value 2 \(allowed: 1\)",
         ),
     ],
 )

@@ -105,6 +105,7 @@ def test_rotor_order_is_as_written_not_sorted(tmp_path: Path) -> None:
             "rotor listed more than once",
         ),
         (lambda t: "[1, 2", "not valid YAML"),
+        (lambda t: t + "name: again\n", r"not valid YAML: .*found duplicate key 'name'"),
     ],
 )
 def test_bad_robot_files(tmp_path: Path, edit: object, match: str) -> None:
@@ -117,7 +118,9 @@ def test_bad_robot_files(tmp_path: Path, edit: object, match: str) -> None:
 
 
 def test_missing_robot_file(tmp_path: Path) -> None:
-    with pytest.raises(RobotModelError, match="robot file not found"):
+    with pytest.raises(
+        RobotModelError, match=r"nope\.yaml: file not found \(allowed: path to a robot YAML"
+    ):
         RobotModel.from_file(tmp_path / "nope.yaml")
 
 

@@ -331,11 +331,15 @@ def test_schema_errors(tmp_path: Path, body: str, match: str) -> None:
 
 def test_yaml12_numbers_in_sweep_files(tmp_path: Path) -> None:
     """Defect: ``1e-3`` (no dot, no exponent sign) was a string to PyYAML's YAML 1.1 rules."""
-    path = write_sweep(tmp_path, "axes: {id.weights.thrust: {logspace: {start: 1e-2, stop: 1e1, num: 4}}}\n")
+    path = write_sweep(
+        tmp_path, "axes: {id.weights.thrust: {logspace: {start: 1e-2, stop: 1e1, num: 4}}}\n"
+    )
     points = expand_points(load_sweep(path), deep_check=False)
     assert [p.values["id.weights.thrust"] for p in points] == [0.01, 0.1, 1.0, 10.0]
     path = write_sweep(tmp_path, "set: {rate_hz: 1e9}\naxes: {task.duration: [1.0]}\n")
-    with pytest.raises(SweepError, match=r"set\.rate_hz: rate_hz: must be <= 100000, got 1000000000\.0"):
+    with pytest.raises(
+        SweepError, match=r"set\.rate_hz: rate_hz: must be <= 100000, got 1000000000\.0"
+    ):
         expand_points(load_sweep(path), deep_check=False)
 
 
@@ -347,7 +351,7 @@ def test_missing_base_and_file(tmp_path: Path) -> None:
     with pytest.raises(SweepError, match=r"missing\.yaml: file not found"):
         load_sweep(tmp_path / "missing.yaml")
     path.write_text("base: x\nbase: y\n")
-    with pytest.raises(SweepError, match="not valid YAML: .*found duplicate key 'base', line 2"):
+    with pytest.raises(SweepError, match=r"not valid YAML: .*found duplicate key 'base', line 2"):
         load_sweep(path)
 
 

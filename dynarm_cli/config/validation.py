@@ -92,15 +92,23 @@ class _Node:
 _LEAF = _Node()
 
 
-def _strip(annotation: object) -> object:
-    """``Annotated[X, ...]`` -> ``X``; ``X | None`` -> ``X``."""
-    while get_origin(annotation) is Annotated:
-        annotation = get_args(annotation)[0]
-    if get_origin(annotation) in (Union, types.UnionType):
-        members = [a for a in get_args(annotation) if a is not type(None)]
-        if len(members) == 1:
-            return _strip(members[0])
-    return annotation
+def _strip(annotation: object) -> tuple[object, str | None]:
+    """``Annotated[X, ...]`` -> ``X``, ``X | None`` -> ``X``; with a discriminator found on the way."""
+    discriminator: str | None = None
+    while True:
+        if get_origin(annotation) is Annotated:
+            annotation, *metadata = get_args(annotation)
+            for item in metadata:
+                found = getattr(item, "discriminator", None)
+                if isinstance(found, str):
+                    discriminator = found
+            continue
+        if get_origin(annotation) in (Union, types.UnionType):
+            members = [a for a in get_args(annotation) if a is not type(None)]
+            if len(members) == 1:
+                annotation = members[0]
+                continue
+        return annotation, discriminator
 
 
 def _tag_values(model: type[BaseModel], discriminator: str) -> list[str]:
@@ -108,7 +116,7 @@ def _tag_values(model: type[BaseModel], discriminator: str) -> list[str]:
     info = model.model_fields.get(discriminator)
     if info is None:
         return []
-    annotation = _strip(info.annotation)
+    annotation, _ = _strip(info.annotation)
     if get_origin(annotation) is Literal:
         return [str(v) for v in get_args(annotation)]
     return []
@@ -116,17 +124,16 @@ def _tag_values(model: type[BaseModel], discriminator: str) -> list[str]:
 
 def _node(annotation: object, info: FieldInfo | None = None) -> _Node:
     """Classify a field annotation (see :class:`_Node`)."""
-    annotation = _strip(annotation)
+    annotation, discriminator = _strip(annotation)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return _Node(model=annotation)
     origin = get_origin(annotation)
     args = get_args(annotation)
     if origin in (Union, types.UnionType):
-        models = [_strip(a) for a in args]
+        models = [_strip(a)[0] for a in args]
         members = [m for m in models if isinstance(m, type) and issubclass(m, BaseModel)]
-        discriminator = info.discriminator if info is not None else None
-        if not isinstance(discriminator, str):
-            discriminator = None
+        if info is not None and isinstance(info.discriminator, str):
+            discriminator = info.discriminator
         tags: dict[str, type[BaseModel]] = {}
         for member in members:
             tags[member.__name__] = member
@@ -330,6 +337,16 @@ def format_validation_error(
         label_key: a key whose string value labels list items in the path (``topic``).
     """
     errors = exc.errors(include_url=False)
+    # pydantic also reports a too-short list when its only item is invalid: keep the item's error.
+    inner = [tuple(e.get("loc", ())) for e in errors]
+    errors = [
+        e
+        for e in errors
+        if e.get("type") != "too_short"
+        or not any(
+            len(o) > len(tuple(e["loc"])) and o[: len(e["loc"])] == tuple(e["loc"]) for o in inner
+        )
+    ]
     # An unknown key is usually the cause of a "missing" one (a typo): report it first.
     errors.sort(key=lambda e: e.get("type") != "extra_forbidden")
     described: list[str] = []

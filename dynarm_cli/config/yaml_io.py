@@ -125,14 +125,14 @@ class ConfigLoader(_SafeLoader):
     """
 
     yaml_implicit_resolvers = _yaml12_resolvers(_SafeLoader.yaml_implicit_resolvers)
-    construct_mapping = _construct_unique_mapping  # type: ignore[assignment]
+    construct_mapping = _construct_unique_mapping
 
 
 class PyConfigLoader(yaml.SafeLoader):
     """:class:`ConfigLoader` on PyYAML's pure-Python parser."""
 
     yaml_implicit_resolvers = _yaml12_resolvers(yaml.SafeLoader.yaml_implicit_resolvers)
-    construct_mapping = _construct_unique_mapping  # type: ignore[assignment]
+    construct_mapping = _construct_unique_mapping
 
 
 ConfigLoader.add_constructor(_INT_TAG, _construct_int)
@@ -218,9 +218,10 @@ def parse_yaml(text: str, source: str, *, error: ErrorFactory) -> object:
     raise error(one_line(f"{source}: not valid YAML: {_yaml_message(problem)}")) from None
 
 
-def _mib(size: int) -> str:
-    """``4 MiB``, ``4.5 MiB``."""
-    return f"{size / 1024 / 1024:.3g} MiB"
+def _size_text(size: int) -> str:
+    """``4 MiB`` for whole MiB, else ``1234 bytes``."""
+    mib = 1024 * 1024
+    return f"{size // mib} MiB" if size and size % mib == 0 else f"{size} bytes"
 
 
 def read_yaml(
@@ -261,7 +262,7 @@ def read_yaml(
         raise fail(f"cannot read file: {exc.strerror or exc}") from None
     if len(raw) > max_bytes:
         raise fail(
-            f"file is larger than the {_mib(max_bytes)} limit of a config file "
+            f"file is larger than the {_size_text(max_bytes)} limit of a config file "
             f"(allowed: a {kind} YAML file of at most {max_bytes} bytes)"
         )
     try:

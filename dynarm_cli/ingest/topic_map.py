@@ -11,12 +11,10 @@ Every problem with a map file is a :class:`~dynarm_cli.ingest.errors.TopicMapErr
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
-import yaml
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -28,6 +26,7 @@ from pydantic import (
     model_validator,
 )
 
+from dynarm_cli.config import format_validation_error, one_line, read_yaml, require_mapping
 from dynarm_cli.ingest.errors import TopicMapError
 
 #: The map of the authors' ROS system, shipped with dynarm.
@@ -218,80 +217,27 @@ class TopicMap(BaseModel):
         return next((t for t in self.topics if t.topic == name), None)
 
 
-# -- errors -------------------------------------------------------------------------------------
-
-_MODELS: dict[str, type[BaseModel]] = {
-    "map": TopicMap,
-    "topic": TopicSpec,
-    "field": FieldSpec,
-}
-
-
-def _model_at(loc: tuple[int | str, ...]) -> type[BaseModel]:
-    """The model class that owns the last key of ``loc``."""
-    if len(loc) >= 5 and loc[0] == "topics" and loc[2] == "fields":
-        return FieldSpec
-    if len(loc) >= 3 and loc[0] == "topics":
-        return TopicSpec
-    return TopicMap
-
-
-def _dotted(loc: tuple[int | str, ...], data: object) -> str:
-    """``topics[2](/dynarm/joint_states).fields.position`` style key."""
-    out = ""
-    node: Any = data
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-            node = node[part] if isinstance(node, list) and part < len(node) else None
-            if isinstance(node, Mapping) and isinstance(node.get("topic"), str):
-                out += f"({node['topic']})"
-        else:
-            out += f".{part}" if out else str(part)
-            node = node.get(part) if isinstance(node, Mapping) else None
-    return out or "(top level)"
-
-
-def _describe(error: Mapping[str, Any], data: object) -> str:
-    """``key: problem (allowed: ...)`` for one pydantic error."""
-    loc = tuple(error.get("loc", ()))
-    kind = str(error.get("type", ""))
-    msg = str(error.get("msg", "")).removeprefix("Value error, ")
-    if kind == "extra_forbidden":
-        model = _model_at(loc)
-        allowed = ", ".join(model.model_fields)
-        return f"{_dotted(loc, data)}: unknown key (allowed: {allowed})"
-    if kind == "missing":
-        return f"{_dotted(loc, data)}: missing required key"
-    if kind == "literal_error":
-        expected = str(error.get("ctx", {}).get("expected", "")).replace("'", "")
-        expected = expected.replace(" or ", ", ")
-        return f"{_dotted(loc, data)}: bad value {error.get('input')!r} (allowed: {expected})"
-    if kind.endswith("_type") or kind.endswith("_parsing"):
-        return f"{_dotted(loc, data)}: {msg} (got {error.get('input')!r})"
-    return f"{_dotted(loc, data)}: {msg}"
+# -- reading ------------------------------------------------------------------------------------
 
 
 def _fail(source: str, message: str) -> TopicMapError:
-    return TopicMapError(f"{source}: {message}".replace("\n", " "))
+    return TopicMapError(one_line(f"{source}: {message}"))
 
 
 def parse_topic_map(data: object, source: str) -> TopicMap:
     """Validate parsed YAML as a topic map.
 
     Raises:
-        TopicMapError: one line naming the file, the key and the problem.
+        TopicMapError: one line naming the file, the key and the problem
+            (:func:`dynarm_cli.config.format_validation_error`; list items are labelled with
+            their topic, ``topics[2](/joint_states).fields``).
     """
-    if not isinstance(data, Mapping):
-        raise _fail(source, f"(top level): expected a mapping, got {type(data).__name__}")
+    mapping = require_mapping(data, source, TopicMap, error=TopicMapError)
     try:
-        out = TopicMap.model_validate(data)
+        out = TopicMap.model_validate(mapping)
     except ValidationError as exc:
-        # An unknown key usually also makes the intended key "missing": report the typo first.
-        errors = sorted(exc.errors(), key=lambda e: e.get("type") != "extra_forbidden")
-        first = _describe(errors[0], data)
-        more = f" (+{len(errors) - 1} more)" if len(errors) > 1 else ""
-        raise _fail(source, first + more) from None
+        message = format_validation_error(source, exc, TopicMap, data=mapping, label_key="topic")
+        raise TopicMapError(message) from None
     out._source = source
     seen: set[str] = set()
     for i, t in enumerate(out.topics):
@@ -304,6 +250,9 @@ def parse_topic_map(data: object, source: str) -> TopicMap:
 def load_topic_map(path: Path | None = None, namespace: str | None = None) -> TopicMap:
     """Read, validate and resolve a topic map (default: :data:`DEFAULT_TOPIC_MAP`).
 
+    The file is read by :func:`dynarm_cli.config.read_yaml` (size bound, duplicate keys
+    rejected, YAML 1.2 numbers).
+
     Args:
         path: topic-map YAML, or ``None`` for the shipped authors' map.
         namespace: robot namespace replacing ``{ns}`` (default: the map's ``namespace``).
@@ -312,18 +261,5 @@ def load_topic_map(path: Path | None = None, namespace: str | None = None) -> To
         TopicMapError: missing file, YAML syntax error or a schema violation.
     """
     path = DEFAULT_TOPIC_MAP if path is None else Path(path)
-    source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise _fail(source, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _fail(source, f"cannot read: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise _fail(source, f"YAML syntax error: {where}{problem}") from None
-    return parse_topic_map(data, source).resolved(namespace)
+    doc = read_yaml(path, kind="topic map", error=TopicMapError)
+    return parse_topic_map(doc.data, doc.source).resolved(namespace)

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from dynarm_cli.config import format_validation_error, read_yaml, require_mapping
 from dynarm_cli.errors import RobotModelError
 
 _NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
@@ -90,33 +90,17 @@ class RobotSpec(_Strict):
         return self
 
 
-def _loc(err: dict[str, object]) -> str:
-    loc = err.get("loc", ())
-    assert isinstance(loc, tuple)
-    return ".".join(str(p) for p in loc) or "<top level>"
-
-
-#: libyaml's safe loader where PyYAML was built with it (about 5× faster than the pure-Python one).
-_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-
 def load_robot_spec(path: Path) -> RobotSpec:
-    """Read and validate a robot description file; any problem raises :class:`RobotModelError`."""
-    if not path.is_file():
-        raise RobotModelError(f"{path}: robot file not found")
-    try:
-        data = yaml.load(path.read_text(), Loader=_SAFE_LOADER)  # a safe loader
-    except yaml.YAMLError as exc:
-        raise RobotModelError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from exc
-    if not isinstance(data, dict):
-        raise RobotModelError(f"{path}: top level must be a mapping of robot keys")
+    """Read and validate a robot description file; any problem raises :class:`RobotModelError`.
+
+    The file is read by :func:`dynarm_cli.config.read_yaml` (size bound, duplicate keys
+    rejected, YAML 1.2 numbers; libyaml's parser where available, about 5x faster than PyYAML's
+    own) and its errors translated by :func:`dynarm_cli.config.format_validation_error`.
+    """
+    doc = read_yaml(Path(path), kind="robot", error=RobotModelError)
+    data = require_mapping(doc.data, doc.source, RobotSpec, error=RobotModelError)
     try:
         return RobotSpec.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
-        # An unknown key usually also makes the intended key "missing": report the typo first.
-        first = next((e for e in errors if e.get("type") == "extra_forbidden"), errors[0])
-        msg = str(first.get("msg", "invalid"))
-        if first.get("type") == "extra_forbidden":
-            msg = "unknown key"
-        raise RobotModelError(f"{path}: {_loc(dict(first))}: {msg}") from exc
+        message = format_validation_error(doc.source, exc, RobotSpec, data=data, label_key="name")
+        raise RobotModelError(message) from None

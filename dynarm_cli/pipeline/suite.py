@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from dynarm_cli.config import format_validation_error, read_yaml, require_mapping
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
 from dynarm_cli.scenario import Scenario, load_scenario, with_overrides
@@ -25,17 +25,23 @@ class SuiteRun(BaseModel):
     """One run of a suite."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    scenario: str
-    mode: Literal["plan", "simulate"]
-    controller: Literal["integrated", "separated", "quasi_static"] | None = None
+    scenario: str = Field(
+        min_length=1, description="path of a scenario YAML, relative to the suite"
+    )
+    mode: Literal["plan", "simulate"] = Field(description="plan, simulate")
+    controller: Literal["integrated", "separated", "quasi_static"] | None = Field(
+        default=None, description="integrated, separated, quasi_static or null (the scenario's)"
+    )
 
 
 class SuiteSpec(BaseModel):
     """A suite file."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
-    runs: tuple[SuiteRun, ...] = Field(min_length=1)
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="[A-Za-z0-9_.-]+")
+    runs: tuple[SuiteRun, ...] = Field(
+        min_length=1, description="list of runs, each with scenario, mode and controller"
+    )
 
 
 @dataclass(frozen=True)
@@ -50,13 +56,22 @@ class PlannedRun:
 def load_suite(path: Path) -> tuple[str, list[PlannedRun]]:
     """Read a suite file and validate every scenario in it (fails before anything runs).
 
-    Scenario paths in the suite are relative to the suite file's folder.
+    The file is read by :func:`dynarm_cli.config.read_yaml`; scenario paths in the suite are
+    relative to the suite file's folder.
+
+    Raises:
+        ScenarioError: the suite file or one of its scenarios is missing or invalid (one line).
     """
-    base_dir = path.resolve().parent
+    doc = read_yaml(Path(path), kind="suite", error=ScenarioError)
+    data = require_mapping(doc.data, doc.source, SuiteSpec, error=ScenarioError)
     try:
-        spec = SuiteSpec.model_validate(yaml.safe_load(path.read_text()))
-    except (OSError, yaml.YAMLError, ValidationError) as exc:
-        raise ScenarioError(f"{path}: not a valid suite: {' '.join(str(exc).split())}") from exc
+        spec = SuiteSpec.model_validate(data)
+    except ValidationError as exc:
+        message = format_validation_error(
+            doc.source, exc, SuiteSpec, data=data, label_key="scenario"
+        )
+        raise ScenarioError(message) from None
+    base_dir = doc.path.resolve().parent
     runs = []
     for i, run in enumerate(spec.runs):
         s = load_scenario(base_dir / run.scenario)
