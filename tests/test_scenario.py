@@ -25,10 +25,12 @@ from dynarm_cli.scenario import (
     MinJerkTask,
     Scenario,
     WaypointsTask,
+    apply_edits,
     default_scenario,
     load_scenario,
     parse_scenario,
     scenario_to_yaml,
+    with_edits,
     with_overrides,
 )
 
@@ -967,3 +969,23 @@ def test_robot_directory_without_robot_yaml(base: Path) -> None:
         parse(minimal(robot="arm"), base)
     assert "file not found" not in str(info.value)
     assert_one_line(str(info.value), "scen.yaml")
+
+
+def test_dotted_edits_are_the_one_way_to_edit(base: Path) -> None:
+    s = parse(minimal(), base)
+    edited = with_edits(s, {"rate_hz": 500, "task.goal.2": 2.0, "id.weights.thrust": 0.5})
+    assert (edited.rate_hz, edited.task.goal[2], edited.weights_resolved()[1]) == (500.0, 2.0, 0.5)
+    assert edited.source == s.source and edited.scenario_hash != s.scenario_hash
+    assert with_edits(s, {"rate_hz": 1000}) is s
+    assert apply_edits({"a": {"b": [1, 2]}}, {"a.b.1": 5}) == {"a": {"b": [1, 5]}}
+    with pytest.raises(
+        ScenarioError,
+        match=r"^scen\.yaml \(CLI override\): rate_hz is a number, not a mapping, "
+        r"so it has no key 'x'$",
+    ):
+        with_edits(s, {"rate_hz.x": 1})
+    with pytest.raises(
+        ScenarioError,
+        match=r"^scen\.yaml \(sweep\): rate_hz: must be <= 100000, got 1000000000\.0$",
+    ):
+        with_edits(s, {"rate_hz": 1e9}, label=" (sweep)")
