@@ -29,6 +29,7 @@ from dynarm_cli.config.values import (
     finite_float,
     format_bound,
     literal,
+    name_from_source,
     one_line,
 )
 from dynarm_cli.config.yaml_io import (
@@ -62,6 +63,7 @@ __all__ = [
     "format_bound",
     "format_validation_error",
     "literal",
+    "name_from_source",
     "one_line",
     "parse_yaml",
     "read_yaml",

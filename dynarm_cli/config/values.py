@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from collections.abc import Mapping
+from pathlib import Path
 
 from pydantic_core import PydanticCustomError
 
@@ -20,6 +22,7 @@ __all__ = [
     "finite_float",
     "format_bound",
     "literal",
+    "name_from_source",
     "one_line",
 ]
 
@@ -100,3 +103,9 @@ def finite_float(value: object) -> float:
     if not math.isfinite(result):
         raise fail(f"must be a finite number, got {describe_value(value)}")
     return result
+
+
+def name_from_source(source: str, fallback: str) -> str:
+    """A default ``name`` from the file stem of ``source``, made to match ``[A-Za-z0-9_.-]+``."""
+    stem = Path(source).stem if source else ""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", stem) or fallback

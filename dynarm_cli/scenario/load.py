@@ -9,7 +9,6 @@ failure is a :class:`~dynarm_cli.errors.ScenarioError` with one line
 from __future__ import annotations
 
 import hashlib
-import re
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -18,6 +17,7 @@ from dynarm_cli.config import (
     allowed_keys,
     dump_yaml,
     format_validation_error,
+    name_from_source,
     one_line,
     read_yaml,
     require_mapping,
@@ -41,13 +41,6 @@ _EMPTY_HINT = "a YAML mapping with at least the keys robot and task"
 def _error(source: str, message: str) -> ScenarioError:
     """A :class:`ScenarioError` with a one-line ``<source>: <message>``."""
     return ScenarioError(one_line(f"{source}: {message}"))
-
-
-def _default_name(source: str) -> str:
-    """Scenario name derived from the file stem, made to match ``[A-Za-z0-9_.-]+``."""
-    stem = Path(source).stem if source else ""
-    cleaned = re.sub(r"[^A-Za-z0-9_.-]", "_", stem)
-    return cleaned or "scenario"
 
 
 def _spec_yaml(spec: ScenarioSpec) -> str:
@@ -75,7 +68,7 @@ def build_scenario(
         if key in DERIVED_KEYS:
             raise _error(source, f"{key}: unknown key (allowed: {allowed_keys(ScenarioSpec)})")
     fields = dict(mapping)
-    fields.setdefault("name", _default_name(source))
+    fields.setdefault("name", name_from_source(source, "scenario"))
     try:
         spec = ScenarioSpec.model_validate(fields)
     except ValidationError as exc:

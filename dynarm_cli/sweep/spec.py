@@ -55,6 +55,7 @@ from dynarm_cli.config import describe_value as _got
 from dynarm_cli.config import (
     dump_yaml,
     format_validation_error,
+    name_from_source,
     read_yaml,
     require_mapping,
 )
@@ -197,12 +198,6 @@ class Sweep:
         return self.spec.mode
 
 
-def _default_name(source: str) -> str:
-    """Sweep name from the file stem, restricted to ``[A-Za-z0-9_.-]``."""
-    cleaned = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(source).stem) if source else ""
-    return cleaned or "sweep"
-
-
 def parse_sweep(data: object, source: str, base_dir: Path, *, text: str = "") -> Sweep:
     """Validate an already-parsed sweep document.
 
@@ -217,7 +212,7 @@ def parse_sweep(data: object, source: str, base_dir: Path, *, text: str = "") ->
     """
     mapping = require_mapping(data, source, SweepSpec, error=SweepError)
     fields = dict(mapping)
-    fields.setdefault("name", _default_name(source))
+    fields.setdefault("name", name_from_source(source, "sweep"))
     try:
         spec = SweepSpec.model_validate(fields)
     except ValidationError as exc:
