@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from dynarm_cli.config import (
     MAX_YAML_BYTES,
+    MAX_YAML_VALUES,
     ConfigLoader,
     PyConfigLoader,
     dump_yaml,
@@ -113,7 +114,7 @@ def test_file_error_branches(tmp_path: Path, setup: Callable[[Path], Path], patt
 
 
 def test_size_bound(tmp_path: Path) -> None:
-    assert MAX_YAML_BYTES == 4 * 1024 * 1024
+    assert MAX_YAML_BYTES == 4 * 1024 * 1024 and MAX_YAML_VALUES == 1_000_000
     path = write(tmp_path, "a: 1\n" + "#" * 20)
     assert read(path, max_bytes=25) == {"a": 1}
     with pytest.raises(
@@ -122,6 +123,21 @@ def test_size_bound(tmp_path: Path) -> None:
         r"\(allowed: a test YAML file of at most 24 bytes\)$",
     ):
         read(path, max_bytes=24)
+
+
+def test_alias_bombs_and_recursive_aliases_are_rejected(tmp_path: Path) -> None:
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 7)]
+    pattern = (
+        r"c\.yaml: not valid YAML: its aliases \(\*name\) expand to more than 1000000 values, or "
+        r"refer to themselves \(allowed: at most 1000000 values, no recursive alias\)$"
+    )
+    with pytest.raises(ConfigTestError, match=pattern):
+        read(write(tmp_path, "\n".join(lines) + "\n"))
+    small = read(write(tmp_path, "\n".join(lines[:5]) + "\n"))
+    assert isinstance(small, dict) and len(small["a4"]) == 10
+    with pytest.raises(ConfigTestError, match=pattern):
+        read(write(tmp_path, "a: &a {b: *a}\n"))
 
 
 def test_merge_keys_may_be_overridden(tmp_path: Path) -> None:

@@ -34,6 +34,7 @@ from dynarm_cli.config.values import (
 )
 from dynarm_cli.config.yaml_io import (
     MAX_YAML_BYTES,
+    MAX_YAML_VALUES,
     ConfigDumper,
     ConfigLoader,
     ErrorFactory,
@@ -48,6 +49,7 @@ __all__ = [
     "CUSTOM_ERROR_TYPE",
     "MAX_REPORTED_ERRORS",
     "MAX_YAML_BYTES",
+    "MAX_YAML_VALUES",
     "ConfigDumper",
     "ConfigLoader",
     "ErrorFactory",

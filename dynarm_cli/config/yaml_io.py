@@ -35,6 +35,7 @@ from dynarm_cli.errors import DynarmError
 
 __all__ = [
     "MAX_YAML_BYTES",
+    "MAX_YAML_VALUES",
     "ConfigDumper",
     "ConfigLoader",
     "PyConfigLoader",
@@ -46,6 +47,9 @@ __all__ = [
 
 #: Largest configuration file dynarm reads [bytes] (4 MiB; the shipped files are a few kB).
 MAX_YAML_BYTES = 4 * 1024 * 1024
+#: Most values a document may hold once its aliases are expanded (a few hundred in the shipped
+#: files); guards against a small file whose nested aliases expand exponentially, or recursively.
+MAX_YAML_VALUES = 1_000_000
 
 ErrorFactory = Callable[[str], DynarmError]
 """An error class (or factory) taking the one-line message."""
@@ -198,6 +202,21 @@ def _yaml_message(exc: BaseException) -> str:
 _PARSE_ERRORS = (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError)
 
 
+def _count_values(data: object, limit: int) -> int:
+    """Number of values in ``data`` with shared (aliased) parts counted each time, up to ``limit``."""
+    count = 0
+    stack = [data]
+    while stack and count <= limit:
+        item = stack.pop()
+        count += 1
+        if isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return count
+
+
 def parse_yaml(text: str, source: str, *, error: ErrorFactory) -> object:
     """Parse YAML text with :class:`ConfigLoader`; any failure is one ``error`` line.
 
@@ -207,9 +226,19 @@ def parse_yaml(text: str, source: str, *, error: ErrorFactory) -> object:
         error: the error class of the caller (e.g. ``ScenarioError``).
     """
     try:
-        return yaml.load(text, Loader=ConfigLoader)  # a SafeLoader subclass: safe
+        data = yaml.load(text, Loader=ConfigLoader)  # a SafeLoader subclass: safe
     except _PARSE_ERRORS as exc:
         problem = exc
+    else:
+        if _count_values(data, MAX_YAML_VALUES) > MAX_YAML_VALUES:
+            raise error(
+                one_line(
+                    f"{source}: not valid YAML: its aliases (*name) expand to more than "
+                    f"{MAX_YAML_VALUES} values, or refer to themselves (allowed: at most "
+                    f"{MAX_YAML_VALUES} values, no recursive alias)"
+                )
+            )
+        return data
     if _SafeLoader is not yaml.SafeLoader:  # libyaml parsed it
         try:  # libyaml's messages are terse: take the pure-Python parser's for the same failure
             yaml.load(text, Loader=PyConfigLoader)  # a SafeLoader subclass: safe
