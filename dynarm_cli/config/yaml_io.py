@@ -97,13 +97,14 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     return sign * int(body)
 
 
-def _construct_unique_mapping(
-    loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False
-) -> dict[Hashable, Any]:
-    """Construct a mapping after checking its explicit keys are unique (``<<`` merges aside)."""
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+def _reject_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool) -> None:
+    """Raise a ``ConstructorError`` naming the first explicit key given twice in ``node``."""
     seen: set[object] = set()
     for key_node, _value_node in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge":
+        if key_node.tag == _MERGE_TAG:
             continue
         key = loader.construct_object(key_node, deep=deep)
         try:
@@ -118,7 +119,24 @@ def _construct_unique_mapping(
                 key_node.start_mark,
             )
         seen.add(key)
-    return yaml.constructor.SafeConstructor.construct_mapping(loader, node, deep=deep)
+
+
+def _construct_unique_mapping(
+    loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False
+) -> dict[Hashable, Any]:
+    """Construct a mapping, rejecting an explicit key given twice (``<<`` merges may override).
+
+    Without a merge, a duplicate shows as fewer keys than pairs, so the key-by-key search runs
+    only then (the robot file is read often).
+    """
+    if any(key_node.tag == _MERGE_TAG for key_node, _ in node.value):
+        _reject_duplicate_keys(loader, node, deep)
+        return yaml.constructor.SafeConstructor.construct_mapping(loader, node, deep=deep)
+    pairs = len(node.value)
+    mapping = yaml.constructor.SafeConstructor.construct_mapping(loader, node, deep=deep)
+    if len(mapping) != pairs:
+        _reject_duplicate_keys(loader, node, deep)
+    return mapping
 
 
 class ConfigLoader(_SafeLoader):
@@ -230,7 +248,8 @@ def parse_yaml(text: str, source: str, *, error: ErrorFactory) -> object:
     except _PARSE_ERRORS as exc:
         problem = exc
     else:
-        if _count_values(data, MAX_YAML_VALUES) > MAX_YAML_VALUES:
+        # Without an anchor (&name) there is no alias to expand.
+        if "&" in text and _count_values(data, MAX_YAML_VALUES) > MAX_YAML_VALUES:
             raise error(
                 one_line(
                     f"{source}: not valid YAML: its aliases (*name) expand to more than "
