@@ -356,7 +356,9 @@ class Root(BaseModel):
     model_config = ConfigDict(extra="forbid")
     name: str = Field(description="a name")
     items: list[Leaf] = Field(default_factory=list, description="list of leaves")
-    by_key: dict[str, Leaf] = Field(default_factory=dict, alias="map", description="mapping")
+    by_key: dict[str, Annotated[Leaf, Field(description="a leaf")]] = Field(
+        default_factory=dict, alias="map", description="mapping"
+    )
     pick: Annotated[Leaf | Other, Field(discriminator="kind")] | None = None
     count: int = Field(default=0, ge=0, le=10, description="integer 0..10")
 
@@ -412,6 +414,10 @@ def translate(data: object) -> str:
             "r.yaml: pick.flag: unknown key (allowed: kind)",
         ),
         ({"name": "x", "count": 11}, "r.yaml: count: must be <= 10, got 11"),
+        (
+            {"name": "x", "map": {"a": 3}},
+            "r.yaml: map.a: must be a mapping, got 3 (allowed: a leaf)",
+        ),
         (
             {"name": "x", "count": 1.5},
             "r.yaml: count: must be an integer, got 1.5 (allowed: integer 0..10)",

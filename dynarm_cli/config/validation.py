@@ -9,7 +9,8 @@ Every config schema (scenario, sweep, topic map, robot file, suite) is a pydanti
   discriminated union dropped, list items optionally labelled with one of their keys:
   ``topics[2](/joint_states).fields``);
 * an unknown key lists the allowed keys of the mapping it is in;
-* ``(allowed: …)`` is the ``description`` of the field where the message does not say it itself;
+* ``(allowed: …)`` is the ``description`` of the field (or of the item type of a list or mapping,
+  ``dict[str, Annotated[X, Field(description=...)]]``) where the message does not say it itself;
 * unknown keys are reported first (a typo usually also makes a key "missing"), then at most
   three errors and a count of the rest.
 """
@@ -111,6 +112,17 @@ def _strip(annotation: object) -> tuple[object, str | None]:
         return annotation, discriminator
 
 
+def _description(annotation: object) -> str | None:
+    """The ``description`` of a ``Field`` in ``Annotated[X, Field(description=...)]``, if any."""
+    while get_origin(annotation) is Annotated:
+        annotation, *metadata = get_args(annotation)
+        for item in metadata:
+            found = getattr(item, "description", None)
+            if isinstance(found, str):
+                return found
+    return None
+
+
 def _tag_values(model: type[BaseModel], discriminator: str) -> list[str]:
     """The values of ``model``'s ``Literal`` discriminator field."""
     info = model.model_fields.get(discriminator)
@@ -169,7 +181,7 @@ class _Location:
         label_key: str | None,
     ) -> None:
         self.path = ""
-        self.field: FieldInfo | None = None
+        self.hint: str | None = None
         self.parent: type[BaseModel] | None = root
         self.tags: dict[str, type[BaseModel]] = {}
         self.discriminator: str | None = None
@@ -192,12 +204,13 @@ class _Location:
             if node.model is not None:
                 self.parent = node.model
                 info = _field(node.model, element)
-                self.field = info
+                self.hint = info.description if info is not None else None
                 node = _node(info.annotation, info) if info is not None else _LEAF
             elif node.items:
                 self.parent = None
                 position = element if isinstance(element, int) else 0
                 item = node.items[position] if position < len(node.items) else node.items[0]
+                self.hint = _description(item) or self.hint  # else the container's
                 node = _node(item)
             else:
                 self.parent = None
@@ -245,7 +258,7 @@ def describe_error(
     kind: str = error.get("type", "")
     ctx: Mapping[str, Any] = error.get("ctx") or {}
     value = error.get("input")
-    hint = loc.field.description if loc.field is not None else None
+    hint = loc.hint
     path = loc.dotted
     message: str
 

@@ -47,7 +47,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, StrictInt, StrictStr, ValidationError, field_validator, model_validator
 
@@ -87,6 +87,7 @@ __all__ = [
 #: Largest number of points one sweep may expand to (guards against a typo in ``num``).
 MAX_POINTS = 100_000
 
+_AXIS_HINT = "a list or a mapping with one of " + ", ".join(AXIS_KINDS)
 _KEY_RE = re.compile(r"[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*")
 
 
@@ -108,7 +109,7 @@ class SweepSpec(Strict):
         min_length=1, description="path of the base scenario YAML, relative to the sweep file"
     )
     mode: Literal["plan", "simulate"] = Field(default="plan", description="plan, simulate")
-    axes: dict[str, AxisSpec] = Field(
+    axes: dict[str, Annotated[AxisSpec, Field(description=_AXIS_HINT)]] = Field(
         min_length=1,
         description="mapping dotted scenario key -> axis (values, grid, logspace, linspace, "
         "random)",
