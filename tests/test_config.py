@@ -17,6 +17,8 @@ from typing import Annotated, Any, Literal
 
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from dynarm_cli.config import (
@@ -473,3 +475,29 @@ def test_require_mapping_branches() -> None:
         r"values, got string 'x' \(allowed: keys name, items, map, pick, count\)$",
     ):
         require_mapping("x", "r.yaml", Root, error=ConfigTestError)
+
+
+# ----------------------------------------------------------------------------------------------
+# round trip of the dumper and the loader (hypothesis)
+# ----------------------------------------------------------------------------------------------
+
+PLAIN_DATA = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(min_value=-(10**30), max_value=10**30)
+    | st.floats(allow_nan=False)
+    | st.text(max_size=12)
+    | st.sampled_from(["1e3", "1.", ".5", "0o17", "0x1F", "+1", "-.inf", ".NaN", "010", "1_0"]),
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
+    max_leaves=20,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(PLAIN_DATA)
+def test_dump_then_parse_gives_the_same_data(data: object) -> None:
+    """Whatever :func:`dump_yaml` writes, :func:`parse_yaml` reads back as the same data."""
+    text = dump_yaml({"v": data})
+    assert parse_yaml(text, "d.yaml", error=ConfigTestError) == {"v": data}

@@ -1,6 +1,7 @@
 """Batch scenario sweeps (``dynarm sweep``) and automatic weight tuning (``dynarm tune``).
 
-- :mod:`~dynarm_cli.sweep.spec`: the sweep-file schema (:func:`load_sweep`).
+- :mod:`~dynarm_cli.sweep.spec`: the sweep-file schema (:func:`load_sweep`); the axis kinds in
+  :mod:`~dynarm_cli.sweep.axes`.
 - :mod:`~dynarm_cli.sweep.points`: expansion into validated points with stable ids.
 - :mod:`~dynarm_cli.sweep.runner`: one point in a worker process (:func:`run_point`).
 - :mod:`~dynarm_cli.sweep.engines`: local process pool and Dask engines.
