@@ -87,7 +87,6 @@ class _Node:
     tags: dict[str, type[BaseModel]] = field(default_factory=dict)
     discriminator: str | None = None
     items: tuple[object, ...] = ()
-    mapping: bool = False
 
 
 _LEAF = _Node()
@@ -153,7 +152,7 @@ def _node(annotation: object, info: FieldInfo | None = None) -> _Node:
                 tags[tag] = member
         return _Node(tags=tags, discriminator=discriminator) if members else _LEAF
     if isinstance(origin, type) and issubclass(origin, Mapping) and len(args) == 2:
-        return _Node(items=(args[1],), mapping=True)
+        return _Node(items=(args[1],))
     if origin is tuple and args:
         return _Node(items=(args[0],) if args[-1] is Ellipsis else args)
     if isinstance(origin, type) and issubclass(origin, Sequence) and args:
@@ -193,8 +192,9 @@ class _Location:
                 node = _Node(model=node.tags[element])
                 continue
             self._append(element)
-            if not isinstance(data, (str, bytes)) and isinstance(element, int):
-                data = data[element] if isinstance(data, list) and element < len(data) else None
+            if isinstance(element, int):
+                items = data if isinstance(data, (list, tuple)) else ()
+                data = items[element] if 0 <= element < len(items) else None
                 if label_key and isinstance(data, Mapping):
                     label = data.get(label_key)
                     if isinstance(label, str):
