@@ -286,9 +286,9 @@ def test_xacro_args_in_yaml_are_strings(tmp_path: Path) -> None:
         (
             "{3x: 1}",
             "",
-            r"robot.yaml: xacro_args: Value error, xacro argument name '3x' is not an identifier",
+            r"robot.yaml: xacro_args: xacro argument name '3x' is not an identifier$",
         ),
-        ("{n_links: [1]}", "", r"robot.yaml: xacro_args.n_links: Input should be a valid string"),
+        ("{n_links: [1]}", "", r"robot.yaml: xacro_args.n_links: must be a string, got a list"),
         ("{n_links: 2}", "", None),
     ],
 )
@@ -312,7 +312,7 @@ def test_bad_locked_joints(tmp_path: Path) -> None:
     path.write_text(text.replace("locked_joints: [rotor1, rotor2]", "locked_joints: [rotor-1]"))
     with pytest.raises(
         RobotModelError,
-        match=r"locked_joints: Value error, joint name 'rotor-1' is not an identifier",
+        match=r"robot.yaml: locked_joints: joint name 'rotor-1' is not an identifier$",
     ):
         load_robot_spec(path)
     path.write_text(
