@@ -235,3 +235,31 @@ def test_converter_refuses_to_overwrite(
         dynarm_log_to_bag(sim[0], converted["ros1"], 1)
     with pytest.raises(BagWriteError, match="sqlite3"):
         dynarm_log_to_bag(sim[0], converted["ros1"].with_name("x.bag"), 1, embed_definitions=False)
+
+
+def test_id_check_uses_the_weights_of_the_logs_own_scenario(
+    tmp_path: Path, dynarm3: RobotModel
+) -> None:
+    """Issue #11 §4: explicit ``id.weights`` of the logged scenario, not a Table III case."""
+    import yaml
+
+    from dynarm_cli.pipeline.runs import plan_to_files
+    from dynarm_cli.scenario import parse_scenario
+
+    data = yaml.safe_load((ROOT / "scenarios" / "fig5_case_C.yaml").read_text())
+    data["rate_hz"] = 200
+    data["id"] = {**data["id"], "case": None, "weights": {"torque": 1.0, "thrust": 0.03}}
+    s = parse_scenario(data, "weights.yaml", ROOT / "scenarios")
+    files = plan_to_files(s, tmp_path / "plan")
+    ds = load_dataset([files.log])
+    check = analyze(ds, dynarm3)["id_check"]
+    assert check["settings"]["weights"] == [1.0, 0.03]
+    assert check["settings"]["case"] is None
+    assert check["consistent"] is True
+    assert check["thrust_diff_max"] < 1e-9
+    assert check["tau_diff_max"] < 1e-9
+    # --id-case still overrides: case C's W2 = 0.1 gives another thrust split.
+    other = analyze(ds, dynarm3, id_case="C")["id_check"]
+    assert other["settings"]["case"] == "C"
+    assert other["consistent"] is False
+    assert other["thrust_diff_max"] > 1.0

@@ -36,6 +36,7 @@ from dynarm_cli.ingest.dataset import Dataset, Skipped
 if TYPE_CHECKING:
     from dynarm_cli.log.records import LogData
     from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.scenario import IDConfig, WeightSpec
 
 #: Version of the analysis layout.
 ANALYSIS_VERSION = 1
@@ -411,14 +412,58 @@ def _logged_thrust(dataset: Dataset, names: list[str]) -> tuple[np.ndarray, str]
     return lam, ", then ".join(sources)
 
 
+def _logged_id_setup(scenario_yaml: str) -> IDConfig | str | None:
+    """The ``id:`` section of a log's embedded scenario; ``None`` without one; text on error."""
+    import yaml
+    from pydantic import ValidationError
+
+    from dynarm_cli.scenario import IDConfig
+
+    if not scenario_yaml:
+        return None
+    try:
+        data = yaml.safe_load(scenario_yaml)
+        section = data.get("id") if isinstance(data, dict) else None
+        return IDConfig.model_validate(section or {})
+    except (yaml.YAMLError, ValidationError) as exc:
+        problem = " ".join(str(exc).split())[:200]
+        return f"the scenario embedded in the log has an invalid id section ({problem})"
+
+
+def _weight_vector(spec: WeightSpec, names: Sequence[str], key: str) -> np.ndarray:
+    """A weight spec (one number, a list over ``names`` or a name mapping) as a vector."""
+    if isinstance(spec, dict):
+        unknown = [n for n in spec if n not in names]
+        if unknown:
+            raise ValueError(
+                f"{key}: unknown names {', '.join(unknown)} (allowed: {', '.join(names)})"
+            )
+        return np.array([float(spec.get(n, 1.0)) for n in names])
+    if isinstance(spec, (int, float)):
+        return np.full(len(names), float(spec))
+    values = np.asarray(spec, dtype=np.float64)
+    if values.shape != (len(names),):
+        raise ValueError(f"{key}: {values.size} entries for {len(names)} names")
+    return values
+
+
+def _weight_json(spec: WeightSpec) -> Any:
+    """A weight spec as JSON data (number, list or mapping)."""
+    if isinstance(spec, dict):
+        return {str(k): float(v) for k, v in spec.items()}
+    if isinstance(spec, (int, float)):
+        return float(spec)
+    return [float(v) for v in spec]
+
+
 def id_consistency(
     dataset: Dataset,
     robot: RobotModel,
     *,
     case: str | None = None,
-    torque_limits: str = "peak",
-    solver: str = "daqp",
-    form: str = "reduced",
+    torque_limits: str | None = None,
+    solver: str | None = None,
+    form: str | None = None,
     max_steps: int = ID_MAX_STEPS,
     tol_tau: float = ID_TOL_TAU,
     tol_thrust: float = ID_TOL_THRUST,
@@ -426,8 +471,11 @@ def id_consistency(
     """Re-solve dynarm's ID QP on the logged targets and compare with the logged τ and λ.
 
     Inputs per step: q = ``q_id`` (else ``q_des``, else ``q_meas``), q̇ = ``qd_id`` (else
-    ``qd_des``, else ``qd_meas``), q̈ = ``qdd``; weights of Table III ``case`` (default: the log's
-    own case, else C), limits ``torque_limits`` (peak/rated) and the rotor limits.
+    ``qd_des``, else ``qd_meas``), q̈ = ``qdd``. The ID is rebuilt from the ``id:`` section of
+    the scenario embedded in a dynarm log (its weights — a Table III case or explicit
+    ``id.weights`` —, torque limit set, solver and form); ``case`` replaces its weights by
+    those of a Table III case; a run without an embedded scenario (a bag) uses case C, peak
+    limits, daqp and the reduced form unless given. The rotor limits are the robot's.
 
     Returns:
         JSON-ready dict: ``steps_checked``, inputs used, per-joint ``tau_diff`` and per-rotor
@@ -460,18 +508,33 @@ def id_consistency(
     lam_log, lam_src = _logged_thrust(dataset, rotors)
     if tau_log is None and not lam_src:
         return {"skipped": "the log has neither the ID torque (tau) nor thrust"}
-    if case is None and dataset.log is not None:
-        case = dataset.log.meta.settings.get("case") or None
-    case = case or DEFAULT_CASE
-    if case not in TABLE_III_WEIGHTS:
+    setup = _logged_id_setup(dataset.scenario_yaml)
+    if isinstance(setup, str):
+        return {"skipped": setup}
+    if case is not None and case not in TABLE_III_WEIGHTS:
         return {
             "skipped": f"unknown weight case {case!r} (allowed: {', '.join(TABLE_III_WEIGHTS)})"
         }
-    w1, w2 = TABLE_III_WEIGHTS[case]
+    if case is not None or setup is None:
+        case = case or DEFAULT_CASE
+        w1, w2 = TABLE_III_WEIGHTS[case]
+    else:
+        case = setup.case
+        w1, w2 = setup.weights_resolved()
+    torque_limits = torque_limits or (setup.torque_limits if setup is not None else "peak")
+    solver = solver or (setup.solver if setup is not None else "daqp")
+    form = form or (setup.form if setup is not None else "reduced")
+    try:
+        weights = IDWeights(
+            torque=_weight_vector(w1, names, "id.weights.torque"),
+            thrust=_weight_vector(w2, rotors, "id.weights.thrust"),
+        )
+    except ValueError as exc:
+        return {"skipped": f"the log's scenario: {exc}"}
     lo, hi = robot.torque_limits("rated" if torque_limits == "rated" else "peak")
     ident = TorqueThrustID(
         robot,
-        IDWeights(torque=np.full(robot.nq, w1), thrust=np.full(robot.nr, w2)),
+        weights,
         IDLimits(lo, hi, robot.thrust_min.copy(), robot.thrust_max.copy()),
         form="full" if form == "full" else "reduced",
         solver=solver,
@@ -525,7 +588,7 @@ def id_consistency(
         },
         "settings": {
             "case": case,
-            "weights": [w1, w2],
+            "weights": [_weight_json(w1), _weight_json(w2)],
             "torque_limits": torque_limits,
             "solver": solver,
             "form": form,
@@ -699,9 +762,9 @@ def analyze(
     *,
     id_check: bool = True,
     id_case: str | None = None,
-    torque_limits: str = "peak",
-    solver: str = "daqp",
-    form: str = "reduced",
+    torque_limits: str | None = None,
+    solver: str | None = None,
+    form: str | None = None,
     id_max_steps: int = ID_MAX_STEPS,
     tol_tau: float = ID_TOL_TAU,
     tol_thrust: float = ID_TOL_THRUST,

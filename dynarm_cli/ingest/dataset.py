@@ -109,6 +109,7 @@ class Dataset:
         alignment: resampling methods used, one line per method.
         skipped: what was left out and why.
         log: the original log when the input was a dynarm MCAP log.
+        scenario_yaml: the scenario text a dynarm log embeds (``""`` for bags).
         t_ns: absolute grid times [ns] (int64).
     """
 
@@ -129,6 +130,7 @@ class Dataset:
     skipped: list[Skipped] = field(default_factory=list)
     log: LogData | None = None
     t_ns: np.ndarray | None = None
+    scenario_yaml: str = ""
 
     @property
     def grid_ns(self) -> np.ndarray:

@@ -762,6 +762,7 @@ def dataset_from_log(log: LogData, rate_hz: float | None = None) -> Dataset:
         rate_hz=rate_hz,
     )
     ds.log = log if rate_hz is None else None
+    ds.scenario_yaml = log.meta.scenario_yaml
     return ds
 
 
