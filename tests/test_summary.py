@@ -201,3 +201,55 @@ def test_write_summary_json(tmp_path: Path, hand_log: LogData) -> None:
     assert data["joints"]["j1"]["peak_abs_tau"] == 25.0
     assert data["rotors"]["r2"]["limit"]["thrust_max"] is None
     assert [p.name for p in out.parent.iterdir()] == ["summary.json"]
+
+
+def hand_sim_log() -> LogData:
+    """The hand log as a simulation: rotor r1's command sits at its 38 N limit at steps 2 and 3
+    (the applied thrust lags: at the limit at step 3 only); joint j1's command exceeds its 60 N·m
+    peak limit at step 3 and is applied at the limit."""
+    meta = dataclasses.replace(hand_meta(), kind="sim", settings={"actuator_limits": "peak"})
+    records = hand_records()
+    tau_cmd = [[5.0, 0.0], [-20.0, 1.0], [20.0, -1.0], [61.0, 2.0], [-25.0, 0.5]]
+    lam_applied = [[0.0, 1e-7], [9.0, 2.0], [37.9, 3.0], [38.0, 4.0], [5.0, 5.0]]
+    for k, r in enumerate(records):
+        r.q_meas, r.qd_meas = r.q.copy(), r.qd.copy()
+        r.tau_cmd = np.array(tau_cmd[k])
+        r.tau_applied = np.clip(r.tau_cmd, -meta.torque_peak, meta.torque_peak)
+        r.thrust_cmd = r.thrust.copy()
+        r.thrust_applied = np.array(lam_applied[k])
+    return LogData.from_records(meta, records)
+
+
+def test_saturation_counts_agree_everywhere(capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue #11 §4: a command at its limit is saturated; summary, console line, report and
+    sweep table show the same counts (command and applied separately)."""
+    from dynarm_cli.cli.run_cmds import _print_sim_summary
+    from dynarm_cli.report.select import describe_logs
+    from dynarm_cli.report.tables import METRIC_COLUMNS, metrics_rows
+    from dynarm_cli.sweep.table import flatten
+
+    log = hand_sim_log()
+    summary = summarize(log)
+    sat = summary["saturation"]
+    assert sat["tolerance"] == LIMIT_TOL
+    assert sat["torque"] == {"command": 1, "applied": 1}
+    assert sat["thrust"] == {"command": 2, "applied": 1}
+    assert summary["rotors"]["r1"]["steps_at_max"] == sat["thrust"]["command"]
+    summary["totals"]["real_time_factor"] = 1.0
+    _print_sim_summary(summary, Path("sim.mcap"), Path("summary.json"))
+    line = " ".join(capsys.readouterr().out.split())
+    assert "saturated steps (command / applied): torque 1 / 1, thrust 2 / 1" in line
+    header = [h for h, _ in METRIC_COLUMNS]
+    row = dict(zip(header, metrics_rows(describe_logs([log]))[0], strict=True))
+    assert row["sat. τ / λ"] == "1 / 2 (applied 1 / 1)"
+    flat = flatten(summary)
+    assert flat["saturation.thrust.command"] == 2
+    assert flat["saturation.thrust.applied"] == 1
+
+
+def test_saturation_of_a_plan_is_the_id_output_at_its_limits(hand_log: LogData) -> None:
+    sat = summarize(hand_log)["saturation"]
+    # τ_j1 at -20, 20 - 5e-7 and -25 (ID limits ±20: steps 1, 2, 4), τ_j2 at 2 (step 3); λ_r1 at
+    # 38 twice (an idle rotor at 0 is not saturated)
+    assert sat["torque"] == {"command": 4, "applied": None}
+    assert sat["thrust"] == {"command": 2, "applied": None}

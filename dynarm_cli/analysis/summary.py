@@ -20,6 +20,59 @@ from dynarm_cli.log.records import LogData
 
 #: Absolute tolerance of every "at the limit" count [N·m], [N], [rad/s].
 LIMIT_TOL = 1e-6
+
+
+def saturated_steps(
+    values: np.ndarray | None, lower: np.ndarray, upper: np.ndarray, tol: float = LIMIT_TOL
+) -> int | None:
+    """Steps with any element at or beyond a limit: ``x >= upper - tol`` or ``x <= lower + tol``.
+
+    The one definition of saturation (summary, console, report, sweep table). ``None`` when
+    ``values`` is ``None`` (the log has no such channel).
+    """
+    if values is None:
+        return None
+    x = np.asarray(values, dtype=np.float64)
+    at = (x >= np.asarray(upper) - tol) | (x <= np.asarray(lower) + tol)
+    return int(np.count_nonzero(np.any(at, axis=1))) if x.size else 0
+
+
+def _saturation(log: LogData) -> dict[str, Any]:
+    """Steps saturated, for the command and the applied value separately (see
+    :func:`saturated_steps`).
+
+    Torque: ``|τ|`` at its limit — for a plan the ID torque against the ID's limits
+    (``torque_min``/``torque_max``), for a simulation the joint command before saturation
+    (``tau_cmd``) and the applied torque against the actuator limit (peak or rated). Thrust: ``λ``
+    at ``thrust_max`` — the ID thrust (plan), the command ``thrust_cmd`` and the applied thrust
+    (sim); a rotor at ``thrust_min`` idles and is not saturated.
+    """
+    meta = log.meta
+    no_floor = np.full(meta.nr, -np.inf)
+    if meta.kind == "sim" and log.tau_cmd is not None:
+        limit = meta.torque_peak if _uses_peak(log) else meta.torque_rated
+        torque = {
+            "command": saturated_steps(log.tau_cmd, -limit, limit),
+            "applied": saturated_steps(log.tau_applied, -limit, limit),
+        }
+    else:
+        torque = {
+            "command": saturated_steps(log.tau, meta.torque_min, meta.torque_max),
+            "applied": None,
+        }
+    if meta.kind == "sim" and log.thrust_cmd is not None:
+        thrust = {
+            "command": saturated_steps(log.thrust_cmd, no_floor, meta.thrust_max),
+            "applied": saturated_steps(log.thrust_applied, no_floor, meta.thrust_max),
+        }
+    else:
+        thrust = {
+            "command": saturated_steps(log.thrust, no_floor, meta.thrust_max),
+            "applied": None,
+        }
+    return {"tolerance": LIMIT_TOL, "torque": torque, "thrust": thrust}
+
+
 #: Version of the summary layout.
 SUMMARY_VERSION = 1
 
@@ -100,8 +153,10 @@ def _joints(log: LogData) -> dict[str, Any]:
         if log.qd_meas is not None:
             entry["max_abs_qd_error"] = _peak_abs(log.qd_meas[:, j] - log.qd_des[:, j])
         if log.tau_cmd is not None:
-            over = np.abs(log.tau_cmd[:, j]) > (peak if _uses_peak(log) else rated) + LIMIT_TOL
-            entry["steps_saturated"] = int(np.count_nonzero(over))
+            limit = peak if _uses_peak(log) else rated
+            entry["steps_saturated"] = saturated_steps(
+                log.tau_cmd[:, j : j + 1], np.array([-limit]), np.array([limit])
+            )
         out[name] = entry
     return out
 
@@ -116,7 +171,7 @@ def _tracking(log: LogData) -> dict[str, Any]:
 
     End-effector errors compare the simulated ``ee_pos``/``ee_vel`` with the targets; joint errors
     compare the simulator's joint state with ``q_des``/``q̇_des``, split into skeleton and
-    thrust-vectoring joints; saturation counts steps where a command exceeded its limit.
+    thrust-vectoring joints.
     """
     if log.q_meas is None or log.qd_meas is None or log.n_steps == 0:
         return {}
@@ -142,15 +197,6 @@ def _tracking(log: LogData) -> dict[str, Any]:
         "vectoring_q_error_max": _peak_abs(q_err[:, vi]) if vi else None,
         "vectoring_qd_error_max": _peak_abs(qd_err[:, vi]) if vi else None,
     }
-    if log.tau_cmd is not None:
-        limit = meta.torque_peak if _uses_peak(log) else meta.torque_rated
-        over = np.abs(log.tau_cmd) > limit + LIMIT_TOL
-        out["torque_saturated_steps"] = int(np.count_nonzero(np.any(over, axis=1)))
-    if log.thrust_cmd is not None:
-        over = (log.thrust_cmd > meta.thrust_max + LIMIT_TOL) | (
-            log.thrust_cmd < meta.thrust_min - LIMIT_TOL
-        )
-        out["thrust_saturated_steps"] = int(np.count_nonzero(np.any(over, axis=1)))
     if log.tau_applied is not None:
         out["peak_abs_tau_applied_skeleton"] = _peak_abs(log.tau_applied[:, sk]) if sk else None
     if log.thrust_applied is not None:
@@ -226,8 +272,9 @@ def summarize(log: LogData) -> dict[str, Any]:
     median/p95/max [µs], ``flagged_steps``, ``first_flagged_t`` [s], ``status_counts``,
     ``peak_ee_speed`` [m/s], ``max_ee_pos_error`` ``max ‖ee_pos − ee_pos_target‖`` [m]) and
     ``tracking`` (sim logs only, else empty: end-effector position/velocity error max and RMS
-    [m], [m/s], skeleton/vectoring joint angle and velocity error max [rad], [rad/s], saturation
-    counts; see :func:`_tracking`).
+    [m], [m/s], skeleton/vectoring joint angle and velocity error max [rad], [rad/s]; see
+    :func:`_tracking`) and ``saturation`` (steps at a limit, command and applied; see
+    :func:`_saturation`).
     """
     meta = log.meta
     return {
@@ -243,6 +290,7 @@ def summarize(log: LogData) -> dict[str, Any]:
         "rotors": _rotors(log),
         "totals": _totals(log),
         "tracking": _tracking(log),
+        "saturation": _saturation(log),
     }
 
 

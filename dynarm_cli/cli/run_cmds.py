@@ -82,7 +82,7 @@ def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Pa
     from rich.console import Console
 
     con = Console()
-    tr, totals = summary["tracking"], summary["totals"]
+    tr, totals, sat = summary["tracking"], summary["totals"], summary["saturation"]
     con.print(
         f"[bold]{summary['scenario_name']}[/] ({summary['settings'].get('controller')}): "
         f"ee error max {1e3 * tr['ee_pos_error_max']:.2f} mm, RMS "
@@ -90,8 +90,9 @@ def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Pa
         f"{tr['skeleton_q_error_max']:.4f} rad (skeleton), "
         f"{tr['vectoring_q_error_max'] or 0:.4f} rad (gimbals); peak skeleton torque "
         f"{tr['peak_abs_tau_applied_skeleton']:.2f} N·m; max thrust {tr['max_thrust_applied']:.2f} N; "
-        f"saturated steps: torque {tr.get('torque_saturated_steps')}, thrust "
-        f"{tr.get('thrust_saturated_steps')}; real-time factor {totals['real_time_factor']:.2f}"
+        f"saturated steps (command / applied): torque {sat['torque']['command']} / "
+        f"{sat['torque']['applied']}, thrust {sat['thrust']['command']} / "
+        f"{sat['thrust']['applied']}; real-time factor {totals['real_time_factor']:.2f}"
     )
     con.print(f"log: {log_path}\nsummary: {summary_path}")
 

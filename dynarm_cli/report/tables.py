@@ -1,8 +1,7 @@
 """The metrics table and the provenance block of the report, as rows of text cells.
 
-Metrics come from :func:`dynarm_cli.analysis.summary.summarize`; only what it does not hold (steps
-with any rotor at its thrust limit in a plan, the applied-torque ratios of a sim log) is derived
-here, with the same tolerance :data:`~dynarm_cli.analysis.summary.LIMIT_TOL`.
+Metrics come from :func:`dynarm_cli.analysis.summary.summarize`; only what it does not hold (the
+applied-torque ratios of a sim log) is derived here.
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from dynarm_cli import __version__
-from dynarm_cli.analysis.summary import LIMIT_TOL, summarize
+from dynarm_cli.analysis.summary import summarize
 from dynarm_cli.report.select import LogInfo
 
 #: Text of a value that does not apply (e.g. tracking error of a plan log).
@@ -35,7 +34,10 @@ METRIC_COLUMNS: tuple[tuple[str, str], ...] = (
     ("|τ| / peak", "largest ratio of peak |τ| to the joint's peak torque"),
     ("max λ [N]", "largest rotor thrust (sim: applied thrust)"),
     ("λ limit [N]", "thrust_max of the rotors"),
-    ("sat. τ / λ", "steps with a saturated torque / thrust command (sim) or at a limit (plan)"),
+    (
+        "sat. τ / λ",
+        "steps with a torque / thrust command at its limit (within 1e-6), and applied (sim)",
+    ),
     ("flagged", "least-violation ID steps (no input within every limit)"),
     ("ID solve med / p95 [µs]", "wall time of the inverse-dynamics QP per step"),
     ("status", "complete, or incomplete with the error of a run that stopped early"),
@@ -95,33 +97,14 @@ def _torque_metrics(info: LogInfo, summary: dict[str, Any]) -> tuple[str, str, s
     )
 
 
-def _saturation(info: LogInfo, summary: dict[str, Any]) -> str:
-    """``"torque / thrust"`` saturation step counts."""
-    tracking = summary["tracking"]
-    if "torque_saturated_steps" in tracking or "thrust_saturated_steps" in tracking:
-        tau = tracking.get("torque_saturated_steps")
-        lam = tracking.get("thrust_saturated_steps")
-    else:
-        log, meta = info.log, info.log.meta
-        tau = int(
-            np.count_nonzero(
-                np.any(
-                    (log.tau >= meta.torque_max - LIMIT_TOL)
-                    | (log.tau <= meta.torque_min + LIMIT_TOL),
-                    axis=1,
-                )
-            )
-        )
-        lam = int(
-            np.count_nonzero(
-                np.any(
-                    (log.thrust >= meta.thrust_max - LIMIT_TOL)
-                    | (log.thrust < meta.thrust_min - LIMIT_TOL),
-                    axis=1,
-                )
-            )
-        )
-    return f"{NA if tau is None else tau} / {NA if lam is None else lam}"
+def _saturation(summary: dict[str, Any]) -> str:
+    """``"torque / thrust"`` saturated command steps, and the applied ones of a simulation."""
+    sat = summary["saturation"]
+    text = f"{sat['torque']['command']} / {sat['thrust']['command']}"
+    if sat["torque"]["applied"] is not None or sat["thrust"]["applied"] is not None:
+        tau, lam = sat["torque"]["applied"], sat["thrust"]["applied"]
+        text += f" (applied {NA if tau is None else tau} / {NA if lam is None else lam})"
+    return text
 
 
 def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
@@ -148,7 +131,7 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
                 ratio_peak,
                 _fmt(max_thrust),
                 _span(info.log.meta.thrust_max),
-                _saturation(info, summary),
+                _saturation(summary),
                 str(totals["flagged_steps"]),
                 f"{_fmt(solve['median'], 1)} / {_fmt(solve['p95'], 1)}",
                 info.incomplete_note or "complete",

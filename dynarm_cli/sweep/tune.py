@@ -23,8 +23,8 @@ Constraints (a point violating one is *infeasible*, whatever its objective):
 - no flagged (least-violation) step;
 - no joint torque at a limit of the ID (``steps_at_limit == 0`` for every joint) and no rotor at
   its maximum thrust (``steps_at_max == 0``; an idle rotor at ``λ_min`` is not saturation);
-- simulations: no saturated torque or thrust command (``tracking.torque_saturated_steps``,
-  ``tracking.thrust_saturated_steps`` are 0);
+- simulations: no torque or thrust command at its limit (``saturation.torque.command``,
+  ``saturation.thrust.command`` are 0);
 - end-effector tracking error ``max_t ‖p − p_target‖ <= max_tracking_error`` (default 1 mm for
   plans — the IK accuracy — and 10 mm for simulations).
 
@@ -315,12 +315,10 @@ def _violations(summary: dict[str, Any], mode: str, bound: float) -> list[str]:
         out.append("rotor thrust at its maximum: " + ", ".join(at_max))
     tracking = summary.get("tracking") or {}
     if mode == "simulate":
-        for key, what in (
-            ("torque_saturated_steps", "saturated torque command"),
-            ("thrust_saturated_steps", "saturated thrust command"),
-        ):
-            if tracking.get(key):
-                out.append(f"{tracking[key]} step(s) with a {what}")
+        sat = summary["saturation"]
+        for key in ("torque", "thrust"):
+            if sat[key]["command"]:
+                out.append(f"{sat[key]['command']} step(s) with a saturated {key} command")
         error = tracking.get("ee_pos_error_max")
     else:
         error = totals.get("max_ee_pos_error")
