@@ -13,7 +13,6 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from dynarm_cli.analysis.summary import summarize
 from dynarm_cli.ingest import (
     BagWriteError,
     analyze,
@@ -26,6 +25,7 @@ from dynarm_cli.ingest import (
     load_dataset,
 )
 from dynarm_cli.log.records import LogData, StepRecord
+from dynarm_cli.metrics.summary import summarize
 from dynarm_cli.model.robot import RobotModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,7 +86,7 @@ def test_converted_simulation_round_trips(
         raw = ds.raw[f"thrust_requested.{rotor}"]
         np.testing.assert_array_equal(raw.values, log.thrust[r :: len(rotors), r])
     res = results[kind]
-    expected = summarize(log)
+    expected = summarize(log).to_json()
     # End-effector error: ground truth (ros1, ros2) or FK of joint_states (ros2_fk).
     assert res["ee"]["source"] == ("fk" if kind == "ros2_fk" else "ground_truth")
     ee = res["ee"]["pos_error"]["norm"]
@@ -135,7 +135,7 @@ def test_decimated_joint_states(
     ds = load_dataset([path])
     assert ds.topics["/dynarm/joint_states"].count == 51
     res = analyze(ds, dynarm3, id_check=False)
-    expected = summarize(log)["tracking"]["ee_pos_error_max"]
+    expected = summarize(log).to_json()["tracking"]["ee_pos_error_max"]
     assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(expected, rel=0.05)
 
 
@@ -160,9 +160,7 @@ def test_dynarm_mcap_log_input(
     assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(
         results["ros1"]["ee"]["pos_error"]["norm"]["max"], rel=1e-9
     )
-    assert res["dynarm_summary"] == json.loads(
-        json.dumps(summarize(log), allow_nan=True).replace("NaN", "null")
-    )
+    assert res["dynarm_summary"] == summarize(log).to_json()
     # Multi-run table: two bags and the log.
     rows = compare_runs([results["ros1"], results["ros2"], res, results["ros1"]])
     assert [r["run"] for r in rows] == ["sim", "sim_ros2", "sim#2", "sim#3"]

@@ -390,7 +390,7 @@ def test_infeasible_sim_of_other_robot_is_marked_incomplete(logs: dict[str, LogD
 
 
 def test_metrics_rows_follow_the_summary(logs: dict[str, LogData]) -> None:
-    from dynarm_cli.analysis.summary import summarize
+    from dynarm_cli.metrics.summary import summarize
     from dynarm_cli.report.select import describe_logs
 
     infos = describe_logs([logs["A"], logs["sC"]])
@@ -398,8 +398,9 @@ def test_metrics_rows_follow_the_summary(logs: dict[str, LogData]) -> None:
     header = [h for h, _ in METRIC_COLUMNS]
     plan, sim = (dict(zip(header, r, strict=True)) for r in rows)
     assert plan["kind"] == "plan" and plan["ee err max [mm]"] == "–"
-    tracking = summarize(logs["sC"])["tracking"]
-    assert sim["ee err max [mm]"] == f"{1e3 * tracking['ee_pos_error_max']:.2f}"
+    tracking = summarize(logs["sC"]).tracking
+    assert tracking is not None and tracking.ee_pos_error_max is not None
+    assert sim["ee err max [mm]"] == f"{1e3 * tracking.ee_pos_error_max:.2f}"
     assert sim["controller / case"] == "integrated, case C"
     assert float(plan["peak |τ| [N·m]"]) == pytest.approx(
         np.max(np.abs(logs["A"].tau[:, [1, 5, 9]])), abs=0.01

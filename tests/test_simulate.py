@@ -16,6 +16,7 @@ from dynarm_cli.control.controllers import ee_state, hover_thrust
 from dynarm_cli.errors import InfeasibleIDError, SimulationDivergedError
 from dynarm_cli.log import read_log
 from dynarm_cli.log.records import LogData, LogMeta, StepRecord
+from dynarm_cli.metrics import read_summary
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import load_robot
 from dynarm_cli.pipeline.plan import run_plan
@@ -205,11 +206,15 @@ def test_cli_simulate_writes_log_and_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     assert main(["simulate", "-o", str(tmp_path)]) == 0
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    tr = summary["tracking"]
-    assert tr["ee_pos_error_max"] <= 0.01 and tr["skeleton_q_error_max"] <= 0.05
-    assert summary["totals"]["real_time_factor"] > 0
-    assert summary["settings"]["controller"] == "integrated"
+    summary = read_summary(tmp_path / "summary.json")
+    tr = summary.tracking
+    assert (
+        tr is not None and tr.ee_pos_error_max is not None and tr.skeleton_q_error_max is not None
+    )
+    assert tr.ee_pos_error_max <= 0.01 and tr.skeleton_q_error_max <= 0.05
+    assert summary.timing is not None and summary.timing.wall_time > 0
+    assert summary.timing.real_time_factor is not None and summary.timing.real_time_factor > 0
+    assert summary.settings["controller"] == "integrated"
     log = read_log(tmp_path / "sim.mcap")
     assert log.complete and log.meta.kind == "sim" and log.n_steps == 1001
     assert "dartpy" in log.meta.versions

@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynarm_cli.analysis import LIMIT_TOL, summarize, write_summary
 from dynarm_cli.log import LogData, LogMeta, McapLogWriter, StepRecord, read_log
+from dynarm_cli.metrics import LIMIT_TOL, RunSummary, read_summary, summarize, write_summary
+from dynarm_cli.metrics.limits import JointLimitSet, SaturationCount
 
 INF = math.inf
 
@@ -89,75 +90,71 @@ def hand_log() -> LogData:
 
 def test_joint_peaks_and_limits(hand_log: LogData) -> None:
     s = summarize(hand_log)
-    j1 = s["joints"]["j1"]
-    assert j1["group"] == "skeleton"
-    assert j1["peak_abs_tau"] == 25.0
-    assert j1["t_peak_abs_tau"] == 0.004
-    assert j1["peak_abs_tau_by_thrust"] == 40.0
-    assert j1["peak_abs_qd"] == 3.5
-    assert j1["limit"] == {
-        "tau_min": -20.0,
-        "tau_max": 20.0,
-        "tau_rated": 20.0,
-        "tau_peak": 60.0,
-        "velocity_max": 3.0,
-    }
-    assert j1["ratio_to_rated"] == 1.25
-    assert j1["ratio_to_peak"] == pytest.approx(25.0 / 60.0, abs=0, rel=1e-15)
+    j1 = s.joints["j1"]
+    assert j1.group == "skeleton"
+    assert j1.peak_abs_tau == 25.0
+    assert j1.t_peak_abs_tau == 0.004
+    assert j1.peak_abs_tau_by_thrust == 40.0
+    assert j1.peak_abs_qd == 3.5
+    assert j1.limit == JointLimitSet(
+        tau_min=-20.0, tau_max=20.0, tau_rated=20.0, tau_peak=60.0, velocity_max=3.0
+    )
+    assert j1.ratio_to_rated == 1.25
+    assert j1.ratio_to_peak == pytest.approx(25.0 / 60.0, abs=0, rel=1e-15)
     # -20 (at min), 20 - 5e-7 (within tolerance of max), -25 (over min); 19.99 is not
-    assert j1["steps_at_limit"] == 3
-    assert j1["steps_at_max"] == 1
-    assert j1["steps_at_min"] == 2
-    assert j1["steps_over_rated"] == 1
-    assert j1["steps_over_peak"] == 0
-    assert j1["steps_over_velocity_max"] == 1
-    j2 = s["joints"]["j2"]
-    assert j2["group"] == "vectoring"
-    assert j2["peak_abs_tau"] == 2.0
-    assert j2["peak_abs_tau_by_thrust"] == 0.0
-    assert j2["ratio_to_rated"] == 1.0
-    assert j2["steps_at_limit"] == 1
-    assert (j2["steps_at_max"], j2["steps_at_min"]) == (1, 0)
-    assert j2["steps_over_rated"] == 0
+    assert j1.steps_at_limit == 3
+    assert j1.steps_at_max == 1
+    assert j1.steps_at_min == 2
+    assert j1.steps_over_rated == 1
+    assert j1.steps_over_peak == 0
+    assert j1.steps_over_velocity_max == 1
+    j2 = s.joints["j2"]
+    assert j2.group == "vectoring"
+    assert j2.peak_abs_tau == 2.0
+    assert j2.peak_abs_tau_by_thrust == 0.0
+    assert j2.ratio_to_rated == 1.0
+    assert j2.steps_at_limit == 1
+    assert (j2.steps_at_max, j2.steps_at_min) == (1, 0)
+    assert j2.steps_over_rated == 0
 
 
 def test_rotor_range_and_saturation(hand_log: LogData) -> None:
     s = summarize(hand_log)
-    r1 = s["rotors"]["r1"]
-    assert (r1["max_thrust"], r1["min_thrust"]) == (38.0, 0.0)
-    assert r1["t_max_thrust"] == 0.002
-    assert (r1["steps_at_max"], r1["steps_at_min"]) == (2, 1)
-    assert r1["limit"] == {"thrust_min": 0.0, "thrust_max": 38.0}
-    r2 = s["rotors"]["r2"]
-    assert (r2["max_thrust"], r2["min_thrust"]) == (5.0, 1e-7)
-    assert (r2["steps_at_max"], r2["steps_at_min"]) == (0, 1)
-    assert r2["limit"]["thrust_max"] is None  # unbounded -> null, not Infinity
+    r1 = s.rotors["r1"]
+    assert (r1.max_thrust, r1.min_thrust) == (38.0, 0.0)
+    assert r1.t_max_thrust == 0.002
+    assert (r1.steps_at_max, r1.steps_at_min) == (2, 1)
+    assert (r1.limit.thrust_min, r1.limit.thrust_max) == (0.0, 38.0)
+    r2 = s.rotors["r2"]
+    assert (r2.max_thrust, r2.min_thrust) == (5.0, 1e-7)
+    assert (r2.steps_at_max, r2.steps_at_min) == (0, 1)
+    assert r2.limit.thrust_max is None  # unbounded -> null, not Infinity
 
 
 def test_totals(hand_log: LogData) -> None:
-    totals = summarize(hand_log)["totals"]
-    assert totals["steps"] == 5
-    assert totals["duration"] == 0.004
-    assert totals["max_residual"] == 3e-9
-    st = totals["solve_time_us"]
-    assert st["median"] == pytest.approx(30.0, rel=1e-12)
-    assert st["p95"] == pytest.approx(88.0, rel=1e-12)  # 40 + 0.8 * (100 - 40)
-    assert st["max"] == pytest.approx(100.0, rel=1e-12)
-    assert totals["flagged_steps"] == 2
-    assert totals["first_flagged_t"] == 0.001
-    assert totals["status_counts"] == {"least_violation": 2, "optimal": 2, "unconstrained": 1}
-    assert totals["peak_ee_speed"] == 5.0
-    assert totals["max_ee_pos_error"] == pytest.approx(0.1, rel=1e-12)
-    assert totals["peak_abs_tau"] == 25.0
-    assert totals["max_thrust"] == 38.0
+    totals = summarize(hand_log).totals
+    assert totals.steps == 5
+    assert totals.duration == 0.004
+    assert totals.max_residual == 3e-9
+    st = totals.solve_time_us
+    assert st.median == pytest.approx(30.0, rel=1e-12)
+    assert st.p95 == pytest.approx(88.0, rel=1e-12)  # 40 + 0.8 * (100 - 40)
+    assert st.max == pytest.approx(100.0, rel=1e-12)
+    assert totals.flagged_steps == 2
+    assert totals.first_flagged_t == 0.001
+    assert totals.status_counts == {"least_violation": 2, "optimal": 2, "unconstrained": 1}
+    assert totals.peak_ee_speed == 5.0
+    assert totals.max_ee_pos_error == pytest.approx(0.1, rel=1e-12)
+    assert totals.peak_abs_tau == 25.0
+    assert totals.max_thrust == 38.0
 
 
 def test_run_identification(hand_log: LogData) -> None:
     s = summarize(hand_log)
-    assert s["robot_name"] == "hand"
-    assert s["kind"] == "plan"
-    assert s["complete"] is True
-    assert s["settings"] == {"torque_limits": "rated"}
+    assert s.robot_name == "hand"
+    assert s.kind == "plan"
+    assert s.complete is True
+    assert s.settings == {"torque_limits": "rated"}
 
 
 def test_no_flagged_steps_and_zero_rated() -> None:
@@ -166,18 +163,19 @@ def test_no_flagged_steps_and_zero_rated() -> None:
     for r in records:
         r.flagged = False
     s = summarize(LogData.from_records(meta, records))
-    assert s["totals"]["flagged_steps"] == 0
-    assert s["totals"]["first_flagged_t"] is None
-    assert s["joints"]["j1"]["ratio_to_rated"] is None
+    assert s.totals.flagged_steps == 0
+    assert s.totals.first_flagged_t is None
+    assert s.joints["j1"].ratio_to_rated is None
 
 
 def test_empty_log_summary() -> None:
     s = summarize(LogData.from_records(hand_meta(), []))
-    assert s["totals"]["steps"] == 0
-    assert s["totals"]["solve_time_us"] == {"median": None, "p95": None, "max": None}
-    assert s["joints"]["j1"]["peak_abs_tau"] is None
-    assert s["rotors"]["r1"]["max_thrust"] is None
-    json.dumps(s, allow_nan=False)
+    assert s.totals.steps == 0
+    assert s.totals.solve_time_us.to_json() == {"median": None, "p95": None, "max": None}
+    assert s.joints["j1"].peak_abs_tau is None
+    assert s.rotors["r1"].max_thrust is None
+    json.dumps(s.to_json(), allow_nan=False)
+    assert s.tracking is None
 
 
 def test_summary_of_file_equals_in_memory(tmp_path: Path, hand_log: LogData) -> None:
@@ -190,17 +188,46 @@ def test_summary_of_file_equals_in_memory(tmp_path: Path, hand_log: LogData) -> 
 
 def test_write_summary_json(tmp_path: Path, hand_log: LogData) -> None:
     summary = summarize(hand_log)
-    summary["extra"] = {"nan": float("nan"), "inf": np.float64(np.inf), "n": np.int64(3)}
     out = tmp_path / "reports" / "summary.json"
     write_summary(summary, out)
     text = out.read_text()
-    assert text.startswith('{\n  "summary_version": 1,')
+    assert text.startswith('{\n  "summary_version": 2,')
     assert "NaN" not in text and "Infinity" not in text
     data = json.loads(text)
-    assert data["extra"] == {"nan": None, "inf": None, "n": 3}
     assert data["joints"]["j1"]["peak_abs_tau"] == 25.0
     assert data["rotors"]["r2"]["limit"]["thrust_max"] is None
     assert [p.name for p in out.parent.iterdir()] == ["summary.json"]
+    # Read back typed: equal to the summary except the unbounded limit (null).
+    back = read_summary(out)
+    assert back.joints == summary.joints and back.totals == summary.totals
+    assert back.rotors["r2"].limit.thrust_max is None
+
+
+def test_json_ready_drops_non_finite_values() -> None:
+    from dynarm_cli.metrics import json_ready
+
+    extra = {"nan": float("nan"), "inf": np.float64(np.inf), "n": np.int64(3), "t": (1.0,)}
+    assert json_ready(extra) == {"nan": None, "inf": None, "n": 3, "t": [1.0]}
+
+
+def test_read_summary_rejects_other_versions_and_bad_fields(
+    tmp_path: Path, hand_log: LogData
+) -> None:
+    from dynarm_cli.metrics import ResultFormatError
+
+    data = summarize(hand_log).to_json()
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({**data, "summary_version": 1}))
+    with pytest.raises(ResultFormatError, match=r"summary_version: 1 is not supported"):
+        read_summary(path)
+    data["totals"]["steps"] = "many"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ResultFormatError, match=r"summary.json: totals.steps: "):
+        read_summary(path)
+    path.write_text("{")
+    with pytest.raises(ResultFormatError, match="cannot read the summary"):
+        read_summary(path)
+    assert RunSummary.from_json(summarize(hand_log).to_json()) == summarize(hand_log)
 
 
 def hand_sim_log() -> LogData:
@@ -230,26 +257,25 @@ def test_saturation_counts_agree_everywhere(capsys: pytest.CaptureFixture[str]) 
 
     log = hand_sim_log()
     summary = summarize(log)
-    sat = summary["saturation"]
-    assert sat["tolerance"] == LIMIT_TOL
-    assert sat["torque"] == {"command": 1, "applied": 1}
-    assert sat["thrust"] == {"command": 2, "applied": 1}
-    assert summary["rotors"]["r1"]["steps_at_max"] == sat["thrust"]["command"]
-    summary["totals"]["real_time_factor"] = 1.0
+    sat = summary.saturation
+    assert sat.tolerance == LIMIT_TOL
+    assert sat.torque == SaturationCount(command=1, applied=1)
+    assert sat.thrust == SaturationCount(command=2, applied=1)
+    assert summary.rotors["r1"].steps_at_max == sat.thrust.command
     _print_sim_summary(summary, Path("sim.mcap"), Path("summary.json"))
     line = " ".join(capsys.readouterr().out.split())
     assert "saturated steps (command / applied): torque 1 / 1, thrust 2 / 1" in line
     header = [h for h, _ in METRIC_COLUMNS]
     row = dict(zip(header, metrics_rows(describe_logs([log]))[0], strict=True))
     assert row["sat. τ / λ"] == "1 / 2 (applied 1 / 1)"
-    flat = flatten(summary)
+    flat = flatten(summary.to_json())
     assert flat["saturation.thrust.command"] == 2
     assert flat["saturation.thrust.applied"] == 1
 
 
 def test_saturation_of_a_plan_is_the_id_output_at_its_limits(hand_log: LogData) -> None:
-    sat = summarize(hand_log)["saturation"]
+    sat = summarize(hand_log).saturation
     # τ_j1 at -20, 20 - 5e-7 and -25 (ID limits ±20: steps 1, 2, 4), τ_j2 at 2 (step 3); λ_r1 at
     # 38 twice (an idle rotor at 0 is not saturated)
-    assert sat["torque"] == {"command": 4, "applied": None}
-    assert sat["thrust"] == {"command": 2, "applied": None}
+    assert sat.torque == SaturationCount(command=4, applied=None)
+    assert sat.thrust == SaturationCount(command=2, applied=None)

@@ -139,10 +139,10 @@ def analyze(
     """Metrics (summary.json) and the report for robot logs: ROS 1/2 bags or dynarm MCAP."""
     import json
 
-    from dynarm_cli.analysis.summary import write_summary
     from dynarm_cli.ingest import analyze as analyze_dataset
     from dynarm_cli.ingest import compare_runs, dataset_to_log, load_dataset
     from dynarm_cli.log.atomic import atomic_write
+    from dynarm_cli.metrics.result import json_ready
 
     model = _robot_for(robot, urdf)
     results, log_datas = [], []
@@ -155,7 +155,8 @@ def analyze(
         log_datas.append(dataset_to_log(dataset, model))
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = results[0] if len(results) == 1 else {"runs": results}
-    write_summary(summary, out / "summary.json")
+    with atomic_write(out / "summary.json") as tmp:
+        tmp.write_text(json.dumps(json_ready(summary), indent=2, allow_nan=False) + "\n")
     if len(results) > 1:
         rows = compare_runs(results)
         with atomic_write(out / "comparison.json") as tmp:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -18,6 +18,9 @@ from dynarm_cli.cli.app import (
     _write_report,
     app,
 )
+
+if TYPE_CHECKING:
+    from dynarm_cli.metrics.summary import RunSummary
 
 
 @app.command()
@@ -78,56 +81,69 @@ def simulate(
     _print_sim_summary(files.summary, files.log, files.summary_path)
 
 
-def _print_sim_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:
+def _mm(value: float | None) -> str:
+    return "–" if value is None else f"{1e3 * value:.2f}"
+
+
+def _num(value: float | None, fmt: str) -> str:
+    return "–" if value is None else format(value, fmt)
+
+
+def _print_sim_summary(summary: RunSummary, log_path: Path, summary_path: Path) -> None:
     from rich.console import Console
 
     con = Console()
-    tr, totals, sat = summary["tracking"], summary["totals"], summary["saturation"]
-    con.print(
-        f"[bold]{summary['scenario_name']}[/] ({summary['settings'].get('controller')}): "
-        f"ee error max {1e3 * tr['ee_pos_error_max']:.2f} mm, RMS "
-        f"{1e3 * tr['ee_pos_error_rms']:.2f} mm; joint error max "
-        f"{tr['skeleton_q_error_max']:.4f} rad (skeleton), "
-        f"{tr['vectoring_q_error_max'] or 0:.4f} rad (gimbals); peak skeleton torque "
-        f"{tr['peak_abs_tau_applied_skeleton']:.2f} N·m; max thrust {tr['max_thrust_applied']:.2f} N; "
-        f"saturated steps (command / applied): torque {sat['torque']['command']} / "
-        f"{sat['torque']['applied']}, thrust {sat['thrust']['command']} / "
-        f"{sat['thrust']['applied']}; real-time factor {totals['real_time_factor']:.2f}"
+    tr, sat, timing = summary.tracking, summary.saturation, summary.timing
+    rtf = timing.real_time_factor if timing is not None else None
+    line = f"[bold]{summary.scenario_name}[/] ({summary.settings.get('controller')}): "
+    if tr is not None:
+        line += (
+            f"ee error max {_mm(tr.ee_pos_error_max)} mm, RMS {_mm(tr.ee_pos_error_rms)} mm; "
+            f"joint error max {_num(tr.skeleton_q_error_max, '.4f')} rad (skeleton), "
+            f"{tr.vectoring_q_error_max or 0:.4f} rad (gimbals); peak skeleton torque "
+            f"{_num(tr.peak_abs_tau_applied_skeleton, '.2f')} N·m; max thrust "
+            f"{_num(tr.max_thrust_applied, '.2f')} N; "
+        )
+    line += (
+        f"saturated steps (command / applied): torque {sat.torque.command} / "
+        f"{sat.torque.applied}, thrust {sat.thrust.command} / {sat.thrust.applied}; "
+        f"real-time factor {_num(rtf, '.2f')}"
     )
+    con.print(line)
     con.print(f"log: {log_path}\nsummary: {summary_path}")
 
 
-def _print_plan_summary(summary: dict[str, Any], log_path: Path, summary_path: Path) -> None:
+def _print_plan_summary(summary: RunSummary, log_path: Path, summary_path: Path) -> None:
     from rich.console import Console
     from rich.table import Table
 
     con = Console()
-    totals = summary["totals"]
-    table = Table(title=f"{summary['scenario_name']}: peaks vs limits")
+    totals = summary.totals
+    table = Table(title=f"{summary.scenario_name}: peaks vs limits")
     for col in ("quantity", "peak", "at [s]", "limit", "steps at limit"):
         table.add_column(col, justify="right" if col != "quantity" else "left")
-    for name, j in summary["joints"].items():
+    for name, j in summary.joints.items():
         table.add_row(
             f"|tau| {name}",
-            f"{j['peak_abs_tau']:.3f} N·m",
-            f"{j['t_peak_abs_tau']:.3f}",
-            f"{j['limit']['tau_max']:g}",
-            str(j["steps_at_limit"]),
+            f"{_num(j.peak_abs_tau, '.3f')} N·m",
+            _num(j.t_peak_abs_tau, ".3f"),
+            _num(j.limit.tau_max, "g"),
+            str(j.steps_at_limit),
         )
-    for name, r in summary["rotors"].items():
+    for name, r in summary.rotors.items():
         table.add_row(
             f"thrust {name}",
-            f"{r['max_thrust']:.3f} N",
-            f"{r['t_max_thrust']:.3f}",
-            f"{r['limit']['thrust_max']:g}",
-            str(r["steps_at_max"]),
+            f"{_num(r.max_thrust, '.3f')} N",
+            _num(r.t_max_thrust, ".3f"),
+            _num(r.limit.thrust_max, "g"),
+            str(r.steps_at_max),
         )
     con.print(table)
-    st = totals["solve_time_us"]
+    st = totals.solve_time_us
     con.print(
-        f"{totals['steps']} steps, max residual {totals['max_residual']:.2e} N·m, "
-        f"{totals['flagged_steps']} flagged, peak ee speed {totals['peak_ee_speed']:.3f} m/s, "
-        f"ID solve median {st['median']:.1f} µs (p95 {st['p95']:.1f} µs)"
+        f"{totals.steps} steps, max residual {_num(totals.max_residual, '.2e')} N·m, "
+        f"{totals.flagged_steps} flagged, peak ee speed {_num(totals.peak_ee_speed, '.3f')} m/s, "
+        f"ID solve median {_num(st.median, '.1f')} µs (p95 {_num(st.p95, '.1f')} µs)"
     )
     con.print(f"log: {log_path}\nsummary: {summary_path}")
 

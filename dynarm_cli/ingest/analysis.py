@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dynarm_cli.analysis.summary import json_ready
 from dynarm_cli.ingest.dataset import Dataset, Skipped
+from dynarm_cli.metrics.result import json_ready
 
 if TYPE_CHECKING:
     from dynarm_cli.log.records import LogData
@@ -515,6 +515,8 @@ def id_consistency(
         return {
             "skipped": f"unknown weight case {case!r} (allowed: {', '.join(TABLE_III_WEIGHTS)})"
         }
+    w1: WeightSpec
+    w2: WeightSpec
     if case is not None or setup is None:
         case = case or DEFAULT_CASE
         w1, w2 = TABLE_III_WEIGHTS[case]
@@ -790,7 +792,7 @@ def analyze(
         id_max_steps: at most this many steps are re-solved.
         tol_tau, tol_thrust: consistency tolerances [N·m], [N].
     """
-    from dynarm_cli.analysis.summary import summarize
+    from dynarm_cli.metrics.summary import summarize
 
     skipped: list[Skipped] = list(dataset.skipped)
     if robot is not None:
@@ -858,7 +860,7 @@ def analyze(
     unfilled = [f for f in log.meta.settings.get("unfilled", "").split(",") if f]
     for f in unfilled:
         skipped.append(Skipped(f"log field {f}", "no data in the bag: NaN in the report"))
-    out["dynarm_summary"] = json_ready(summarize(log))
+    out["dynarm_summary"] = summarize(log).to_json()
     seen: set[tuple[str, str]] = set()
     out["skipped"] = []
     for s in skipped:

@@ -1,7 +1,8 @@
 """Run a scenario into files: the log, its summary, atomically (shared by the CLI and sweeps).
 
 * :func:`plan_to_files` — ``plan.mcap`` + ``summary.json``; a failing plan leaves neither.
-* :func:`simulate_to_files` — ``sim.mcap`` + ``summary.json`` (with the real-time factor); a
+* :func:`simulate_to_files` — ``sim.mcap`` + ``summary.json`` (with the wall time and real-time
+  factor in ``timing``); a
   diverged simulation leaves a valid, closed partial log marked incomplete and its summary, and
   the error propagates.
 """
@@ -11,10 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from dynarm_cli.analysis.summary import summarize, write_summary
 from dynarm_cli.log import McapLogWriter, read_log
+from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
 from dynarm_cli.scenario import Scenario
@@ -31,7 +31,7 @@ class RunFiles:
 
     log: Path
     summary_path: Path
-    summary: dict[str, Any]
+    summary: RunSummary
 
 
 def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
@@ -57,9 +57,10 @@ def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = No
             outcome = run_simulation(s, writer.write_step, progress)
     finally:
         if log_path.exists():
-            summary = summarize(read_log(log_path))
+            timing = None
             if outcome is not None:
-                summary["totals"]["real_time_factor"] = outcome.real_time_factor
-                summary["totals"]["wall_time"] = outcome.wall_time
+                rtf = outcome.real_time_factor
+                timing = RunTiming(outcome.wall_time, rtf if rtf != float("inf") else None)
+            summary = summarize(read_log(log_path), timing)
             write_summary(summary, out_dir / SUMMARY)
     return RunFiles(log_path, out_dir / SUMMARY, summary)

@@ -1,6 +1,6 @@
 """The metrics table and the provenance block of the report, as rows of text cells.
 
-Metrics come from :func:`dynarm_cli.analysis.summary.summarize`; only what it does not hold (the
+Metrics come from :func:`dynarm_cli.metrics.summary.summarize`; only what it does not hold (the
 applied-torque ratios of a sim log) is derived here.
 """
 
@@ -10,12 +10,11 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime
-from typing import Any
 
 import numpy as np
 
 from dynarm_cli import __version__
-from dynarm_cli.analysis.summary import summarize
+from dynarm_cli.metrics.summary import RunSummary, summarize
 from dynarm_cli.report.select import LogInfo
 
 #: Text of a value that does not apply (e.g. tracking error of a plan log).
@@ -73,21 +72,20 @@ def _span(values: np.ndarray) -> str:
     return f"{hi:g}" if math.isclose(lo, hi) else f"{lo:g}–{hi:g}"
 
 
-def _torque_metrics(info: LogInfo, summary: dict[str, Any]) -> tuple[str, str, str]:
+def _torque_metrics(info: LogInfo, summary: RunSummary) -> tuple[str, str, str]:
     """Peak skeleton |τ| and its largest ratios to the rated and peak limits."""
-    joints = summary["joints"]
     names = info.log.meta.skeleton_joints or info.log.meta.joint_names
-    key = "peak_abs_tau_applied" if info.log.tau_applied is not None else "peak_abs_tau"
+    applied = info.log.tau_applied is not None
     peaks: list[float] = []
     rated: list[float] = []
     peak: list[float] = []
     for name in names:
-        j = joints[name]
-        value = j.get(key)
+        j = summary.joints[name]
+        value = j.peak_abs_tau_applied if applied else j.peak_abs_tau
         if value is None:
             continue
         peaks.append(value)
-        for limit, out in ((j["limit"]["tau_rated"], rated), (j["limit"]["tau_peak"], peak)):
+        for limit, out in ((j.limit.tau_rated, rated), (j.limit.tau_peak, peak)):
             if limit:
                 out.append(value / limit)
     return (
@@ -97,13 +95,16 @@ def _torque_metrics(info: LogInfo, summary: dict[str, Any]) -> tuple[str, str, s
     )
 
 
-def _saturation(summary: dict[str, Any]) -> str:
+def _count(value: int | None) -> str:
+    return NA if value is None else str(value)
+
+
+def _saturation(summary: RunSummary) -> str:
     """``"torque / thrust"`` saturated command steps, and the applied ones of a simulation."""
-    sat = summary["saturation"]
-    text = f"{sat['torque']['command']} / {sat['thrust']['command']}"
-    if sat["torque"]["applied"] is not None or sat["thrust"]["applied"] is not None:
-        tau, lam = sat["torque"]["applied"], sat["thrust"]["applied"]
-        text += f" (applied {NA if tau is None else tau} / {NA if lam is None else lam})"
+    sat = summary.saturation
+    text = f"{_count(sat.torque.command)} / {_count(sat.thrust.command)}"
+    if sat.torque.applied is not None or sat.thrust.applied is not None:
+        text += f" (applied {_count(sat.torque.applied)} / {_count(sat.thrust.applied)})"
     return text
 
 
@@ -112,10 +113,12 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
     rows: list[list[str]] = []
     for info in infos:
         summary = summarize(info.log)
-        totals, tracking = summary["totals"], summary["tracking"]
-        solve = totals["solve_time_us"]
+        totals, tracking = summary.totals, summary.tracking
+        solve = totals.solve_time_us
         peak_tau, ratio_rated, ratio_peak = _torque_metrics(info, summary)
-        max_thrust = tracking.get("max_thrust_applied", totals["max_thrust"])
+        max_thrust = totals.max_thrust
+        if tracking is not None and tracking.max_thrust_applied is not None:
+            max_thrust = tracking.max_thrust_applied
         variant = info.short_variant
         who = f"{info.controller}, {variant}" if info.controller else variant
         rows.append(
@@ -124,16 +127,16 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
                 info.log.meta.scenario_name,
                 info.kind,
                 who,
-                _fmt(tracking.get("ee_pos_error_max"), 2, 1e3),
-                _fmt(tracking.get("ee_pos_error_rms"), 2, 1e3),
+                _fmt(tracking.ee_pos_error_max if tracking else None, 2, 1e3),
+                _fmt(tracking.ee_pos_error_rms if tracking else None, 2, 1e3),
                 peak_tau,
                 ratio_rated,
                 ratio_peak,
                 _fmt(max_thrust),
                 _span(info.log.meta.thrust_max),
                 _saturation(summary),
-                str(totals["flagged_steps"]),
-                f"{_fmt(solve['median'], 1)} / {_fmt(solve['p95'], 1)}",
+                str(totals.flagged_steps),
+                f"{_fmt(solve.median, 1)} / {_fmt(solve.p95, 1)}",
                 info.incomplete_note or "complete",
             ]
         )

@@ -92,7 +92,7 @@ PRELOAD_MODULES: tuple[str, ...] = (
     "dynarm_cli.pipeline.plan",
     "dynarm_cli.pipeline.simulate",
     "dynarm_cli.log",
-    "dynarm_cli.analysis.summary",
+    "dynarm_cli.metrics.summary",
 )
 
 

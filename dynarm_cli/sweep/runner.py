@@ -4,8 +4,8 @@ A point writes into ``<out>/points/<id>/``:
 
 - ``plan.mcap`` or ``sim.mcap`` — the log (a failed simulation keeps its partial log, marked
   incomplete);
-- ``summary.json`` — :func:`~dynarm_cli.analysis.summary.summarize` of the log (simulations add
-  ``totals.real_time_factor`` and ``totals.wall_time`` [s], as ``dynarm simulate`` does);
+- ``summary.json`` — :func:`~dynarm_cli.metrics.summary.summarize` of the log (simulations add
+  ``timing.real_time_factor`` and ``timing.wall_time`` [s], as ``dynarm simulate`` does);
 - ``point.json`` — written last, the marker of a finished point: id, index, varied values, mode,
   the point's ``task_hash``, wall time [s], host and process id, UTC start/end times;
 - or ``error.json`` on failure: the same fields plus ``error_type``, ``error`` (one line) and
@@ -30,7 +30,10 @@ import traceback
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
+
+if TYPE_CHECKING:
+    from dynarm_cli.metrics.summary import RunSummary
 
 __all__ = [
     "ERROR_FILE",
@@ -208,7 +211,7 @@ def _record(task: PointTask, started: str, wall: float) -> dict[str, Any]:
     }
 
 
-def _execute(task: PointTask, out: Path) -> dict[str, Any]:
+def _execute(task: PointTask, out: Path) -> RunSummary:
     """Run the point's plan or simulation, write the log and return its summary."""
     from dynarm_cli.pipeline.runs import plan_to_files, simulate_to_files
     from dynarm_cli.scenario import parse_scenario

@@ -15,7 +15,8 @@ Columns, in order:
 - every leaf of ``summary.json`` flattened with dots: ``totals.flagged_steps``,
   ``tracking.ee_pos_error_max`` [m], ``joints.joint1_pitch.peak_abs_tau`` [N·m],
   ``rotors.thrust2.max_thrust`` [N], ``totals.solve_time_us.median`` [µs], lists by index
-  (``tracking.ee_pos_error_max_xyz.0``) — see :func:`~dynarm_cli.analysis.summary.summarize`.
+  (``tracking.ee_pos_error_max_xyz.0``), the saturation counts (``saturation.thrust.command``) —
+  see :class:`~dynarm_cli.metrics.summary.RunSummary` and ``docs/summary.md``.
 
 Rows follow the expansion order (``point.index``), whatever order the points finished in, so a
 local and a Dask run of the same sweep give identical tables except for the timing columns
@@ -34,6 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.metrics.result import ResultFormatError
+from dynarm_cli.metrics.summary import RunSummary, read_summary
 from dynarm_cli.sweep.points import SweepPoint
 from dynarm_cli.sweep.runner import (
     ERROR_FILE,
@@ -84,35 +87,40 @@ def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _derived(summary: Mapping[str, Any]) -> dict[str, float | None]:
+def _derived(summary: RunSummary) -> dict[str, float | None]:
     """The ``derived.*`` columns from a summary."""
-    sim = summary.get("kind") == "sim"
-    joints = summary.get("joints", {})
+    sim = summary.kind == "sim"
     taus: list[float] = []
     ratios: list[float] = []
-    for entry in joints.values():
-        if entry.get("group") != "skeleton":
-            continue
-        peak = entry.get("peak_abs_tau_applied") if sim else entry.get("peak_abs_tau")
+    for entry in summary.skeleton_joints().values():
+        peak = entry.peak_abs_tau_applied if sim else entry.peak_abs_tau
         if peak is None:
-            peak = entry.get("peak_abs_tau")
-        rated = (entry.get("limit") or {}).get("tau_rated")
-        if isinstance(peak, (int, float)):
-            taus.append(float(peak))
-            if isinstance(rated, (int, float)) and rated > 0:
-                ratios.append(float(peak) / float(rated))
+            peak = entry.peak_abs_tau
+        rated = entry.limit.tau_rated
+        if peak is not None:
+            taus.append(peak)
+            if rated is not None and rated > 0:
+                ratios.append(peak / rated)
     thrust: float | None = None
-    if sim:
-        value = (summary.get("tracking") or {}).get("max_thrust_applied")
-        thrust = float(value) if isinstance(value, (int, float)) else None
+    if sim and summary.tracking is not None:
+        thrust = summary.tracking.max_thrust_applied
     if thrust is None:
-        value = (summary.get("totals") or {}).get("max_thrust")
-        thrust = float(value) if isinstance(value, (int, float)) else None
+        thrust = summary.totals.max_thrust
     return {
         "derived.peak_skeleton_abs_tau": max(taus) if taus else None,
         "derived.peak_skeleton_tau_ratio_rated": max(ratios) if ratios else None,
         "derived.max_thrust": thrust,
     }
+
+
+def _read_summary(path: Path) -> RunSummary | None:
+    """The point's summary, or ``None`` when absent or unreadable (the point is then missing)."""
+    if not path.is_file():
+        return None
+    try:
+        return read_summary(path)
+    except ResultFormatError:
+        return None
 
 
 def _cell(value: Any) -> Any:
@@ -164,7 +172,7 @@ def build_table(points: Sequence[SweepPoint], out_dir: Path, axes: Sequence[str]
         row["weights.w1"] = p.w1
         row["weights.w2"] = p.w2
         record = read_json(d / POINT_FILE)
-        summary = read_json(d / SUMMARY_FILE)
+        summary = _read_summary(d / SUMMARY_FILE)
         error = read_json(d / ERROR_FILE)
         if (
             record is not None
@@ -175,7 +183,7 @@ def build_table(points: Sequence[SweepPoint], out_dir: Path, axes: Sequence[str]
             row["point.status"] = "ok"
             row["point.wall_time"] = record.get("wall_time")
             derived = _derived(summary)
-            flat = flatten(summary)
+            flat = flatten(summary.to_json())
             for name in (*derived, *flat):
                 summary_columns.setdefault(name, None)
             row.update(derived)

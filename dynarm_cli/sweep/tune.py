@@ -58,6 +58,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from dynarm_cli.log.records import LogData
+    from dynarm_cli.metrics.summary import RunSummary
 
 __all__ = [
     "DEFAULT_BOUNDS",
@@ -301,30 +302,34 @@ def _metrics(log: LogData, mode: str, power: PowerModel) -> dict[str, float | No
     return out
 
 
-def _violations(summary: dict[str, Any], mode: str, bound: float) -> list[str]:
+def _violations(summary: RunSummary, mode: str, bound: float) -> list[str]:
     """The constraints a run violates (see the module docstring)."""
     out: list[str] = []
-    totals = summary["totals"]
-    if totals.get("flagged_steps"):
-        out.append(f"{totals['flagged_steps']} flagged ID step(s)")
-    at_limit = [n for n, j in summary["joints"].items() if j.get("steps_at_limit")]
+    totals = summary.totals
+    if totals.flagged_steps:
+        out.append(f"{totals.flagged_steps} flagged ID step(s)")
+    at_limit = [n for n, j in summary.joints.items() if j.steps_at_limit]
     if at_limit:
         out.append("joint torque at its limit: " + ", ".join(at_limit))
-    at_max = [n for n, r in summary["rotors"].items() if r.get("steps_at_max")]
+    at_max = [n for n, r in summary.rotors.items() if r.steps_at_max]
     if at_max:
         out.append("rotor thrust at its maximum: " + ", ".join(at_max))
-    tracking = summary.get("tracking") or {}
     if mode == "simulate":
-        sat = summary["saturation"]
-        for key in ("torque", "thrust"):
-            if sat[key]["command"]:
-                out.append(f"{sat[key]['command']} step(s) with a saturated {key} command")
-        error = tracking.get("ee_pos_error_max")
-    else:
-        error = totals.get("max_ee_pos_error")
+        sat = summary.saturation
+        for what, count in (("torque", sat.torque.command), ("thrust", sat.thrust.command)):
+            if count:
+                out.append(f"{count} step(s) with a saturated {what} command")
+    error = _tracking_error(summary, mode)
     if error is not None and error > bound:
         out.append(f"tracking error {1e3 * error:.3g} mm > {1e3 * bound:.3g} mm")
     return out
+
+
+def _tracking_error(summary: RunSummary, mode: str) -> float | None:
+    """Max end-effector error [m]: closed loop (simulations) or of the plan."""
+    if mode == "simulate":
+        return summary.tracking.ee_pos_error_max if summary.tracking is not None else None
+    return summary.totals.max_ee_pos_error
 
 
 def evaluate_weights(
@@ -343,7 +348,7 @@ def evaluate_weights(
     A run that raises a :class:`~dynarm_cli.errors.DynarmError` (infeasible ID, divergence) is an
     infeasible evaluation with ``error`` set.
     """
-    from dynarm_cli.analysis.summary import summarize
+    from dynarm_cli.metrics.summary import summarize
 
     _check_objective(objective)
     power = power or PowerModel()
@@ -366,12 +371,7 @@ def evaluate_weights(
     if not log.complete:
         violations.append("incomplete run")
     key = {"electric_power": "mean_power"}.get(objective, objective)
-    tracking = summary.get("tracking") or {}
-    error = (
-        tracking.get("ee_pos_error_max")
-        if mode == "simulate"
-        else summary["totals"].get("max_ee_pos_error")
-    )
+    error = _tracking_error(summary, mode)
     return TuneEvaluation(
         w2=w2,
         stage=stage,

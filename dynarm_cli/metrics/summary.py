@@ -1,0 +1,140 @@
+"""The summary of a recorded run (``summary.json``): one versioned schema for plan, sim, analyze.
+
+:func:`summarize` turns a log into a :class:`RunSummary`; :func:`write_summary` writes it
+atomically and :func:`read_summary` reads it back (the one typed way in: sweeps resume from it).
+Every field and its unit is documented in ``docs/summary.md``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.records import LogData
+from dynarm_cli.metrics.analysis import RunAnalysis
+from dynarm_cli.metrics.limits import (
+    JointUsage,
+    RotorUsage,
+    Saturation,
+    joint_usage,
+    rotor_usage,
+    saturation,
+)
+from dynarm_cli.metrics.result import JsonResult, ResultFormatError
+from dynarm_cli.metrics.solver import RunTotals, run_totals
+from dynarm_cli.metrics.tracking import Tracking, tracking
+
+#: Version of the summary schema (2: typed schema of docs/summary.md, ``saturation``, ``timing``).
+SUMMARY_VERSION = 2
+
+
+@dataclass(frozen=True)
+class RunTiming(JsonResult):
+    """Wall-clock cost of a simulation.
+
+    Attributes:
+        wall_time: controller + engine time, set-up excluded [s].
+        real_time_factor: simulated seconds per wall-clock second (``None``: unmeasurably fast).
+    """
+
+    wall_time: float
+    real_time_factor: float | None
+
+
+@dataclass(frozen=True)
+class RunSummary(JsonResult):
+    """Everything ``summary.json`` holds (see ``docs/summary.md``).
+
+    Attributes:
+        summary_version: :data:`SUMMARY_VERSION`.
+        kind: ``plan`` or ``sim`` (a dynarm log), ``analysis`` (``dynarm analyze`` of any run).
+        robot_name, scenario_name, scenario_hash: run identification.
+        complete: ``False`` for a run that stopped early; ``error`` says why.
+        settings: run settings as logged (solver, form, case, weights, ...).
+        joints: per-joint peaks and limit checks.
+        rotors: per-rotor thrust range.
+        totals: run-wide statistics.
+        tracking: closed-loop tracking errors (simulations; ``None`` otherwise).
+        saturation: saturated steps, command and applied.
+        timing: wall time and real-time factor (simulations run by dynarm; else ``None``).
+        analysis: the metrics of ``dynarm analyze`` (``None`` for plan and sim).
+    """
+
+    summary_version: int
+    kind: str
+    robot_name: str
+    scenario_name: str
+    scenario_hash: str
+    complete: bool
+    error: str
+    settings: dict[str, str]
+    joints: dict[str, JointUsage]
+    rotors: dict[str, RotorUsage]
+    totals: RunTotals
+    tracking: Tracking | None
+    saturation: Saturation
+    timing: RunTiming | None = None
+    analysis: RunAnalysis | None = field(default=None)
+
+    @property
+    def is_sim(self) -> bool:
+        """Whether the run is a closed-loop simulation (has tracking errors)."""
+        return self.tracking is not None
+
+    def skeleton_joints(self) -> dict[str, JointUsage]:
+        """The skeleton joints' entries."""
+        return {n: j for n, j in self.joints.items() if j.group == "skeleton"}
+
+
+def summarize(log: LogData, timing: RunTiming | None = None) -> RunSummary:
+    """The :class:`RunSummary` of a log (``timing`` of the run that wrote it, if known)."""
+    meta = log.meta
+    return RunSummary(
+        summary_version=SUMMARY_VERSION,
+        kind=meta.kind,
+        robot_name=meta.robot_name,
+        scenario_name=meta.scenario_name,
+        scenario_hash=meta.scenario_hash,
+        complete=bool(log.complete),
+        error=log.error,
+        settings=dict(meta.settings),
+        joints=joint_usage(log),
+        rotors=rotor_usage(log),
+        totals=run_totals(log),
+        tracking=tracking(log),
+        saturation=saturation(log),
+        timing=timing,
+    )
+
+
+def summary_text(summary: JsonResult) -> str:
+    """JSON text of a result (indent 2, ``null`` for undefined values, final newline)."""
+    return json.dumps(summary.to_json(), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+def write_summary(summary: JsonResult, path: Path) -> None:
+    """Write a result as JSON to ``path`` atomically."""
+    with atomic_write(Path(path)) as tmp:
+        tmp.write_text(summary_text(summary), encoding="utf-8")
+
+
+def read_summary(path: Path) -> RunSummary:
+    """The :class:`RunSummary` of a ``summary.json``.
+
+    Raises:
+        ResultFormatError: unreadable file, not JSON, another schema version or a bad field.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultFormatError(f"{path}: cannot read the summary ({exc})") from None
+    version = data.get("summary_version") if isinstance(data, dict) else None
+    if version != SUMMARY_VERSION:
+        raise ResultFormatError(
+            f"{path}: summary_version: {version!r} is not supported (allowed: {SUMMARY_VERSION}; "
+            "re-run the plan or simulation to rewrite it)"
+        )
+    return RunSummary.from_json(data, str(path))
