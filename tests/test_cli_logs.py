@@ -9,6 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from dynarm_cli.cli.main import main
+from dynarm_cli.metrics.summary import RunSummaries, read_summary
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +46,9 @@ def test_analyze_bag_and_log_agree(
     out = tmp_path / "analysis"
     code = main(["analyze", str(bag), str(sim_log), "-o", str(out), "--no-report"])
     assert code == 0, capsys.readouterr().err
-    runs = json.loads((out / "summary.json").read_text())["runs"]
+    runs = RunSummaries.from_json(json.loads((out / "summary.json").read_text())).runs
     assert len(runs) == 2
+    assert all(r.analysis is not None and r.analysis.id_check.consistent for r in runs)
     rows = json.loads((out / "comparison.json").read_text())
     assert rows[0]["ee_pos_error_max"] == pytest.approx(rows[1]["ee_pos_error_max"], rel=1e-6)
     assert rows[0]["id_consistent"] and rows[1]["id_consistent"]
@@ -87,8 +89,8 @@ def test_analyze_with_an_explicit_urdf(sim_log: Path, tmp_path: Path) -> None:
     urdf = ROOT / "robots" / "dynarm3" / "dynarm3.urdf"
     out = tmp_path / "a"
     assert main(["analyze", str(sim_log), "--urdf", str(urdf), "-o", str(out), "--no-report"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["robot"] and "dynarm3" in json.dumps(summary["robot"])
+    summary = read_summary(out / "summary.json")
+    assert summary.analysis is not None and summary.analysis.robot == "dynarm3"
 
 
 def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> None:

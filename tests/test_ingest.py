@@ -19,10 +19,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dynarm_cli.ingest import analyze, load_dataset
-from dynarm_cli.ingest.analysis import ee_actual
 from dynarm_cli.ingest.convert import writer_store
+from dynarm_cli.metrics.analysis import analyze
+from dynarm_cli.metrics.ee import ee_actual
+from dynarm_cli.metrics.summary import RunSummary
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.runs.load import load_dataset
 
 T0 = 1_700_000_000 * 10**9  # bag clock of t = 0 [ns]
 NS = 10**9
@@ -352,7 +354,7 @@ def datasets(bags: dict[str, Path]) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def result(datasets: dict[str, Any], dynarm3: RobotModel) -> dict[str, Any]:
+def result(datasets: dict[str, Any], dynarm3: RobotModel) -> RunSummary:
     return analyze(datasets["ros1"], dynarm3, id_check=False)
 
 
@@ -429,66 +431,66 @@ def test_ros1_and_ros2_give_the_same_dataset(datasets: dict[str, Any]) -> None:
     assert datasets["ros2_mcap"].topics["/dynarm/four_axes/command"].type_source == "bag"
 
 
-def test_solve_time_stats_in_microseconds(datasets: dict[str, Any], result: dict[str, Any]) -> None:
+def test_solve_time_stats_in_microseconds(datasets: dict[str, Any], result: RunSummary) -> None:
     us = np.array([solve_us(k) for k in range(GRID_T.size)], dtype=np.float32).astype(np.float64)
-    st = result["solve_time_us"]
-    assert st["count"] == GRID_T.size
-    assert st["median"] == pytest.approx(np.median(us), rel=1e-9)
-    assert st["p95"] == pytest.approx(np.percentile(us, 95), rel=1e-9)
-    assert st["max"] == pytest.approx(230.0, rel=1e-9)  # step 123: 40 + 10·(123 mod 7) + 150
-    assert st["mean"] == pytest.approx(np.mean(us), rel=1e-9)
+    st = result.analysis.solve_time_us
+    assert st.count == GRID_T.size
+    assert st.median == pytest.approx(np.median(us), rel=1e-9)
+    assert st.p95 == pytest.approx(np.percentile(us, 95), rel=1e-9)
+    assert st.max == pytest.approx(230.0, rel=1e-9)  # step 123: 40 + 10·(123 mod 7) + 150
+    assert st.mean == pytest.approx(np.mean(us), rel=1e-9)
     # Seconds in the dataset.
     assert np.nanmax(datasets["ros1"].get("solve_time")) == pytest.approx(230e-6, rel=1e-9)
 
 
-def test_torque_usage_and_saturation(result: dict[str, Any]) -> None:
+def test_torque_usage_and_saturation(result: RunSummary) -> None:
     joint, start, stop, _ = OVER_RATED
-    usage = result["joints"][joint]["tau"]
-    assert usage["peak_abs"] == pytest.approx(30.0)
-    assert usage["ratio_to_rated"] == pytest.approx(30.0 / 20.0)
-    assert usage["ratio_to_peak"] == pytest.approx(30.0 / 60.0)
-    assert usage["time_over_rated"] == pytest.approx(stop - start, abs=1e-9)
-    assert usage["time_saturated"] == 0.0
-    other = result["joints"]["joint1_yaw"]["tau"]
-    assert other["time_over_rated"] == 0.0
+    usage = result.analysis.joints[joint].torques["tau"]
+    assert usage.peak_abs == pytest.approx(30.0)
+    assert usage.ratio_to_rated == pytest.approx(30.0 / 20.0)
+    assert usage.ratio_to_peak == pytest.approx(30.0 / 60.0)
+    assert usage.time_over_rated == pytest.approx(stop - start, abs=1e-9)
+    assert usage.time_saturated == 0.0
+    other = result.analysis.joints["joint1_yaw"].torques["tau"]
+    assert other.time_over_rated == 0.0
     # Measured effort at the 56 N·m peak on [0.5, 0.6] (50 Hz samples, linear in between).
     joint, start, stop, _ = SATURATED
-    meas = result["joints"][joint]["tau_meas"]
-    assert meas["time_saturated"] == pytest.approx(stop - start, abs=2.5 / CTRL_HZ)
-    assert meas["ratio_to_peak"] == pytest.approx(1.0)
+    meas = result.analysis.joints[joint].torques["tau_meas"]
+    assert meas.time_saturated == pytest.approx(stop - start, abs=2.5 / CTRL_HZ)
+    assert meas.ratio_to_peak == pytest.approx(1.0)
     # Gimbal joints (rated 1.4 N·m) are over rated whenever |2 sin(2t + j) + 0.1 j| > 1.4.
-    gimbal = result["joints"]["gimbal1_roll"]["tau"]
+    gimbal = result.analysis.joints["gimbal1_roll"].torques["tau"]
     j = 2
     over = [abs(tau_id(t, j, "gimbal1_roll")) > 1.4 for t in GRID_T]
-    assert gimbal["time_over_rated"] == pytest.approx(sum(over) / CTRL_HZ, abs=1.5 / CTRL_HZ)
+    assert gimbal.time_over_rated == pytest.approx(sum(over) / CTRL_HZ, abs=1.5 / CTRL_HZ)
 
 
-def test_clamped_vs_requested_thrust(result: dict[str, Any]) -> None:
+def test_clamped_vs_requested_thrust(result: RunSummary) -> None:
     rotor, start, stop, value = CLAMPED
-    entry = result["rotors"][rotor]
-    req = entry["requested"]
-    assert req["max"] == pytest.approx(value)
-    assert req["max_excess"] == pytest.approx(value - THRUST_MAX)
+    entry = result.analysis.rotors[rotor]
+    req = entry.requested
+    assert req.max == pytest.approx(value)
+    assert req.max_excess == pytest.approx(value - THRUST_MAX)
     n_clamped = sum(1 for t in GRID_T[1::3] if start <= t < stop)
-    assert req["samples_clamped"] == n_clamped
-    assert req["time_clamped"] == pytest.approx(stop - start, abs=3 / CTRL_HZ)
+    assert req.samples_clamped == n_clamped
+    assert req.time_clamped == pytest.approx(stop - start, abs=3 / CTRL_HZ)
     # The command is the clamped request (float32 on the wire).
-    assert entry["command_vs_clamped_request"]["max"] < 1e-5
-    assert entry["thrust"]["max"] == pytest.approx(THRUST_MAX)
-    assert entry["thrust"]["time_at_max"] == pytest.approx(stop - start, abs=1e-9)
+    assert entry.command_vs_clamped_request.max < 1e-5
+    assert entry.thrust.max == pytest.approx(THRUST_MAX)
+    assert entry.thrust.time_at_max == pytest.approx(stop - start, abs=1e-9)
     for other in ("thrust1", "thrust3"):
-        assert result["rotors"][other]["requested"]["samples_clamped"] == 0
-    assert result["rotor_totals"]["time_saturated"] == pytest.approx(stop - start, abs=1e-9)
+        assert result.analysis.rotors[other].requested.samples_clamped == 0
+    assert result.analysis.rotor_totals.time_saturated == pytest.approx(stop - start, abs=1e-9)
 
 
-def test_joint_tracking_errors(result: dict[str, Any], dynarm3: RobotModel) -> None:
+def test_joint_tracking_errors(result: RunSummary, dynarm3: RobotModel) -> None:
     interp = 0.3 * math.pi**2 * (1 / JS_HZ) ** 2 / 8
     for j, name in enumerate(dynarm3.joint_names):
-        err = result["joints"][name]["q_error"]
-        assert err["max"] == pytest.approx(meas_offset(j), abs=interp + 1e-9)
-        assert err["rms"] == pytest.approx(meas_offset(j), abs=interp + 1e-9)
-        assert result["joints"][name]["qd_error"]["max"] < 0.3 * math.pi**2 / JS_HZ
-    assert result["joint_totals"]["skeleton_q_error_max"] == pytest.approx(
+        err = result.analysis.joints[name].q_error
+        assert err.max == pytest.approx(meas_offset(j), abs=interp + 1e-9)
+        assert err.rms == pytest.approx(meas_offset(j), abs=interp + 1e-9)
+        assert result.analysis.joints[name].qd_error.max < 0.3 * math.pi**2 / JS_HZ
+    assert result.analysis.joint_totals.skeleton_q_error_max == pytest.approx(
         max(meas_offset(dynarm3.index[n]) for n in dynarm3.skeleton_joints), abs=interp + 1e-9
     )
 
@@ -500,11 +502,11 @@ def _fk(robot: RobotModel, q: np.ndarray) -> np.ndarray:
 
 
 def test_ee_position_by_forward_kinematics(
-    datasets: dict[str, Any], result: dict[str, Any], dynarm3: RobotModel
+    datasets: dict[str, Any], result: RunSummary, dynarm3: RobotModel
 ) -> None:
     ds = datasets["ros1"]
     pos, _vel, source, _ = ee_actual(ds, dynarm3)
-    assert source == "fk" and result["ee"]["source"] == "fk"
+    assert source == "fk" and result.analysis.ee.source == "fk"
     assert pos is not None
     n = len(dynarm3.joint_names)
     at_js = np.arange(0, GRID_T.size, round(CTRL_HZ / JS_HZ))
@@ -517,9 +519,9 @@ def test_ee_position_by_forward_kinematics(
     for t in GRID_T[lag <= GRID_T]:
         q = np.array([q_des(t, j) + meas_offset(j) for j in range(n)])
         expect.append(np.linalg.norm(_fk(dynarm3, q) - np.array(ee_target(t - lag))))
-    got = result["ee"]["pos_error"]["norm"]
-    assert got["max"] == pytest.approx(max(expect), rel=2e-3)
-    assert got["rms"] == pytest.approx(float(np.sqrt(np.mean(np.square(expect)))), rel=2e-3)
+    got = result.analysis.ee.pos_error.norm
+    assert got.max == pytest.approx(max(expect), rel=2e-3)
+    assert got.rms == pytest.approx(float(np.sqrt(np.mean(np.square(expect)))), rel=2e-3)
 
 
 def test_ground_truth_wins_over_fk(tmp_path: Path, dynarm3: RobotModel) -> None:
@@ -541,25 +543,24 @@ def test_ground_truth_wins_over_fk(tmp_path: Path, dynarm3: RobotModel) -> None:
     )
     ds = load_dataset([write_bag(tmp_path / "gt.bag", spec, 1)])
     res = analyze(ds, dynarm3, id_check=False)
-    assert res["ee"]["source"] == "ground_truth"
+    assert res.analysis.ee.source == "ground_truth"
     # The target lags the ground truth by the latency (receive time): 1.3 m/s · 0.7 ms in z.
     dz = 1.3 * LATENCY_NS / NS
-    assert res["ee"]["pos_error"]["x"]["max"] == pytest.approx(0.01, abs=1e-9)
-    assert res["ee"]["pos_error"]["z"]["max"] == pytest.approx(dz, abs=1e-9)
-    assert res["ee"]["fk_vs_ground_truth"]["max"] > 0.01  # FK of joint_states is elsewhere
+    assert res.analysis.ee.pos_error.x.max == pytest.approx(0.01, abs=1e-9)
+    assert res.analysis.ee.pos_error.z.max == pytest.approx(dz, abs=1e-9)
+    assert res.analysis.ee.fk_vs_ground_truth.max > 0.01  # FK of joint_states is elsewhere
 
 
-def test_is_transforming_and_dynarm_summary(result: dict[str, Any]) -> None:
-    assert result["is_transforming"]["time"] == pytest.approx(0.5, abs=1.5 / CTRL_HZ)
-    summary = result["dynarm_summary"]
-    assert summary["kind"] == "sim"
-    assert summary["totals"]["steps"] == GRID_T.size
-    assert summary["joints"]["joint1_pitch"]["peak_abs_tau"] == pytest.approx(30.0)
-    assert summary["totals"]["solve_time_us"]["max"] == pytest.approx(230.0, rel=1e-9)
-    assert summary["tracking"]["ee_pos_error_max"] == pytest.approx(
-        result["ee"]["pos_error"]["norm"]["max"]
-    )
-    assert result["skipped"] == [
+def test_is_transforming_and_dynarm_summary(result: RunSummary) -> None:
+    assert result.analysis.is_transforming.time == pytest.approx(0.5, abs=1.5 / CTRL_HZ)
+    summary = result
+    assert summary.tracking is not None
+    assert summary.kind == "sim"
+    assert summary.totals.steps == GRID_T.size
+    assert summary.joints["joint1_pitch"].peak_abs_tau == pytest.approx(30.0)
+    assert summary.totals.solve_time_us.max == pytest.approx(230.0, rel=1e-9)
+    assert summary.tracking.ee_pos_error_max == pytest.approx(result.analysis.ee.pos_error.norm.max)
+    assert [s.to_json() for s in result.analysis.skipped] == [
         {"what": "topic /dynarm/ee/ground_truth", "reason": "not in the bag"},
         {"what": "id_check", "reason": "not requested"},
         {"what": "log field ee_acc_target", "reason": "no data in the bag: NaN in the report"},
@@ -568,11 +569,11 @@ def test_is_transforming_and_dynarm_summary(result: dict[str, Any]) -> None:
 
 def test_id_check_flags_an_inconsistent_log(datasets: dict[str, Any], dynarm3: RobotModel) -> None:
     # The synthetic τ and λ are not what dynarm's QP gives for these targets.
-    check = analyze(datasets["ros1"], dynarm3, id_max_steps=20)["id_check"]
-    assert check["steps_checked"] == 20
-    assert check["inputs"]["q"] == "q_id" and check["inputs"]["qdd"] == "qdd"
-    assert check["consistent"] is False
-    assert check["tau_diff_max"] > 1.0
+    check = analyze(datasets["ros1"], dynarm3, id_max_steps=20).analysis.id_check
+    assert check.steps_checked == 20
+    assert check.inputs.q == "q_id" and check.inputs.qdd == "qdd"
+    assert check.consistent is False
+    assert check.tau_diff_max > 1.0
 
 
 def test_split_bags_load_as_one_run(

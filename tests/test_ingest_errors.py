@@ -16,12 +16,13 @@ from dynarm_cli.ingest import (
     MissingTopicsError,
     TopicMapError,
     UnknownMessageTypeError,
-    analyze,
     bag_info,
-    load_dataset,
     load_topic_map,
 )
+from dynarm_cli.metrics.analysis import analyze
+from dynarm_cli.metrics.id_check import IDCheck
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.runs.load import load_dataset
 from tests.test_ingest import spec_for, write_bag
 
 MYSTERY = "acme_msgs/msg/Mystery"
@@ -151,17 +152,17 @@ def test_partial_analysis_lists_what_it_skipped(tmp_path: Path, dynarm3: RobotMo
     ds = load_dataset([write_bag(tmp_path / "partial.bag", spec, 1)])
     assert "joint_states" in ds.grid  # the fastest header-stamped topic
     res = analyze(ds, dynarm3)
-    skipped = {s["what"]: s["reason"] for s in res["skipped"]}
+    skipped = {s.what: s.reason for s in res.analysis.skipped}
     assert skipped["topic /dynarm/debug/id_debug/torque"] == "not in the bag"
     assert skipped["topic /dynarm/rotor_wrench"] == "not in the bag"
     assert skipped["id_check"].startswith("needs the ID's targets")
     assert "solve_time_us" in skipped and "ee.vel_error" in skipped
-    assert res["ee"]["pos_error"]["norm"]["max"] is not None  # FK of joint_states vs target
-    assert res["id_check"] == {"skipped": skipped["id_check"]}
-    assert res["dynarm_summary"]["totals"]["steps"] == ds.n_steps
+    assert res.analysis.ee.pos_error.norm.max is not None  # FK of joint_states vs target
+    assert res.analysis.id_check == IDCheck(skipped=skipped["id_check"])
+    assert res.totals.steps == ds.n_steps
     # No robot model: no FK, limits or ID check, each said.
     bare = analyze(ds, None)
-    reasons = {s["what"] for s in bare["skipped"]}
+    reasons = {s.what for s in bare.analysis.skipped}
     assert {"forward kinematics", "torque limits", "id_check"} <= reasons
 
 
@@ -329,6 +330,6 @@ def test_wrong_robot_is_reported(
     spec = spec_for(dynarm3, topics=frozenset({"joint_states", "debug/id_debug/torque"}))
     ds = load_dataset([write_bag(tmp_path / "r.bag", spec, 1)])
     res = analyze(ds, dynarm4x2, id_check=False)
-    reasons = {s["what"]: s["reason"] for s in res["skipped"]}
+    reasons = {s.what: s.reason for s in res.analysis.skipped}
     key = next(k for k in reasons if k.startswith("joints ") and "joint4_yaw" in k)
     assert "robot dynarm4x2 has them but the log does not" in reasons[key]

@@ -4,6 +4,7 @@ solve times; dynarm MCAP input, multi-run table, export and ``dynarm info``."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -13,20 +14,15 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from dynarm_cli.ingest import (
-    BagWriteError,
-    analyze,
-    bag_info,
-    compare_runs,
-    dataset_to_log,
-    dynarm_log_to_bag,
-    export_dataset,
-    format_info,
-    load_dataset,
-)
+from dynarm_cli.ingest import BagWriteError, bag_info, dynarm_log_to_bag, format_info
 from dynarm_cli.log.records import LogData, StepRecord
-from dynarm_cli.metrics.summary import summarize
+from dynarm_cli.metrics.analysis import analyze
+from dynarm_cli.metrics.compare import compare_runs
+from dynarm_cli.metrics.log_view import log_view as dataset_to_log
+from dynarm_cli.metrics.summary import RunSummary, summarize
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.runs.export import export_dataset
+from dynarm_cli.runs.load import load_dataset
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,7 +59,7 @@ def loaded(converted: dict[str, Path]) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def results(loaded: dict[str, Any], dynarm3: RobotModel) -> dict[str, dict[str, Any]]:
+def results(loaded: dict[str, Any], dynarm3: RobotModel) -> dict[str, RunSummary]:
     return {name: analyze(ds, dynarm3) for name, ds in loaded.items()}
 
 
@@ -71,7 +67,7 @@ def results(loaded: dict[str, Any], dynarm3: RobotModel) -> dict[str, dict[str, 
 def test_converted_simulation_round_trips(
     sim: tuple[LogData, list[StepRecord]],
     loaded: dict[str, Any],
-    results: dict[str, dict[str, Any]],
+    results: dict[str, RunSummary],
     kind: str,
 ) -> None:
     log = sim[0]
@@ -88,41 +84,43 @@ def test_converted_simulation_round_trips(
     res = results[kind]
     expected = summarize(log).to_json()
     # End-effector error: ground truth (ros1, ros2) or FK of joint_states (ros2_fk).
-    assert res["ee"]["source"] == ("fk" if kind == "ros2_fk" else "ground_truth")
-    ee = res["ee"]["pos_error"]["norm"]
-    assert ee["max"] == pytest.approx(expected["tracking"]["ee_pos_error_max"], rel=1e-9, abs=1e-12)
-    assert ee["rms"] == pytest.approx(expected["tracking"]["ee_pos_error_rms"], rel=1e-9, abs=1e-12)
+    assert res.analysis.ee.source == ("fk" if kind == "ros2_fk" else "ground_truth")
+    ee = res.analysis.ee.pos_error.norm
+    assert ee.max == pytest.approx(expected["tracking"]["ee_pos_error_max"], rel=1e-9, abs=1e-12)
+    assert ee.rms == pytest.approx(expected["tracking"]["ee_pos_error_rms"], rel=1e-9, abs=1e-12)
     # Solve times (Float32 µs on the wire).
     for key in ("median", "p95", "max"):
-        assert res["solve_time_us"][key] == pytest.approx(
+        assert getattr(res.analysis.solve_time_us, key) == pytest.approx(
             expected["totals"]["solve_time_us"][key], rel=1e-6
         )
     # The ID check re-solves dynarm's QP on the logged targets and finds the logged τ and λ.
-    check = res["id_check"]
-    assert check["steps_checked"] == log.n_steps
-    assert check["settings"]["case"] == "C"
-    assert check["consistent"] is True
-    assert check["tau_diff_max"] < 1e-9
-    assert check["thrust_diff_max"] < 1e-5  # float32 thrust of four_axes/command
-    assert check["rnea_diff_max"] < 1e-9
-    assert check["flagged_steps"] == 0
+    check = res.analysis.id_check
+    assert check.steps_checked == log.n_steps
+    assert check.settings.case == "C"
+    assert check.consistent is True
+    assert check.tau_diff_max < 1e-9
+    assert check.thrust_diff_max < 1e-5  # float32 thrust of four_axes/command
+    assert check.rnea_diff_max < 1e-9
+    assert check.flagged_steps == 0
     # dynarm's own summary of the bag matches the simulation's.
-    summary = res["dynarm_summary"]
+    summary = res
     for joint in names:
-        assert summary["joints"][joint]["peak_abs_tau"] == pytest.approx(
+        assert summary.joints[joint].peak_abs_tau == pytest.approx(
             expected["joints"][joint]["peak_abs_tau"], rel=1e-12
         )
-    assert summary["rotors"]["thrust2"]["max_thrust"] == pytest.approx(
+    assert summary.rotors["thrust2"].max_thrust == pytest.approx(
         expected["rotors"]["thrust2"]["max_thrust"], rel=1e-6
     )
-    assert res["rotor_totals"]["max_thrust"] == pytest.approx(float(np.max(log.thrust)), rel=1e-6)
+    assert res.analysis.rotor_totals.max_thrust == pytest.approx(
+        float(np.max(log.thrust)), rel=1e-6
+    )
 
 
 def test_id_check_detects_other_weights(loaded: dict[str, Any], dynarm3: RobotModel) -> None:
-    check = analyze(loaded["ros1"], dynarm3, id_case="A", id_max_steps=50)["id_check"]
-    assert check["settings"]["case"] == "A"
-    assert check["consistent"] is False
-    assert check["tau_diff_max"] > 1.0
+    check = analyze(loaded["ros1"], dynarm3, id_case="A", id_max_steps=50).analysis.id_check
+    assert check.settings.case == "A"
+    assert check.consistent is False
+    assert check.tau_diff_max > 1.0
 
 
 def test_decimated_joint_states(
@@ -136,13 +134,13 @@ def test_decimated_joint_states(
     assert ds.topics["/dynarm/joint_states"].count == 51
     res = analyze(ds, dynarm3, id_check=False)
     expected = summarize(log).to_json()["tracking"]["ee_pos_error_max"]
-    assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(expected, rel=0.05)
+    assert res.analysis.ee.pos_error.norm.max == pytest.approx(expected, rel=0.05)
 
 
 def test_dynarm_mcap_log_input(
     sim: tuple[LogData, list[StepRecord]],
     tmp_path: Path,
-    results: dict[str, dict[str, Any]],
+    results: dict[str, RunSummary],
     dynarm3: RobotModel,
 ) -> None:
     from dynarm_cli.log import write_log
@@ -155,14 +153,17 @@ def test_dynarm_mcap_log_input(
     assert ds.log is not None
     assert dataset_to_log(ds, dynarm3) is ds.log
     res = analyze(ds, dynarm3)
-    assert res["id_check"]["consistent"] is True
-    assert res["id_check"]["thrust_diff_max"] < 1e-9  # float64 thrust in dynarm logs
-    assert res["ee"]["pos_error"]["norm"]["max"] == pytest.approx(
-        results["ros1"]["ee"]["pos_error"]["norm"]["max"], rel=1e-9
+    assert res.analysis.id_check.consistent is True
+    assert res.analysis.id_check.thrust_diff_max < 1e-9  # float64 thrust in dynarm logs
+    assert res.analysis.ee.pos_error.norm.max == pytest.approx(
+        results["ros1"].analysis.ee.pos_error.norm.max, rel=1e-9
     )
-    assert res["dynarm_summary"] == summarize(log).to_json()
+    # The summary part is the dynarm log's own summary (same code after the adapter).
+    assert dataclasses.replace(res, analysis=None) == summarize(log)
     # Multi-run table: two bags and the log.
-    rows = compare_runs([results["ros1"], results["ros2"], res, results["ros1"]])
+    rows = [
+        r.flat() for r in compare_runs([results["ros1"], results["ros2"], res, results["ros1"]])
+    ]
     assert [r["run"] for r in rows] == ["sim", "sim_ros2", "sim#2", "sim#3"]
     for row in rows:
         assert row["id_consistent"] is True
@@ -250,14 +251,15 @@ def test_id_check_uses_the_weights_of_the_logs_own_scenario(
     s = parse_scenario(data, "weights.yaml", ROOT / "scenarios")
     files = plan_to_files(s, tmp_path / "plan")
     ds = load_dataset([files.log])
-    check = analyze(ds, dynarm3)["id_check"]
-    assert check["settings"]["weights"] == [1.0, 0.03]
-    assert check["settings"]["case"] is None
-    assert check["consistent"] is True
-    assert check["thrust_diff_max"] < 1e-9
-    assert check["tau_diff_max"] < 1e-9
+    check = analyze(ds, dynarm3).analysis.id_check
+    assert check.settings is not None
+    assert check.settings.weights == (1.0, 0.03)
+    assert check.settings.case is None
+    assert check.consistent is True
+    assert check.thrust_diff_max is not None and check.thrust_diff_max < 1e-9
+    assert check.tau_diff_max is not None and check.tau_diff_max < 1e-9
     # --id-case still overrides: case C's W2 = 0.1 gives another thrust split.
-    other = analyze(ds, dynarm3, id_case="C")["id_check"]
-    assert other["settings"]["case"] == "C"
-    assert other["consistent"] is False
-    assert other["thrust_diff_max"] > 1.0
+    other = analyze(ds, dynarm3, id_case="C").analysis.id_check
+    assert other.settings is not None and other.settings.case == "C"
+    assert other.consistent is False
+    assert other.thrust_diff_max is not None and other.thrust_diff_max > 1.0

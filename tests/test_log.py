@@ -28,14 +28,14 @@ from dynarm_cli.log import (
     StepRecord,
     atomic_write,
     cdr,
-    csv_columns,
-    export_csv,
     log_channels,
     read_log,
 )
 from dynarm_cli.log.channels import CHANNELS_BY_TOPIC, MESSAGE_TYPES
 from dynarm_cli.log.mcap_writer import join_limit, ros2_msgdef, split_limit
 from dynarm_cli.log.records import OPTIONAL_FIELDS, VECTOR_FIELDS
+from dynarm_cli.runs.export import export_log as export_csv
+from dynarm_cli.runs.export import log_columns as csv_columns
 
 SIM_FIELDS = OPTIONAL_FIELDS
 STATUSES = ("optimal", "unconstrained", "least_violation", "failed")

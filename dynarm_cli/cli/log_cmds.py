@@ -11,7 +11,7 @@ from dynarm_cli.cli.app import Case, ExportFormat, _formats, _runs, _write_repor
 
 
 def _is_dynarm_log(path: Path) -> bool:
-    from dynarm_cli.ingest.reader import detect_format
+    from dynarm_cli.runs.sources.detect import detect_format
 
     return bool(detect_format(path) == "dynarm")
 
@@ -40,14 +40,10 @@ def export(
         data = read_log(first)
         suffix = {"rosbag1": ".bag", "rosbag2": "_bag"}.get(fmt.value, f".{fmt.value}")
         target = out if out is not None else first.with_name(first.stem + suffix)
-        if fmt is ExportFormat.csv:
-            from dynarm_cli.log import export_csv
+        if fmt in (ExportFormat.csv, ExportFormat.parquet):
+            from dynarm_cli.runs.export import export_log
 
-            export_csv(data, target)
-        elif fmt is ExportFormat.parquet:
-            from dynarm_cli.log.export import export_parquet
-
-            export_parquet(data, target)
+            export_log(data, target, fmt.value)
         else:
             from dynarm_cli.ingest import dynarm_log_to_bag
 
@@ -58,7 +54,8 @@ def export(
         from dynarm_cli.errors import LogFormatError
 
         raise LogFormatError(f"--format {fmt.value}: bags export to csv or parquet only")
-    from dynarm_cli.ingest import export_dataset, load_dataset
+    from dynarm_cli.runs.export import export_dataset
+    from dynarm_cli.runs.load import load_dataset
 
     dataset = load_dataset(logs, topic_map=topics)
     target = out if out is not None else first.with_name(first.stem + f".{fmt.value}")
@@ -139,10 +136,12 @@ def analyze(
     """Metrics (summary.json) and the report for robot logs: ROS 1/2 bags or dynarm MCAP."""
     import json
 
-    from dynarm_cli.ingest import analyze as analyze_dataset
-    from dynarm_cli.ingest import compare_runs, dataset_to_log, load_dataset
     from dynarm_cli.log.atomic import atomic_write
-    from dynarm_cli.metrics.result import json_ready
+    from dynarm_cli.metrics.analysis import analyze as analyze_dataset
+    from dynarm_cli.metrics.compare import compare_runs
+    from dynarm_cli.metrics.log_view import log_view
+    from dynarm_cli.metrics.summary import SUMMARY_VERSION, RunSummaries, write_summary
+    from dynarm_cli.runs.load import load_dataset
 
     model = _robot_for(robot, urdf)
     results, log_datas = [], []
@@ -150,23 +149,20 @@ def analyze(
         dataset = load_dataset(
             files, topic_map=topics, msg_dirs=msg_dir or (), rate_hz=rate, namespace=namespace
         )
-        result = analyze_dataset(dataset, model, id_case=id_case.value if id_case else None)
-        results.append(result)
-        log_datas.append(dataset_to_log(dataset, model))
+        results.append(analyze_dataset(dataset, model, id_case=id_case.value if id_case else None))
+        log_datas.append(log_view(dataset, model))
     out.mkdir(parents=True, exist_ok=True)
-    summary: dict[str, Any] = results[0] if len(results) == 1 else {"runs": results}
-    with atomic_write(out / "summary.json") as tmp:
-        tmp.write_text(json.dumps(json_ready(summary), indent=2, allow_nan=False) + "\n")
-    if len(results) > 1:
-        rows = compare_runs(results)
+    if len(results) == 1:
+        write_summary(results[0], out / "summary.json")
+    else:
+        write_summary(RunSummaries(SUMMARY_VERSION, tuple(results)), out / "summary.json")
+        rows = [row.flat() for row in compare_runs(results)]
         with atomic_write(out / "comparison.json") as tmp:
             tmp.write_text(json.dumps(rows, indent=2, default=str) + "\n")
         _print_rows(rows)
     for result in results:
-        for item in result.get("skipped", []):
-            what = item.get("what", "") if isinstance(item, dict) else str(item)
-            why = item.get("reason", "") if isinstance(item, dict) else ""
-            typer.echo(f"skipped {what}: {why}", err=True)
+        for item in result.analysis.skipped if result.analysis is not None else ():
+            typer.echo(f"skipped {item.what}: {item.reason}", err=True)
     if report:
         _write_report(log_datas, out, ("pdf", "html"))
     typer.echo(f"summary: {out / 'summary.json'}")

@@ -1,11 +1,9 @@
-"""Offline analysis of real-robot and Gazebo logs: ROS 1 / ROS 2 bags and dynarm logs.
+"""ROS bag formats: topic maps, message types, ``dynarm info`` and the dynarm-log-to-bag writer.
 
-Public API (imported lazily, so ``import dynarm_cli.ingest`` does not load rosbags):
+Reading a bag into a run is :mod:`dynarm_cli.runs` (``load_dataset``); analysing it is
+:mod:`dynarm_cli.metrics` (``analyze``). Public API (imported lazily, so
+``import dynarm_cli.ingest`` does not load rosbags):
 
-- :func:`load_dataset` → :class:`Dataset`: read a dynarm log or bags onto one time grid.
-- :func:`analyze`, :func:`compare_runs`, :func:`dataset_to_log`: metrics and the bridge to
-  :func:`~dynarm_cli.analysis.summary.summarize` and the report.
-- :func:`export_dataset`: CSV / Parquet of the aligned data.
 - :func:`bag_info`, :func:`format_info`: ``dynarm info``.
 - :func:`dynarm_log_to_bag`: write a dynarm log as an authors'-format bag.
 - :func:`load_topic_map`, :data:`DEFAULT_TOPIC_MAP`: topic maps.
@@ -19,24 +17,12 @@ import importlib
 from typing import Any
 
 _EXPORTS: dict[str, str] = {
-    "load_dataset": "dynarm_cli.ingest.reader",
-    "detect_format": "dynarm_cli.ingest.reader",
-    "dataset_from_log": "dynarm_cli.ingest.reader",
-    "Dataset": "dynarm_cli.ingest.dataset",
-    "Quantity": "dynarm_cli.ingest.dataset",
-    "Skipped": "dynarm_cli.ingest.dataset",
-    "analyze": "dynarm_cli.ingest.analysis",
-    "compare_runs": "dynarm_cli.ingest.analysis",
-    "dataset_to_log": "dynarm_cli.ingest.analysis",
-    "id_consistency": "dynarm_cli.ingest.analysis",
-    "export_dataset": "dynarm_cli.ingest.export",
     "bag_info": "dynarm_cli.ingest.info",
     "format_info": "dynarm_cli.ingest.info",
     "InfoResult": "dynarm_cli.ingest.info",
     "dynarm_log_to_bag": "dynarm_cli.ingest.convert",
     "load_topic_map": "dynarm_cli.ingest.topic_map",
     "DEFAULT_TOPIC_MAP": "dynarm_cli.ingest.topic_map",
-    "QUANTITIES": "dynarm_cli.ingest.topic_map",
     "BagReadError": "dynarm_cli.ingest.errors",
     "BagWriteError": "dynarm_cli.ingest.errors",
     "MissingTopicsError": "dynarm_cli.ingest.errors",

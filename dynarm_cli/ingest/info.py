@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from dynarm_cli.ingest.errors import BagReadError
-from dynarm_cli.ingest.reader import FORMAT_DYNARM, FORMAT_ROS1, detect_format, open_bags
+from dynarm_cli.runs.sources.bags import open_bags
+from dynarm_cli.runs.sources.detect import FORMAT_DYNARM, FORMAT_ROS1, detect_format
 
 _NS = 1_000_000_000
 
@@ -143,7 +144,7 @@ def bag_info(paths: Sequence[Path]) -> InfoResult:
 
     Args:
         paths: one dynarm log, or bag inputs of one ROS version (as for
-            :func:`~dynarm_cli.ingest.reader.load_dataset`).
+            :func:`~dynarm_cli.runs.load.load_dataset`).
 
     Raises:
         BagReadError: missing, unknown, truncated or corrupt input; mixed inputs.

@@ -12,7 +12,6 @@ Every problem with a map file is a :class:`~dynarm_cli.ingest.errors.TopicMapErr
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -29,49 +28,12 @@ from pydantic import (
 )
 
 from dynarm_cli.ingest.errors import TopicMapError
+from dynarm_cli.runs.quantities import QUANTITIES
 
 #: The map of the authors' ROS system, shipped with dynarm.
 DEFAULT_TOPIC_MAP = Path(__file__).resolve().parents[1] / "data" / "topic_maps" / "jsk_dynarm.yaml"
 
-Group = Literal["joints", "rotors", "xyz", "scalar"]
 Interp = Literal["linear", "hold"]
-
-
-@dataclass(frozen=True)
-class QuantitySpec:
-    """One quantity dynarm knows: its element group, SI unit, default resampling, meaning."""
-
-    group: Group
-    unit: str
-    interp: Interp
-    description: str
-
-
-#: Every quantity a topic map can fill. ``hold`` (zero-order hold) for commands, per-cycle
-#: controller outputs and booleans; ``linear`` for continuous measured or target signals.
-QUANTITIES: dict[str, QuantitySpec] = {
-    "q_meas": QuantitySpec("joints", "rad", "linear", "measured joint angle"),
-    "qd_meas": QuantitySpec("joints", "rad/s", "linear", "measured joint velocity"),
-    "tau_meas": QuantitySpec("joints", "N·m", "linear", "measured joint effort"),
-    "q_des": QuantitySpec("joints", "rad", "hold", "joint position command"),
-    "qd_des": QuantitySpec("joints", "rad/s", "hold", "joint velocity command"),
-    "tau_ff": QuantitySpec("joints", "N·m", "hold", "feed-forward joint torque command"),
-    "q_id": QuantitySpec("joints", "rad", "hold", "joint angle the ID used"),
-    "qd_id": QuantitySpec("joints", "rad/s", "hold", "joint velocity the ID used"),
-    "qdd": QuantitySpec("joints", "rad/s²", "hold", "joint acceleration the ID used"),
-    "tau": QuantitySpec("joints", "N·m", "hold", "ID joint torque τ"),
-    "tau_by_thrust": QuantitySpec("joints", "N·m", "hold", "moment of the thrust B(q)λ"),
-    "rnea": QuantitySpec("joints", "N·m", "hold", "RNEA torque M q̈ + h"),
-    "thrust": QuantitySpec("rotors", "N", "hold", "rotor thrust command after clamping"),
-    "thrust_requested": QuantitySpec("rotors", "N", "hold", "rotor thrust before clamping"),
-    "solve_time": QuantitySpec("scalar", "s", "hold", "ID solve time"),
-    "ee_pos_target": QuantitySpec("xyz", "m", "linear", "end-effector target position"),
-    "ee_vel_target": QuantitySpec("xyz", "m/s", "linear", "end-effector target velocity"),
-    "ee_acc_target": QuantitySpec("xyz", "m/s²", "linear", "end-effector target acceleration"),
-    "ee_pos_gt": QuantitySpec("xyz", "m", "linear", "end-effector ground-truth position"),
-    "ee_vel_gt": QuantitySpec("xyz", "m/s", "linear", "end-effector ground-truth velocity"),
-    "is_transforming": QuantitySpec("scalar", "bool", "hold", "the robot is deforming"),
-}
 
 
 def _field_spec(value: object) -> object:

@@ -5,17 +5,16 @@ Public API:
 - :class:`LogMeta`, :class:`StepRecord`: what planners and simulators fill.
 - :class:`McapLogWriter`: atomic writer (context manager).
 - :func:`read_log` → :class:`LogData`, :func:`log_channels`: reading.
-- :func:`export_csv`: one CSV row per control step.
 - :func:`atomic_write`: temporary file + rename for any output.
 
-See ``docs/log-format.md`` for the channels, metadata keys and CSV columns.
+See ``docs/log-format.md`` for the channels, metadata keys and CSV columns (the CSV / Parquet
+export is :func:`dynarm_cli.runs.export.export_log`).
 """
 
 from __future__ import annotations
 
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.channels import CHANNELS, FORMAT_VERSION, Channel
-from dynarm_cli.log.export import csv_columns, export_csv
 from dynarm_cli.log.mcap_reader import ChannelInfo, log_channels, read_log
 from dynarm_cli.log.mcap_writer import McapLogWriter, write_log
 from dynarm_cli.log.records import LogData, LogMeta, StepRecord
@@ -30,8 +29,6 @@ __all__ = [
     "McapLogWriter",
     "StepRecord",
     "atomic_write",
-    "csv_columns",
-    "export_csv",
     "log_channels",
     "read_log",
     "write_log",

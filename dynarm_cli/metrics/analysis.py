@@ -1,269 +1,158 @@
-"""Typed results of ``dynarm analyze``: the metrics of a recorded run beyond the summary.
+"""``dynarm analyze``: every metric of one recorded run, whatever its source.
 
-Units: m, m/s, rad, rad/s, N·m, N, s; solve times in µs. ``None``: undefined (no data, an infinite
-limit). Every metric that could not be computed is absent (``None``) and listed in ``skipped``.
+A dynarm log and a robot bag go through the same code after their adapter
+(:mod:`dynarm_cli.runs.sources`): :func:`analyze` takes the :class:`~dynarm_cli.runs.dataset.Dataset`
+and returns a :class:`~dynarm_cli.metrics.summary.RunSummary` — the summary of the run's log view
+(:func:`~dynarm_cli.metrics.log_view.log_view`) plus the ``analysis`` section
+(:class:`~dynarm_cli.metrics.analysis_types.RunAnalysis`): end effector
+(:mod:`~dynarm_cli.metrics.ee`), joints, rotors and solve times (:mod:`~dynarm_cli.metrics.usage`)
+and the ID consistency check (:mod:`~dynarm_cli.metrics.id_check`). Every metric that cannot be
+computed is ``None`` and listed under ``skipped`` with the reason.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from dynarm_cli.metrics.id_check import IDCheck
-from dynarm_cli.metrics.result import JsonResult
+import numpy as np
 
-#: Version of the analysis section.
-ANALYSIS_VERSION = 2
+from dynarm_cli.metrics.analysis_types import (
+    ANALYSIS_VERSION,
+    RunAnalysis,
+    RunSource,
+    SkippedItem,
+    Transforming,
+)
+from dynarm_cli.metrics.ee import end_effector
+from dynarm_cli.metrics.id_check import (
+    ID_MAX_STEPS,
+    ID_TOL_TAU,
+    ID_TOL_THRUST,
+    IDCheck,
+    id_consistency,
+)
+from dynarm_cli.metrics.log_view import log_view
+from dynarm_cli.metrics.summary import RunSummary, summarize
+from dynarm_cli.metrics.usage import joint_analysis, rotor_analysis, solve_time_stats
+from dynarm_cli.runs.dataset import Dataset, Skipped
+
+if TYPE_CHECKING:
+    from dynarm_cli.model.robot import RobotModel
 
 
-@dataclass(frozen=True)
-class Stats(JsonResult):
-    """``max`` of ``|x|``, ``rms``, time of the max ``t_max`` [s] and finite ``samples``."""
+def _model_mismatch(dataset: Dataset, robot: RobotModel) -> list[Skipped]:
+    """Joints and rotors the robot has but the run does not."""
+    out: list[Skipped] = []
+    absent = [n for n in robot.joint_names if n not in dataset.joint_names]
+    unknown = [n for n in dataset.joint_names if n not in robot.joint_names]
+    if absent:
+        out.append(
+            Skipped(
+                f"joints {', '.join(absent)}",
+                f"robot {robot.name} has them but the log does not"
+                + (f" (it has {', '.join(unknown)}: map names with rename)" if unknown else ""),
+            )
+        )
+    absent_rotors = [n for n in robot.rotor_names if n not in dataset.rotor_names]
+    if absent_rotors and dataset.rotor_names:
+        out.append(
+            Skipped(
+                f"rotors {', '.join(absent_rotors)}",
+                f"robot {robot.name} has them but the log names {', '.join(dataset.rotor_names)}",
+            )
+        )
+    return out
 
-    max: float | None
-    rms: float | None
-    t_max: float | None
-    samples: int
+
+def _transforming(dataset: Dataset) -> Transforming | None:
+    if not dataset.has("is_transforming"):
+        return None
+    flag = dataset.get("is_transforming")[:, 0]
+    ok = np.isfinite(flag)
+    on = ok & (flag > 0.5)
+    return Transforming(
+        time=float(np.sum(dataset.dt()[on])),
+        share=float(np.count_nonzero(on)) / float(max(1, int(np.count_nonzero(ok)))),
+    )
 
 
-@dataclass(frozen=True)
-class AxisErrors(JsonResult):
-    """Actual − target per world axis and as a norm."""
+def analyze(
+    dataset: Dataset,
+    robot: RobotModel | None,
+    *,
+    id_check: bool = True,
+    id_case: str | None = None,
+    torque_limits: str | None = None,
+    solver: str | None = None,
+    form: str | None = None,
+    id_max_steps: int = ID_MAX_STEPS,
+    tol_tau: float = ID_TOL_TAU,
+    tol_thrust: float = ID_TOL_THRUST,
+) -> RunSummary:
+    """The summary of a run with its ``analysis`` section (see the module docstring).
 
-    x: Stats
-    y: Stats
-    z: Stats
-    norm: Stats
-
-
-@dataclass(frozen=True)
-class EndEffector(JsonResult):
-    """End-effector tracking.
-
-    Attributes:
-        source: ``ground_truth`` or ``fk`` (forward kinematics of ``q_meas``), ``None``: no data.
-        fk_vs_ground_truth: ``‖FK − ground truth‖`` [m] when both exist.
-        pos_error: position error [m].
-        vel_error: velocity error [m/s].
+    Args:
+        dataset: the run.
+        robot: the robot model (``None``: no FK, limits or ID check; listed in ``skipped``).
+        id_check: run the ID consistency check (needs ``robot``).
+        id_case, torque_limits, solver, form: ID settings of the check replacing those of the
+            log's scenario (see :func:`~dynarm_cli.metrics.id_check.id_consistency`).
+        id_max_steps: at most this many steps are re-solved.
+        tol_tau, tol_thrust: consistency tolerances [N·m], [N].
     """
-
-    source: str | None
-    fk_vs_ground_truth: Stats | None = None
-    pos_error: AxisErrors | None = None
-    vel_error: AxisErrors | None = None
-
-
-@dataclass(frozen=True)
-class TorqueUsage(JsonResult):
-    """One joint's use of one torque series (ID ``tau``, command ``tau_ff``, ``tau_meas``).
-
-    Attributes:
-        peak_abs: peak ``|τ|`` [N·m]; rms [N·m]; t_peak [s].
-        ratio_to_rated, ratio_to_peak: peak ``|τ|`` over the limits.
-        time_over_rated, time_over_peak: time beyond the limits [s].
-        time_saturated: time with ``|τ|`` within :data:`SATURATION_REL` of the peak limit [s].
-    """
-
-    peak_abs: float | None
-    rms: float | None = None
-    t_peak: float | None = None
-    ratio_to_rated: float | None = None
-    ratio_to_peak: float | None = None
-    time_over_rated: float | None = None
-    time_over_peak: float | None = None
-    time_saturated: float | None = None
-
-
-@dataclass(frozen=True)
-class TorqueLimits(JsonResult):
-    """Rated and peak torque of a joint [N·m] (``None``: no robot model)."""
-
-    tau_rated: float | None
-    tau_peak: float | None
-
-
-@dataclass(frozen=True)
-class JointAnalysis(JsonResult):
-    """One joint: tracking error and torque usage per logged torque series (name → usage)."""
-
-    group: str
-    limit: TorqueLimits
-    q_error: Stats | None = None
-    qd_error: Stats | None = None
-    torques: dict[str, TorqueUsage] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class TorqueTotals(JsonResult):
-    """One torque series over all joints: largest ratio to rated, time saturated / over rated."""
-
-    max_ratio_to_rated: float | None
-    time_saturated: float | None = None
-    time_over_rated: float | None = None
+    skipped: list[Skipped] = list(dataset.skipped)
+    if robot is not None:
+        skipped.extend(_model_mismatch(dataset, robot))
+    joints, joint_totals = joint_analysis(dataset, robot, skipped)
+    rotors, rotor_totals = rotor_analysis(dataset, robot, skipped)
+    ee = end_effector(dataset, robot, skipped)
+    solve = solve_time_stats(dataset, skipped)
+    if not id_check:
+        check = IDCheck(skipped="not requested")
+    elif robot is None:
+        check = IDCheck(skipped="no robot model given")
+    else:
+        check = id_consistency(
+            dataset,
+            robot,
+            case=id_case,
+            torque_limits=torque_limits,
+            solver=solver,
+            form=form,
+            max_steps=id_max_steps,
+            tol_tau=tol_tau,
+            tol_thrust=tol_thrust,
+        )
+    if check.skipped is not None:
+        skipped.append(Skipped("id_check", check.skipped))
+    log = log_view(dataset, robot)
+    unfilled = [f for f in log.meta.settings.get("unfilled", "").split(",") if f]
+    for f in unfilled:
+        skipped.append(Skipped(f"log field {f}", "no data in the bag: NaN in the report"))
+    seen: dict[tuple[str, str], SkippedItem] = {}
+    for s in skipped:
+        seen.setdefault((s.what, s.reason), SkippedItem(s.what, s.reason))
+    analysis = RunAnalysis(
+        analysis_version=ANALYSIS_VERSION,
+        name=dataset.name,
+        robot=robot.name if robot is not None else None,
+        source=RunSource.from_json(dataset.provenance(), f"{dataset.name} provenance"),
+        steps=dataset.n_steps,
+        duration=dataset.duration,
+        ee=ee,
+        joints=joints,
+        joint_totals=joint_totals,
+        rotors=rotors,
+        rotor_totals=rotor_totals,
+        solve_time_us=solve,
+        id_check=check,
+        skipped=tuple(seen.values()),
+        is_transforming=_transforming(dataset),
+    )
+    return _with_analysis(summarize(log), analysis)
 
 
-@dataclass(frozen=True)
-class JointTotals(JsonResult):
-    """Joint errors over groups; ``*_target``: the quantity the errors are against."""
+def _with_analysis(summary: RunSummary, analysis: RunAnalysis) -> RunSummary:
+    from dataclasses import replace
 
-    q_error_target: str | None
-    qd_error_target: str | None
-    skeleton_q_error_max: float | None = None
-    skeleton_qd_error_max: float | None = None
-    vectoring_q_error_max: float | None = None
-    vectoring_qd_error_max: float | None = None
-    torques: dict[str, TorqueTotals] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class ThrustLimits(JsonResult):
-    """Thrust bounds [N] (``None``: unbounded or no robot model)."""
-
-    thrust_min: float | None
-    thrust_max: float | None
-
-
-@dataclass(frozen=True)
-class ThrustUsage(JsonResult):
-    """The clamped thrust command on the grid: range [N], mean [N], time at the bounds [s]."""
-
-    max: float | None
-    min: float | None
-    mean: float | None
-    t_max: float | None
-    ratio_to_max: float | None
-    time_at_max: float | None
-    time_at_min: float | None
-
-
-@dataclass(frozen=True)
-class RequestedThrust(JsonResult):
-    """The thrust requested before clamping, over its raw samples."""
-
-    max: float | None
-    min: float | None
-    samples: int
-    samples_clamped: int
-    share_clamped: float
-    time_clamped: float
-    max_excess: float | None
-
-
-@dataclass(frozen=True)
-class RotorAnalysis(JsonResult):
-    """One rotor: limits, command, request and command − clamped request [N]."""
-
-    limit: ThrustLimits
-    thrust: ThrustUsage | None = None
-    requested: RequestedThrust | None = None
-    command_vs_clamped_request: Stats | None = None
-
-
-@dataclass(frozen=True)
-class RotorTotals(JsonResult):
-    """Largest thrust [N], time any rotor is at a bound [s], longest clamped time of a rotor [s]."""
-
-    max_thrust: float | None = None
-    time_saturated: float | None = None
-    time_clamped_max_rotor: float | None = None
-
-
-@dataclass(frozen=True)
-class SolveTimeStats(JsonResult):
-    """ID solve times of the raw samples [µs] and their rate [Hz]."""
-
-    count: int
-    mean: float | None = None
-    median: float | None = None
-    p95: float | None = None
-    p99: float | None = None
-    max: float | None = None
-    min: float | None = None
-    rate_hz: float | None = None
-
-
-@dataclass(frozen=True)
-class Transforming(JsonResult):
-    """Time [s] and share of the run the robot was deforming."""
-
-    time: float
-    share: float
-
-
-@dataclass(frozen=True)
-class TopicSource(JsonResult):
-    """How one topic was read (see :class:`~dynarm_cli.runs.dataset.TopicUse`)."""
-
-    type: str
-    count: int
-    time_source: str
-    rate_hz: float | None
-    quantities: tuple[str, ...]
-    type_source: str
-
-
-@dataclass(frozen=True)
-class QuantitySource(JsonResult):
-    """Labels, unit, resampling method and topics of one quantity."""
-
-    labels: tuple[str, ...]
-    unit: str
-    method: str
-    topics: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class RunSource(JsonResult):
-    """Where a run's data came from and how it was put on one grid."""
-
-    name: str
-    files: tuple[str, ...]
-    format: str
-    topic_map: str
-    t0_ns: int
-    steps: int
-    duration: float
-    grid: str
-    alignment: dict[str, str]
-    topics: dict[str, TopicSource]
-    unmapped_topics: dict[str, str]
-    quantities: dict[str, QuantitySource]
-
-
-@dataclass(frozen=True)
-class SkippedItem(JsonResult):
-    """Something the ingest or the analysis left out, and why."""
-
-    what: str
-    reason: str
-
-
-@dataclass(frozen=True)
-class RunAnalysis(JsonResult):
-    """The metrics of ``dynarm analyze`` (the ``analysis`` section of a summary).
-
-    Attributes:
-        analysis_version: :data:`ANALYSIS_VERSION`.
-        name: run name.
-        robot: robot model used (``None``: none given).
-        source: provenance.
-        steps, duration: grid points and span [s].
-        ee, joints, joint_totals, rotors, rotor_totals, solve_time_us, is_transforming: metrics.
-        id_check: the ID consistency check.
-        skipped: everything left out, with the reason.
-    """
-
-    analysis_version: int
-    name: str
-    robot: str | None
-    source: RunSource
-    steps: int
-    duration: float
-    ee: EndEffector
-    joints: dict[str, JointAnalysis]
-    joint_totals: JointTotals
-    rotors: dict[str, RotorAnalysis]
-    rotor_totals: RotorTotals
-    solve_time_us: SolveTimeStats | None
-    id_check: IDCheck
-    skipped: tuple[SkippedItem, ...]
-    is_transforming: Transforming | None = None
+    return replace(summary, analysis=analysis)

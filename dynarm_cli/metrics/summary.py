@@ -13,7 +13,7 @@ from pathlib import Path
 
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
-from dynarm_cli.metrics.analysis import RunAnalysis
+from dynarm_cli.metrics.analysis_types import RunAnalysis
 from dynarm_cli.metrics.limits import (
     JointUsage,
     RotorUsage,
@@ -138,3 +138,11 @@ def read_summary(path: Path) -> RunSummary:
             "re-run the plan or simulation to rewrite it)"
         )
     return RunSummary.from_json(data, str(path))
+
+
+@dataclass(frozen=True)
+class RunSummaries(JsonResult):
+    """``summary.json`` of ``dynarm analyze`` over several runs: one summary per run."""
+
+    summary_version: int
+    runs: tuple[RunSummary, ...]

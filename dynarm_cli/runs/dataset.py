@@ -1,7 +1,7 @@
 """The in-memory form of an ingested run: every quantity resampled onto one time grid.
 
 A :class:`Dataset` holds one row per grid time and, per quantity (see
-:data:`~dynarm_cli.ingest.topic_map.QUANTITIES`), a ``(N, k)`` array over its element labels
+:data:`~dynarm_cli.runs.quantities.QUANTITIES`), a ``(N, k)`` array over its element labels
 (joint names, rotor names, ``x``/``y``/``z``, or one unnamed column for scalars), plus the raw
 samples and the provenance: files, topics used, time source of each topic, alignment method and
 everything that was skipped with the reason.
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dynarm_cli.ingest.align import Series
+from dynarm_cli.runs.align import Series
 
 if TYPE_CHECKING:
     from dynarm_cli.log.records import LogData
@@ -96,7 +96,7 @@ class Dataset:
         t: ``(N,)`` grid times [s] from :attr:`t0_ns`.
         t0_ns: absolute time of the first grid point [ns] (bag clock).
         quantities: quantity name → :class:`Quantity`.
-        raw: column name → raw :class:`~dynarm_cli.ingest.align.Series` (absolute ns times),
+        raw: column name → raw :class:`~dynarm_cli.runs.align.Series` (absolute ns times),
             for statistics that must not count resampled duplicates (e.g. solve times).
         joint_names: every joint label seen, in order of first appearance.
         rotor_names: every rotor label seen, in order of first appearance.
@@ -218,7 +218,7 @@ class Dataset:
 
     def ordered(self) -> list[Quantity]:
         """Quantities in the canonical order of the quantity table."""
-        from dynarm_cli.ingest.topic_map import QUANTITIES
+        from dynarm_cli.runs.quantities import QUANTITIES
 
         order = {name: i for i, name in enumerate(QUANTITIES)}
         return sorted(self.quantities.values(), key=lambda q: order.get(q.name, len(order)))
