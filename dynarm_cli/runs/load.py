@@ -79,9 +79,9 @@ def load_dataset(
     return load_bags(
         paths,
         1 if formats[0] == FORMAT_ROS1 else 2,
-        topic_map,
-        msg_dirs,
-        rate_hz,
+        topic_map=topic_map,
         namespace=namespace,
+        msg_dirs=msg_dirs,
+        rate_hz=rate_hz,
         skip_unknown_types=skip_unknown_types,
     )

@@ -413,12 +413,12 @@ def _finish_topic(collected: Collected, topic: str, plan: _TopicPlan, type_sourc
 def load_bags(
     paths: Sequence[Path],
     ros_version: int,
-    topic_map: Path | None = None,
-    msg_dirs: Sequence[Path] = (),
-    rate_hz: float | None = None,
     *,
-    namespace: str | None = None,
-    skip_unknown_types: bool = False,
+    topic_map: Path | None,
+    namespace: str | None,
+    msg_dirs: Sequence[Path],
+    rate_hz: float | None,
+    skip_unknown_types: bool,
 ) -> Dataset:
     """One run from bags of one ROS version (see :func:`~dynarm_cli.runs.load.load_dataset`)."""
     tmap = load_topic_map(topic_map, namespace)
