@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -236,10 +237,9 @@ def test_converter_refuses_to_overwrite(
         dynarm_log_to_bag(sim[0], converted["ros1"].with_name("x.bag"), 1, embed_definitions=False)
 
 
-def test_id_check_uses_the_weights_of_the_logs_own_scenario(
-    tmp_path: Path, dynarm3: RobotModel
-) -> None:
-    """Issue #11 §4: explicit ``id.weights`` of the logged scenario, not a Table III case."""
+@pytest.fixture(scope="module")
+def weights_plan(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """A plan of Fig. 5's swing at 200 Hz with explicit ``id.weights`` {1.0, 0.03}, loaded."""
     import yaml
 
     from dynarm_cli.pipeline.runs import plan_to_files
@@ -249,8 +249,15 @@ def test_id_check_uses_the_weights_of_the_logs_own_scenario(
     data["rate_hz"] = 200
     data["id"] = {**data["id"], "case": None, "weights": {"torque": 1.0, "thrust": 0.03}}
     s = parse_scenario(data, "weights.yaml", ROOT / "scenarios")
-    files = plan_to_files(s, tmp_path / "plan")
-    ds = load_dataset([files.log])
+    files = plan_to_files(s, tmp_path_factory.mktemp("weights") / "plan")
+    return load_dataset([files.log])
+
+
+def test_id_check_uses_the_weights_of_the_logs_own_scenario(
+    weights_plan: Any, dynarm3: RobotModel
+) -> None:
+    """Issue #11 §4: explicit ``id.weights`` of the logged scenario, not a Table III case."""
+    ds = weights_plan
     check = analyze(ds, dynarm3).analysis.id_check
     assert check.settings is not None
     assert check.settings.weights == (1.0, 0.03)
@@ -263,3 +270,53 @@ def test_id_check_uses_the_weights_of_the_logs_own_scenario(
     assert other.settings is not None and other.settings.case == "C"
     assert other.consistent is False
     assert other.thrust_diff_max is not None and other.thrust_diff_max > 1.0
+
+
+@pytest.mark.parametrize(
+    ("id_section", "reason"),
+    [
+        ("id: {form: sideways}\n", r"the scenario embedded in the log has an invalid id section"),
+        ("id: [1, 2]\n", r"the scenario embedded in the log has an invalid id section"),
+        (
+            "id: {weights: {thrust: {thrust9: 0.1}}}\n",
+            r"the log's scenario: id.weights.thrust: unknown names thrust9 \(allowed: thrust1, ",
+        ),
+        (
+            "id: {weights: {torque: [1.0, 2.0]}}\n",
+            r"the log's scenario: id.weights.torque: 2 entries for 12 names",
+        ),
+    ],
+)
+def test_id_check_skips_a_log_whose_scenario_it_cannot_use(
+    weights_plan: Any, dynarm3: RobotModel, id_section: str, reason: str
+) -> None:
+    from dynarm_cli.metrics.id_check import id_consistency
+
+    ds = dataclasses.replace(weights_plan, scenario_yaml=id_section)
+    check = id_consistency(ds, dynarm3, max_steps=5)
+    assert check.skipped is not None
+    assert re.match(reason, check.skipped), check.skipped
+    assert check.consistent is False
+
+
+def test_id_check_unknown_case_and_compare_without_analysis(
+    weights_plan: Any, dynarm3: RobotModel
+) -> None:
+    from dynarm_cli.metrics.id_check import id_consistency
+
+    check = id_consistency(weights_plan, dynarm3, case="E", max_steps=5)
+    assert check.skipped == "unknown weight case 'E' (allowed: A, B, C, D)"
+    plain = dataclasses.replace(analyze(weights_plan, dynarm3, id_check=False), analysis=None)
+    with pytest.raises(ValueError, match=r"run 1 has no analysis section"):
+        compare_runs([plain])
+
+
+def test_export_refuses_an_unknown_format(tmp_path: Path) -> None:
+    from dynarm_cli.errors import LogFormatError
+    from dynarm_cli.runs.export import write_table
+
+    with pytest.raises(
+        LogFormatError, match=r"export format 'xlsx' unknown \(allowed: csv, parquet\)"
+    ):
+        write_table(["t"], np.zeros((1, 1)), tmp_path / "x.xlsx", "xlsx", {})
+    assert not (tmp_path / "x.xlsx").exists()
