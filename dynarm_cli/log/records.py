@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dynarm_cli.runs.quantities import LOG_VECTOR_FIELDS
+
 #: Run kinds a log can hold.
 LOG_KINDS: tuple[str, ...] = ("plan", "sim")
 
@@ -185,29 +187,9 @@ class StepRecord:
 
 
 #: Size class of each vector field of :class:`StepRecord`: ``"joints"`` (Nq), ``"rotors"`` (Nr)
-#: or ``"xyz"`` (3).
-VECTOR_FIELDS: dict[str, str] = {
-    "q": "joints",
-    "qd": "joints",
-    "qdd": "joints",
-    "q_des": "joints",
-    "qd_des": "joints",
-    "tau": "joints",
-    "tau_by_thrust": "joints",
-    "rnea": "joints",
-    "thrust": "rotors",
-    "ee_pos": "xyz",
-    "ee_vel": "xyz",
-    "ee_pos_target": "xyz",
-    "ee_vel_target": "xyz",
-    "ee_acc_target": "xyz",
-    "q_meas": "joints",
-    "qd_meas": "joints",
-    "tau_cmd": "joints",
-    "thrust_cmd": "rotors",
-    "tau_applied": "joints",
-    "thrust_applied": "rotors",
-}
+#: or ``"xyz"`` (3) — from the one quantity registry (each field is the ``log_field`` of a run
+#: quantity, :data:`dynarm_cli.runs.quantities.QUANTITIES`).
+VECTOR_FIELDS: dict[str, str] = dict(LOG_VECTOR_FIELDS)
 #: Vector fields that may be ``None`` (written by the simulator only).
 OPTIONAL_FIELDS: tuple[str, ...] = (
     "q_meas",

@@ -6,7 +6,9 @@ Every source fills these quantities: a topic map names them for bag fields
 (column order and units) and the analysis all look them up here. A new quantity is one entry of
 :data:`QUANTITIES`.
 
-This module imports nothing of dynarm, so every layer may use it.
+Every vector field of dynarm's own log is the ``log_field`` of a quantity here, so the log's
+field shapes (:data:`LOG_VECTOR_FIELDS`, used by :mod:`dynarm_cli.log.records`) come from this
+registry too. This module imports nothing of dynarm, so every layer may use it.
 """
 
 from __future__ import annotations
@@ -107,6 +109,25 @@ QUANTITIES: dict[str, QuantitySpec] = {
     "thrust_requested": _q(
         "rotors", "N", "hold", "rotor thrust before clamping", "thrust_cmd", "/dynarm/thrust_cmd"
     ),
+    "thrust_id": _q(
+        "rotors", "N", "hold", "rotor thrust λ the ID computed", "thrust", "/dynarm/thrust"
+    ),
+    "tau_cmd": _q(
+        "joints",
+        "N·m",
+        "hold",
+        "joint torque command before saturation (feed-forward + PD)",
+        "tau_cmd",
+        "/dynarm/joints_cmd",
+    ),
+    "thrust_applied": _q(
+        "rotors",
+        "N",
+        "hold",
+        "rotor thrust the simulator applied",
+        "thrust_applied",
+        "/dynarm/thrust_applied",
+    ),
     "solve_time": _q("scalar", "s", "hold", "ID solve time", "solve_time", "/dynarm/id/solve_time"),
     "ee_pos_target": _q(
         "xyz",
@@ -147,3 +168,15 @@ def labels_of(
 ) -> tuple[str, ...]:
     """Element labels of a quantity for a robot with these joint and rotor names."""
     return {"joints": joints, "rotors": rotors, "xyz": XYZ, "scalar": SCALAR}[spec.group]
+
+
+def _log_vector_fields() -> dict[str, Shape]:
+    out: dict[str, Shape] = {}
+    for spec in QUANTITIES.values():
+        if spec.log_field is not None and spec.group != "scalar":
+            out.setdefault(spec.log_field, spec.group)
+    return out
+
+
+#: Shape of every vector field of a dynarm log record (``StepRecord``), from the registry.
+LOG_VECTOR_FIELDS: dict[str, Shape] = _log_vector_fields()
