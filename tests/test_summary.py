@@ -279,3 +279,19 @@ def test_saturation_of_a_plan_is_the_id_output_at_its_limits(hand_log: LogData) 
     # 38 twice (an idle rotor at 0 is not saturated)
     assert sat.torque == SaturationCount(command=4, applied=None)
     assert sat.thrust == SaturationCount(command=2, applied=None)
+
+
+def test_derived_peaks_of_plan_and_sim(hand_log: LogData) -> None:
+    """The peaks the sweep table and tune use: ID values for plans, applied values for sims."""
+    plan = summarize(hand_log)
+    assert plan.peak_skeleton_abs_tau() == 25.0  # j1 (skeleton) only; j2 is vectoring
+    assert plan.peak_skeleton_tau_ratio_rated() == 25.0 / 20.0
+    assert plan.max_thrust_used() == 38.0
+    assert plan.peak_thrust_ratio() == 1.0  # r1 at 38 / 38; r2 is unbounded (skipped)
+    sim = summarize(hand_sim_log())
+    assert sim.peak_skeleton_abs_tau() == 60.0  # applied: the 61 N·m command clipped at 60
+    assert sim.peak_skeleton_tau_ratio_rated() == 60.0 / 20.0
+    assert sim.max_thrust_used() == 38.0
+    assert sim.peak_thrust_ratio() == 1.0
+    empty = summarize(LogData.from_records(hand_meta(), []))
+    assert empty.peak_skeleton_abs_tau() is None and empty.peak_thrust_ratio() is None

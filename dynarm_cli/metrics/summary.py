@@ -78,14 +78,44 @@ class RunSummary(JsonResult):
     timing: RunTiming | None = None
     analysis: RunAnalysis | None = field(default=None)
 
-    @property
-    def is_sim(self) -> bool:
-        """Whether the run is a closed-loop simulation (has tracking errors)."""
-        return self.tracking is not None
-
     def skeleton_joints(self) -> dict[str, JointUsage]:
         """The skeleton joints' entries."""
         return {n: j for n, j in self.joints.items() if j.group == "skeleton"}
+
+    def _skeleton_peaks(self) -> list[tuple[float, float | None]]:
+        """(peak |τ| [N·m], rated [N·m]) per skeleton joint: applied torque for simulations."""
+        out = []
+        for j in self.skeleton_joints().values():
+            peak = j.peak_abs_tau_applied if self.kind == "sim" else None
+            peak = j.peak_abs_tau if peak is None else peak
+            if peak is not None:
+                out.append((peak, j.limit.tau_rated))
+        return out
+
+    def peak_skeleton_abs_tau(self) -> float | None:
+        """Largest peak ``|τ|`` over the skeleton joints [N·m] (simulations: applied torque)."""
+        peaks = self._skeleton_peaks()
+        return max(p for p, _ in peaks) if peaks else None
+
+    def peak_skeleton_tau_ratio_rated(self) -> float | None:
+        """Largest peak ``|τ|`` / rated torque over the skeleton joints (rated > 0 only)."""
+        ratios = [p / r for p, r in self._skeleton_peaks() if r is not None and r > 0]
+        return max(ratios) if ratios else None
+
+    def max_thrust_used(self) -> float | None:
+        """Largest thrust [N]: applied (simulations), else the ID's."""
+        applied = self.tracking.max_thrust_applied if self.tracking is not None else None
+        return applied if self.kind == "sim" and applied is not None else self.totals.max_thrust
+
+    def peak_thrust_ratio(self) -> float | None:
+        """Largest ``max λ / thrust_max`` over the rotors (applied thrust for simulations)."""
+        ratios = []
+        for r in self.rotors.values():
+            peak = r.max_thrust_applied if self.kind == "sim" else None
+            peak = r.max_thrust if peak is None else peak
+            if peak is not None and r.limit.thrust_max:
+                ratios.append(peak / r.limit.thrust_max)
+        return max(ratios) if ratios else None
 
 
 def summarize(log: LogData, timing: RunTiming | None = None) -> RunSummary:

@@ -89,27 +89,10 @@ def flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def _derived(summary: RunSummary) -> dict[str, float | None]:
     """The ``derived.*`` columns from a summary."""
-    sim = summary.kind == "sim"
-    taus: list[float] = []
-    ratios: list[float] = []
-    for entry in summary.skeleton_joints().values():
-        peak = entry.peak_abs_tau_applied if sim else entry.peak_abs_tau
-        if peak is None:
-            peak = entry.peak_abs_tau
-        rated = entry.limit.tau_rated
-        if peak is not None:
-            taus.append(peak)
-            if rated is not None and rated > 0:
-                ratios.append(peak / rated)
-    thrust: float | None = None
-    if sim and summary.tracking is not None:
-        thrust = summary.tracking.max_thrust_applied
-    if thrust is None:
-        thrust = summary.totals.max_thrust
     return {
-        "derived.peak_skeleton_abs_tau": max(taus) if taus else None,
-        "derived.peak_skeleton_tau_ratio_rated": max(ratios) if ratios else None,
-        "derived.max_thrust": thrust,
+        "derived.peak_skeleton_abs_tau": summary.peak_skeleton_abs_tau(),
+        "derived.peak_skeleton_tau_ratio_rated": summary.peak_skeleton_tau_ratio_rated(),
+        "derived.max_thrust": summary.max_thrust_used(),
     }
 
 

@@ -1,8 +1,8 @@
 """The search of ``dynarm tune``: run a scenario per thrust weight, score it, refine the best.
 
-Scores come from the typed summary of each run (:func:`~dynarm_cli.metrics.summary.summarize`)
-and the objective candidates of its log (:func:`_metrics`); see the package docstring for the
-objectives, constraints and search.
+Scores come from the typed summary of each run (:func:`~dynarm_cli.metrics.summary.summarize`:
+peaks, ratios, saturation, tracking) and the electrical power of its log (:func:`_power`); see
+the package docstring for the objectives, constraints and search.
 """
 
 from __future__ import annotations
@@ -62,31 +62,20 @@ def _with_w2(s: Scenario, w2: float) -> Scenario:
     return parse_scenario(data, s.source, s.base_dir)
 
 
-def _metrics(log: LogData, mode: str, power: PowerModel) -> dict[str, float | None]:
-    """Objective candidates of one run."""
+def _power(log: LogData, mode: str, power: PowerModel) -> tuple[float | None, float | None]:
+    """Mean electrical power [W] and energy [J] of one run (:class:`PowerModel`; simulations:
+    applied torque and thrust); ``None`` for an empty run."""
+    if log.n_steps == 0:
+        return None, None
     meta = log.meta
     index = {n: i for i, n in enumerate(meta.joint_names)}
     sk = [index[n] for n in meta.skeleton_joints]
-    tau = log.tau_applied if (mode == "simulate" and log.tau_applied is not None) else log.tau
-    lam = (
-        log.thrust_applied
-        if (mode == "simulate" and log.thrust_applied is not None)
-        else log.thrust
-    )
-    out: dict[str, float | None] = {}
-    if log.n_steps == 0:
-        return out
-    peak_tau = np.max(np.abs(tau[:, sk]), axis=0) if sk else np.zeros(0)
-    rated = meta.torque_rated[sk]
-    out["peak_skeleton_abs_tau"] = float(np.max(peak_tau)) if sk else None
-    out["peak_torque_ratio"] = float(np.max(peak_tau / rated)) if sk else None
-    out["max_thrust"] = float(np.max(lam))
-    out["peak_thrust_ratio"] = float(np.max(np.max(lam, axis=0) / meta.thrust_max))
+    sim = mode == "simulate"
+    tau = log.tau_applied if sim and log.tau_applied is not None else log.tau
+    lam = log.thrust_applied if sim and log.thrust_applied is not None else log.thrust
     p = power.power(lam, tau[:, sk])
-    out["mean_power"] = float(np.mean(p))
     duration = float(log.t[-1] - log.t[0]) + 1.0 / meta.rate_hz
-    out["energy"] = float(np.mean(p) * duration)
-    return out
+    return float(np.mean(p)), float(np.mean(p) * duration)
 
 
 def _violations(summary: RunSummary, mode: str, bound: float) -> list[str]:
@@ -153,24 +142,28 @@ def evaluate_weights(
             error=message,
         )
     summary = summarize(log)
-    metrics = _metrics(log, mode, power)
+    mean_power, energy = _power(log, mode, power)
+    candidates = {
+        "peak_torque_ratio": summary.peak_skeleton_tau_ratio_rated(),
+        "peak_thrust_ratio": summary.peak_thrust_ratio(),
+        "electric_power": mean_power,
+    }
     violations = _violations(summary, mode, bound)
     if not log.complete:
         violations.append("incomplete run")
-    key = {"electric_power": "mean_power"}.get(objective, objective)
     error = _tracking_error(summary, mode)
     return TuneEvaluation(
         w2=w2,
         stage=stage,
         feasible=not violations,
-        objective=metrics.get(key),
+        objective=candidates[objective],
         violations=tuple(violations),
-        peak_torque_ratio=metrics.get("peak_torque_ratio"),
-        peak_skeleton_abs_tau=metrics.get("peak_skeleton_abs_tau"),
-        max_thrust=metrics.get("max_thrust"),
-        peak_thrust_ratio=metrics.get("peak_thrust_ratio"),
-        mean_power=metrics.get("mean_power"),
-        energy=metrics.get("energy"),
+        peak_torque_ratio=candidates["peak_torque_ratio"],
+        peak_skeleton_abs_tau=summary.peak_skeleton_abs_tau(),
+        max_thrust=summary.max_thrust_used(),
+        peak_thrust_ratio=candidates["peak_thrust_ratio"],
+        mean_power=mean_power,
+        energy=energy,
         tracking_error=error,
     )
 
