@@ -52,114 +52,45 @@ class QuantitySpec:
         return self.group
 
 
-def _q(
-    group: Shape,
-    unit: str,
-    interp: Interp,
-    description: str,
-    log_field: str | None = None,
-    log_topic: str | None = None,
-) -> QuantitySpec:
-    return QuantitySpec(group, unit, interp, description, log_field, log_topic)
+_J: Shape = "joints"
+_R: Shape = "rotors"
+_X: Shape = "xyz"
+_S: Shape = "scalar"
+_LIN: Interp = "linear"
+_HOLD: Interp = "hold"
 
+# name, shape, unit, resampling, dynarm log field, its channel under /dynarm/, meaning
+_TABLE: tuple[tuple[str, Shape, str, Interp, str | None, str | None, str], ...] = (
+    ("q_meas", _J, "rad", _LIN, "q_meas", "joint_states", "measured joint angle"),
+    ("qd_meas", _J, "rad/s", _LIN, "qd_meas", "joint_states", "measured joint velocity"),
+    ("tau_meas", _J, "N·m", _LIN, "tau_applied", "joints_applied", "measured joint effort"),
+    ("q_des", _J, "rad", _HOLD, "q_des", "joints_target", "joint position command"),
+    ("qd_des", _J, "rad/s", _HOLD, "qd_des", "joints_target", "joint velocity command"),
+    ("tau_ff", _J, "N·m", _HOLD, "tau", "joints", "feed-forward joint torque command"),
+    ("q_id", _J, "rad", _HOLD, "q", "joints", "joint angle the ID used"),
+    ("qd_id", _J, "rad/s", _HOLD, "qd", "joints", "joint velocity the ID used"),
+    ("qdd", _J, "rad/s²", _HOLD, "qdd", "joints_target", "joint acceleration the ID used"),
+    ("tau", _J, "N·m", _HOLD, "tau", "joints", "ID joint torque τ"),
+    ("tau_by_thrust", _J, "N·m", _HOLD, "tau_by_thrust", "tau_by_thrust", "moment B(q)λ"),
+    ("rnea", _J, "N·m", _HOLD, "rnea", "rnea", "RNEA torque M q̈ + h"),
+    ("thrust", _R, "N", _HOLD, "thrust_cmd", "thrust_cmd", "thrust command after clamping"),
+    ("thrust_requested", _R, "N", _HOLD, "thrust_cmd", "thrust_cmd", "thrust before clamping"),
+    ("thrust_id", _R, "N", _HOLD, "thrust", "thrust", "rotor thrust λ the ID computed"),
+    ("tau_cmd", _J, "N·m", _HOLD, "tau_cmd", "joints_cmd", "torque command before saturation"),
+    ("thrust_applied", _R, "N", _HOLD, "thrust_applied", "thrust_applied", "applied thrust"),
+    ("solve_time", _S, "s", _HOLD, "solve_time", "id/solve_time", "ID solve time"),
+    ("ee_pos_target", _X, "m", _LIN, "ee_pos_target", "ee/pos_target", "ee target position"),
+    ("ee_vel_target", _X, "m/s", _LIN, "ee_vel_target", "ee/vel_target", "ee target velocity"),
+    ("ee_acc_target", _X, "m/s²", _LIN, "ee_acc_target", "ee/acc_target", "ee target acceleration"),
+    ("ee_pos_gt", _X, "m", _LIN, "ee_pos", "ee/pos", "end-effector ground-truth position"),
+    ("ee_vel_gt", _X, "m/s", _LIN, "ee_vel", "ee/vel", "end-effector ground-truth velocity"),
+    ("is_transforming", _S, "bool", _HOLD, None, None, "the robot is deforming"),
+)
 
 #: Every quantity of a recorded run, in the canonical (export) order.
 QUANTITIES: dict[str, QuantitySpec] = {
-    "q_meas": _q(
-        "joints", "rad", "linear", "measured joint angle", "q_meas", "/dynarm/joint_states"
-    ),
-    "qd_meas": _q(
-        "joints", "rad/s", "linear", "measured joint velocity", "qd_meas", "/dynarm/joint_states"
-    ),
-    "tau_meas": _q(
-        "joints", "N·m", "linear", "measured joint effort", "tau_applied", "/dynarm/joints_applied"
-    ),
-    "q_des": _q(
-        "joints", "rad", "hold", "joint position command", "q_des", "/dynarm/joints_target"
-    ),
-    "qd_des": _q(
-        "joints", "rad/s", "hold", "joint velocity command", "qd_des", "/dynarm/joints_target"
-    ),
-    "tau_ff": _q(
-        "joints", "N·m", "hold", "feed-forward joint torque command", "tau", "/dynarm/joints"
-    ),
-    "q_id": _q("joints", "rad", "hold", "joint angle the ID used", "q", "/dynarm/joints"),
-    "qd_id": _q("joints", "rad/s", "hold", "joint velocity the ID used", "qd", "/dynarm/joints"),
-    "qdd": _q(
-        "joints", "rad/s²", "hold", "joint acceleration the ID used", "qdd", "/dynarm/joints_target"
-    ),
-    "tau": _q("joints", "N·m", "hold", "ID joint torque τ", "tau", "/dynarm/joints"),
-    "tau_by_thrust": _q(
-        "joints",
-        "N·m",
-        "hold",
-        "moment of the thrust B(q)λ",
-        "tau_by_thrust",
-        "/dynarm/tau_by_thrust",
-    ),
-    "rnea": _q("joints", "N·m", "hold", "RNEA torque M q̈ + h", "rnea", "/dynarm/rnea"),
-    "thrust": _q(
-        "rotors",
-        "N",
-        "hold",
-        "rotor thrust command after clamping",
-        "thrust_cmd",
-        "/dynarm/thrust_cmd",
-    ),
-    "thrust_requested": _q(
-        "rotors", "N", "hold", "rotor thrust before clamping", "thrust_cmd", "/dynarm/thrust_cmd"
-    ),
-    "thrust_id": _q(
-        "rotors", "N", "hold", "rotor thrust λ the ID computed", "thrust", "/dynarm/thrust"
-    ),
-    "tau_cmd": _q(
-        "joints",
-        "N·m",
-        "hold",
-        "joint torque command before saturation (feed-forward + PD)",
-        "tau_cmd",
-        "/dynarm/joints_cmd",
-    ),
-    "thrust_applied": _q(
-        "rotors",
-        "N",
-        "hold",
-        "rotor thrust the simulator applied",
-        "thrust_applied",
-        "/dynarm/thrust_applied",
-    ),
-    "solve_time": _q("scalar", "s", "hold", "ID solve time", "solve_time", "/dynarm/id/solve_time"),
-    "ee_pos_target": _q(
-        "xyz",
-        "m",
-        "linear",
-        "end-effector target position",
-        "ee_pos_target",
-        "/dynarm/ee/pos_target",
-    ),
-    "ee_vel_target": _q(
-        "xyz",
-        "m/s",
-        "linear",
-        "end-effector target velocity",
-        "ee_vel_target",
-        "/dynarm/ee/vel_target",
-    ),
-    "ee_acc_target": _q(
-        "xyz",
-        "m/s²",
-        "linear",
-        "end-effector target acceleration",
-        "ee_acc_target",
-        "/dynarm/ee/acc_target",
-    ),
-    "ee_pos_gt": _q(
-        "xyz", "m", "linear", "end-effector ground-truth position", "ee_pos", "/dynarm/ee/pos"
-    ),
-    "ee_vel_gt": _q(
-        "xyz", "m/s", "linear", "end-effector ground-truth velocity", "ee_vel", "/dynarm/ee/vel"
-    ),
-    "is_transforming": _q("scalar", "bool", "hold", "the robot is deforming"),
+    name: QuantitySpec(shape, unit, interp, meaning, field, f"/dynarm/{topic}" if topic else None)
+    for name, shape, unit, interp, field, topic, meaning in _TABLE
 }
 
 
