@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import pytest
 
 from dynarm_cli.cli.main import main
+from dynarm_cli.metrics.summary import RunSummary, read_summary
 from dynarm_cli.model.robot_spec import load_robot_spec
 from tests.conftest import ROOT
 
@@ -42,17 +42,17 @@ sim: {{step_hz: 1000}}
     return path
 
 
-def _within_limits(summary: dict[str, object]) -> None:
-    joints = summary["joints"]
-    rotors = summary["rotors"]
-    assert isinstance(joints, dict) and isinstance(rotors, dict)
-    for name, j in joints.items():
-        assert math.isfinite(j["peak_abs_tau"]), name
-        assert j["peak_abs_tau"] <= j["limit"]["tau_peak"] + 1e-9, name
-        assert j["peak_abs_qd"] <= j["limit"]["velocity_max"], name
-    for name, r in rotors.items():
-        assert r["limit"]["thrust_min"] - 1e-9 <= r["min_thrust"], name
-        assert r["max_thrust"] <= r["limit"]["thrust_max"] + 1e-9, name
+def _within_limits(summary: RunSummary) -> None:
+    for name, j in summary.joints.items():
+        assert j.peak_abs_tau is not None and math.isfinite(j.peak_abs_tau), name
+        assert j.limit.tau_peak is not None and j.limit.velocity_max is not None, name
+        assert j.peak_abs_tau <= j.limit.tau_peak + 1e-9, name
+        assert j.peak_abs_qd is not None and j.peak_abs_qd <= j.limit.velocity_max, name
+    for name, r in summary.rotors.items():
+        assert r.limit.thrust_min is not None and r.limit.thrust_max is not None, name
+        assert r.min_thrust is not None and r.max_thrust is not None, name
+        assert r.limit.thrust_min - 1e-9 <= r.min_thrust, name
+        assert r.max_thrust <= r.limit.thrust_max + 1e-9, name
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
@@ -72,21 +72,23 @@ def test_import_then_plan_and_simulate(
 
     code, _, err = run(["plan", str(scenario), "-o", str(tmp_path / "plan")], capsys)
     assert code == 0, err
-    plan = json.loads((tmp_path / "plan" / "summary.json").read_text())
-    assert plan["robot_name"] == "rotor_arm" and plan["totals"]["steps"] == 451
-    assert plan["totals"]["max_residual"] <= 1e-9 and plan["totals"]["flagged_steps"] == 0
-    assert plan["totals"]["max_ee_pos_error"] <= 1e-6
-    assert set(plan["rotors"]) == {f"thrust{i}" for i in range(1, n + 1)}
-    assert 0 < plan["totals"]["max_thrust"] <= 30.0
+    plan = read_summary(tmp_path / "plan" / "summary.json")
+    assert plan.robot_name == "rotor_arm" and plan.totals.steps == 451
+    assert plan.totals.max_residual is not None and plan.totals.max_residual <= 1e-9
+    assert plan.totals.flagged_steps == 0
+    assert plan.totals.max_ee_pos_error is not None and plan.totals.max_ee_pos_error <= 1e-6
+    assert set(plan.rotors) == {f"thrust{i}" for i in range(1, n + 1)}
+    assert plan.totals.max_thrust is not None and 0 < plan.totals.max_thrust <= 30.0
     _within_limits(plan)
 
     code, _, err = run(["simulate", str(scenario), "-o", str(tmp_path / "sim")], capsys)
     assert code == 0, err
-    sim = json.loads((tmp_path / "sim" / "summary.json").read_text())
-    assert sim["complete"] and sim["error"] == ""
-    assert sim["tracking"]["ee_pos_error_max"] < 2e-3  # [m]
-    assert sim["tracking"]["torque_saturated_steps"] == 0
-    assert sim["tracking"]["thrust_saturated_steps"] == 0
+    sim = read_summary(tmp_path / "sim" / "summary.json")
+    assert sim.complete and sim.error == ""
+    assert sim.tracking is not None and sim.tracking.ee_pos_error_max is not None
+    assert sim.tracking.ee_pos_error_max < 2e-3  # [m]
+    assert sim.saturation.torque.command == 0 and sim.saturation.torque.applied == 0
+    assert sim.saturation.thrust.command == 0 and sim.saturation.thrust.applied == 0
     _within_limits(sim)
 
 

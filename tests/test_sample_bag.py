@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 
 from dynarm_cli.cli.main import main
+from dynarm_cli.metrics.summary import read_summary
 from dynarm_cli.resources import samples_dir
 from tests.conftest import ROOT
 
@@ -84,10 +85,13 @@ def test_sample_is_what_the_script_makes(
     assert _differences(shipped_metrics, fresh_metrics) == []
     # what the sample run is: 0.6 s at 500 Hz, the paper's controller tracking to well under 1 mm,
     # rotor 3 (the tip) carrying most (~27.6 N of its 38 N)
-    assert shipped_metrics["steps"] == 301
-    assert shipped_metrics["duration"] == pytest.approx(0.6)
-    assert shipped_metrics["rotor_totals"]["max_thrust"] == pytest.approx(27.58, abs=0.01)
-    assert shipped_metrics["ee"]["pos_error"]["norm"]["max"] < 1e-3
+    shipped = read_summary(tmp_path / "shipped" / "summary.json").analysis
+    assert shipped is not None and shipped.ee.pos_error is not None
+    assert shipped.steps == 301
+    assert shipped.duration == pytest.approx(0.6)
+    assert shipped.rotor_totals.max_thrust == pytest.approx(27.58, abs=0.01)
+    ee_error_max = shipped.ee.pos_error.norm.max
+    assert ee_error_max is not None and ee_error_max < 1e-3
 
 
 def test_analyze_writes_the_report_of_the_sample(

@@ -16,6 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
+from dynarm_cli.config import dump_yaml
 from dynarm_cli.errors import DynarmError, ScenarioError
 from dynarm_cli.resources import default_scenario_file, robots_dir
 from dynarm_cli.scenario import (
@@ -832,7 +833,8 @@ def test_random_valid_scenarios_load(module_base: Path, data: dict[str, Any]) ->
     assert math.isfinite(s.duration)
     again = parse(yaml.safe_load(scenario_to_yaml(s)), module_base)
     assert again.spec_dict() == s.spec_dict()
-    path = write(module_base, yaml.safe_dump(data), "random.yaml")
+    # Written as dynarm writes config files: YAML 1.2 numbers, so a string such as "0E0" is quoted.
+    path = write(module_base, dump_yaml(data), "random.yaml")
     loaded = load_scenario(path)
     assert loaded.task == s.task and loaded.id == s.id and loaded.planner == s.planner
 
