@@ -1,6 +1,6 @@
 """Import a robot file in the jsk_aerial_robot convention (DRAGON, HYDRUS …) as a dynarm robot.
 
-The convention (docs/model.md, "Importing a robot file"):
+The convention (docs/robots.md, "`dynarm robot import`: the jsk_aerial_robot convention"):
 
 * each rotor is a ``continuous`` joint ``rotor<N>`` whose child link ``thrust<N>`` is the rotor
   frame (thrust along its +z); the joint's ``<limit lower upper>`` is the thrust range [N] and the
