@@ -27,6 +27,8 @@ __all__ = [
     "builtin_robot_names",
     "data_dir",
     "default_scenario_file",
+    "default_topic_map_file",
+    "msg_dir",
     "paper_suite_file",
     "robots_dir",
     "samples_dir",
@@ -63,6 +65,16 @@ def scenarios_dir() -> Path:
 def samples_dir() -> Path:
     """Folder of the shipped sample files (e.g. ``robot_run.bag``)."""
     return data_dir() / "samples"
+
+
+def default_topic_map_file() -> Path:
+    """The topic map of the authors' ROS system (``jsk_dynarm``)."""
+    return data_dir() / "topic_maps" / "jsk_dynarm.yaml"
+
+
+def msg_dir() -> Path:
+    """The shipped ROS message definitions (``spinal/msg/FourAxisCommand.msg``)."""
+    return data_dir() / "msg"
 
 
 def default_scenario_file() -> Path:

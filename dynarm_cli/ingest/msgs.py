@@ -27,9 +27,10 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.store import Typestore
 
 from dynarm_cli.ingest.errors import UnknownMessageTypeError
+from dynarm_cli.resources import msg_dir
 
 #: Directory of the ``.msg`` files dynarm ships (``<pkg>/msg/<Name>.msg``).
-SHIPPED_MSG_DIR = Path(__file__).resolve().parents[1] / "data" / "msg"
+SHIPPED_MSG_DIR = msg_dir()
 
 #: rosbags store used for each ROS version.
 BASE_STORES: dict[int, Stores] = {1: Stores.ROS1_NOETIC, 2: Stores.ROS2_HUMBLE}

@@ -27,10 +27,11 @@ from pydantic import (
 
 from dynarm_cli.config import format_validation_error, one_line, read_yaml, require_mapping
 from dynarm_cli.ingest.errors import TopicMapError
+from dynarm_cli.resources import default_topic_map_file
 from dynarm_cli.runs.quantities import QUANTITIES
 
 #: The map of the authors' ROS system, shipped with dynarm.
-DEFAULT_TOPIC_MAP = Path(__file__).resolve().parents[1] / "data" / "topic_maps" / "jsk_dynarm.yaml"
+DEFAULT_TOPIC_MAP = default_topic_map_file()
 
 Interp = Literal["linear", "hold"]
 
