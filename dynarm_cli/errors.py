@@ -48,3 +48,37 @@ class ResourceError(DynarmError):
 
 class OutputExistsError(DynarmError):
     """A file dynarm was asked to write already exists and may not be replaced."""
+
+
+class OutputPathError(DynarmError):
+    """An output path (``-o`` or a default) cannot be written as asked; checked before any work.
+
+    Attributes:
+        path: the output path as given.
+        problem: what is wrong with it.
+        allowed: what would be accepted.
+    """
+
+    def __init__(self, path: object, problem: str, allowed: str) -> None:
+        self.path = str(path)
+        self.problem = problem
+        self.allowed = allowed
+        super().__init__(f"{self.path}: {problem} (allowed: {allowed})")
+
+
+class OutputWriteError(DynarmError):
+    """Writing an output file failed (disk full, read-only file system...); nothing was kept.
+
+    Attributes:
+        path: the file that was being written.
+        reason: the operating system's reason (``strerror`` and errno name).
+    """
+
+    def __init__(self, path: object, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: cannot be written: {reason}; nothing was written to it")
+
+
+class RunTooLargeError(ScenarioError):
+    """A run's estimated memory exceeds the scenario's ``limits.max_memory_mib``; nothing was run."""

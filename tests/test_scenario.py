@@ -321,7 +321,7 @@ def test_unknown_builtin_name(tmp_path: Path) -> None:
 
 CIRCLE = {"type": "circle", "center": [1.5, 0, 0.15], "radius": 0.4, "speed": 2.5}
 WAYPOINTS = {"type": "waypoints", "points": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}
-TOP_KEYS = r"\(allowed: name, robot, rate_hz, task, planner, id, sim\)"
+TOP_KEYS = r"\(allowed: name, robot, rate_hz, task, planner, id, sim, limits\)"
 
 ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
     # unknown keys at every level
@@ -417,7 +417,63 @@ ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
     ),
     ("zero-duration", lambda: minimal(task={**MIN_JERK, "duration": 0}), r"must be > 0, got 0\.0"),
     ("hold-neg", lambda: minimal(task={**MIN_JERK, "hold_after": -0.1}), r"hold_after: must be >="),
-    ("rate-0", lambda: minimal(rate_hz=0), r"rate_hz: must be > 0, got 0\.0"),
+    ("rate-0", lambda: minimal(rate_hz=0), r"rate_hz: must be >= 10, got 0\.0"),
+    # defects (issue 12): 1e-9 Hz ended in a ValueError traceback, 0.001 Hz logged a 1 s task
+    # over 1000 s
+    (
+        "rate-1e-9",
+        lambda: minimal(rate_hz=1.0e-9),
+        r"^scen\.yaml: rate_hz: must be >= 10, got 1e-09$",
+    ),
+    (
+        "rate-milli",
+        lambda: minimal(rate_hz=0.001),
+        r"^scen\.yaml: rate_hz: must be >= 10, got 0\.001$",
+    ),
+    ("rate-9.99", lambda: minimal(rate_hz=9.99), r"rate_hz: must be >= 10, got 9\.99"),
+    (
+        "step-hz-low",
+        lambda: minimal(sim={"step_hz": 5}),
+        r"^scen\.yaml: sim\.step_hz: must be >= 10, got 5\.0$",
+    ),
+    (
+        "step-hz-high",
+        lambda: minimal(sim={"step_hz": 200_000}),
+        r"^scen\.yaml: sim\.step_hz: must be <= 100000, got 200000\.0$",
+    ),
+    # defects (issue 12): duration 1e6 s ended in "Unable to allocate 7.45 GiB", 1e4 s in a
+    # MemoryError past 2.4 GB
+    (
+        "duration-1e6",
+        lambda: minimal(task={**MIN_JERK, "duration": 1.0e6}),
+        r"^scen\.yaml: task: lasts 1e\+06 s \(motion 1e\+06 s \+ hold_after 0 s\) "
+        r"\(allowed: at most 3600 s in all\)$",
+    ),
+    (
+        "duration-1e4",
+        lambda: minimal(task={**MIN_JERK, "duration": 1.0e4}),
+        r"^scen\.yaml: task: lasts 10000 s \(motion 10000 s",
+    ),
+    (
+        "hold-after-long",
+        lambda: minimal(task={**MIN_JERK, "duration": 1.0, "hold_after": 3600}),
+        r"task: lasts 3601 s \(motion 1 s \+ hold_after 3600 s\)",
+    ),
+    (
+        "circle-long",
+        lambda: minimal(task={**CIRCLE, "speed": 1e-4}),
+        r"task: lasts 25133\.2 s",
+    ),
+    (
+        "limits-zero",
+        lambda: minimal(limits={"max_memory_mib": 0}),
+        r"^scen\.yaml: limits\.max_memory_mib: must be >= 1, got 0$",
+    ),
+    (
+        "limits-unknown",
+        lambda: minimal(limits={"max_log_mib": 5}),
+        r"^scen\.yaml: limits\.max_log_mib: unknown key \(allowed: max_memory_mib\)$",
+    ),
     ("rate-high", lambda: minimal(rate_hz=100_001), r"rate_hz: must be <= 100000"),
     (
         "radius-0",
@@ -519,7 +575,7 @@ def test_several_errors_joined_on_one_line(base: Path) -> None:
         parse(data, base)
     message = str(info.value)
     assert_one_line(message, "scen.yaml")
-    assert "rate_hz: must be > 0" in message and "; " in message
+    assert "rate_hz: must be >= 10" in message and "; " in message
     assert message.endswith("... and 2 more error(s)")
 
 
@@ -789,7 +845,12 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
     """A random valid scenario mapping."""
     data: dict[str, Any] = {"robot": "robot.yaml", "task": draw(tasks())}
     optional(draw, data, "name", st.from_regex(r"\A[A-Za-z0-9_.-]{1,12}\Z"))
-    optional(draw, data, "rate_hz", st.one_of(st.integers(1, 100_000), positive))
+    optional(
+        draw,
+        data,
+        "rate_hz",
+        st.one_of(st.integers(10, 100_000), st.floats(min_value=10, max_value=100_000)),
+    )
     planner: dict[str, Any] = {}
     optional(draw, planner, "initial_posture", st.dictionaries(st.text(min_size=1), coordinate))
     optional(draw, planner, "acceleration", st.sampled_from(["pinv", "consistent"]))

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from dynarm_cli.cli.main import main
-from dynarm_cli.errors import OutputExistsError
+from dynarm_cli.errors import OutputExistsError, OutputWriteError
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.model.robot_spec import load_robot_spec
 from dynarm_cli.model.summary import summarize_robot
@@ -241,7 +241,12 @@ def test_init_leaves_no_half_written_file(tmp_path: Path, monkeypatch: pytest.Mo
 
     monkeypatch.setattr(Path, "write_bytes", failing_write)
     target = tmp_path / "mine"
-    with pytest.raises(OSError, match="No space left"):
+    # a full disk is one line naming the file (issue 12), not a bare OSError
+    with pytest.raises(
+        OutputWriteError,
+        match=r"mine/\S+: cannot be written: No space left on device \(ENOSPC\); "
+        r"nothing was written to it$",
+    ):
         write_starter_set(target)
     expected = {f.path.as_posix(): f.content for f in starter_files()}
     written = _files(target)

@@ -54,6 +54,8 @@ def export(
     CSV and Parquet columns are listed in docs/log-format.md; a dynarm log also exports to a ROS 1
     bag or a ROS 2 bag in the authors' topic layout.
     """
+    from dynarm_cli.pipeline.outputs import check_output
+
     first = logs[0]
     if compression is not BagCompression.none and fmt is not ExportFormat.rosbag1:
         from dynarm_cli.errors import LogFormatError
@@ -65,9 +67,10 @@ def export(
     if len(logs) == 1 and _is_dynarm_log(first):
         from dynarm_cli.log import read_log
 
-        data = read_log(first)
         suffix = {"rosbag1": ".bag", "rosbag2": "_bag"}.get(fmt.value, f".{fmt.value}")
         target = out if out is not None else first.with_name(first.stem + suffix)
+        check_output(target, "new_dir" if fmt is ExportFormat.rosbag2 else "file")
+        data = read_log(first)
         if fmt in (ExportFormat.csv, ExportFormat.parquet):
             from dynarm_cli.runs.export import export_log
 
@@ -90,8 +93,10 @@ def export(
     from dynarm_cli.runs.export import export_dataset
     from dynarm_cli.runs.load import load_dataset
 
+    target = check_output(
+        out if out is not None else first.with_name(first.stem + f".{fmt.value}"), "file"
+    )
     dataset = load_dataset(logs, topic_map=topics)
-    target = out if out is not None else first.with_name(first.stem + f".{fmt.value}")
     export_dataset(dataset, target, fmt.value)
     typer.echo(str(target))
 
@@ -184,8 +189,10 @@ def analyze(
     from dynarm_cli.metrics.compare import compare_runs
     from dynarm_cli.metrics.log_view import log_view
     from dynarm_cli.metrics.summary import SUMMARY_VERSION, RunSummaries, write_summary
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.runs.load import load_dataset
 
+    check_output(out, "dir")
     model = _robot_for(robot, urdf)
     results, log_datas = [], []
     for files in _runs(logs):
@@ -245,6 +252,8 @@ def report(
     One PDF (a figure a page) and one self-contained HTML, in reports/report/ unless -o is given.
     """
     from dynarm_cli.log import read_log
+    from dynarm_cli.pipeline.outputs import check_output
 
     formats = _formats(fmt)
+    check_output(out, "dir")
     _write_report([read_log(p) for p in logs], out, formats)

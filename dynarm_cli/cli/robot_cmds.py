@@ -74,8 +74,9 @@ def import_(
     from dynarm_cli.model.robot_import import import_robot
     from dynarm_cli.model.robot_yaml import render_robot_yaml
     from dynarm_cli.model.xacro_file import parse_xacro_args
+    from dynarm_cli.pipeline.outputs import check_output
 
-    target = output if output is not None else default_output(file)
+    target = check_output(output if output is not None else default_output(file), "file")
     result = import_robot(
         file,
         target,

@@ -47,6 +47,7 @@ def plan(
     Writes plan.mcap and summary.json to out/<scenario name>/plan/ unless -o is given, so a
     simulation of the same scenario (out/<scenario name>/sim/) does not replace them.
     """
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.pipeline.runs import plan_to_files
 
     s = _load(
@@ -55,7 +56,7 @@ def plan(
         case=case.value if case else None,
         form=form.value if form else None,
     )
-    out_dir = out if out is not None else default_out_dir(s.name, "plan")
+    out_dir = check_output(out if out is not None else default_out_dir(s.name, "plan"), "dir")
     with _progress("plan") as bar:
         task = bar.add_task(s.name, total=None)
         files = plan_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
@@ -86,6 +87,7 @@ def simulate(
 
     Writes sim.mcap and summary.json to out/<scenario name>/sim/ unless -o is given.
     """
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.pipeline.runs import simulate_to_files
 
     s = _load(
@@ -94,7 +96,7 @@ def simulate(
         case=case.value if case else None,
         controller=controller.value if controller else None,
     )
-    out_dir = out if out is not None else default_out_dir(s.name, "simulate")
+    out_dir = check_output(out if out is not None else default_out_dir(s.name, "simulate"), "dir")
     with _progress("simulate") as bar:
         task = bar.add_task(s.name, total=None)
         files = simulate_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
@@ -196,6 +198,7 @@ def run(
     Writes the logs and the report (report.pdf, report.html) to reports/<name>/ unless -o is given.
     """
     from dynarm_cli.log import read_log
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.pipeline.suite import load_suite, run_suite, scenario_suite
     from dynarm_cli.resources import paper_suite_file
     from dynarm_cli.scenario import load_scenario
@@ -206,7 +209,7 @@ def run(
         if scenario is None
         else scenario_suite(load_scenario(scenario))
     )
-    out_dir = out if out is not None else Path("reports") / name
+    out_dir = check_output(out if out is not None else Path("reports") / name, "dir")
     with _progress("run") as bar:
         task = bar.add_task(name, total=len(runs))
 

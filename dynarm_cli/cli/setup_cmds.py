@@ -164,8 +164,10 @@ def init(
     (samples/robot_run.bag) and README.txt saying what to run. Existing files are never
     replaced unless --force is given.
     """
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.pipeline.starter import write_starter_set
 
+    check_output(directory, "dir")
     written = write_starter_set(directory, force=force)
     for path in written:
         typer.echo(str(path))

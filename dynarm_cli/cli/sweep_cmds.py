@@ -38,11 +38,12 @@ def sweep(
     Each point is planned or simulated as the sweep file says; the table (table.csv,
     table.parquet) and the sweep report go to out/<sweep name>/ unless -o is given.
     """
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.sweep import load_sweep, make_engine, run_sweep
 
     sw = load_sweep(sweep_file)
+    out_dir = check_output(out if out is not None else Path("out") / sw.name, "dir")
     engine = make_engine(workers=workers, scheduler=scheduler, dask_local=dask_local)
-    out_dir = out if out is not None else Path("out") / sw.name
     with _progress("sweep") as bar:
         task = bar.add_task(sw.name, total=None)
 
@@ -111,10 +112,12 @@ def tune(
     from rich.console import Console
     from rich.table import Table
 
+    from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.sweep.tune import curve_table, write_tune_outputs
     from dynarm_cli.sweep.tune import tune as tune_weights
 
     s = _load(scenario)
+    out_dir = check_output(out if out is not None else default_out_dir(s.name, "tune"), "dir")
     with _progress("tune") as bar:
         task = bar.add_task(s.name, total=grid_points + (8 if refine else 0))
         result = tune_weights(
@@ -134,9 +137,7 @@ def tune(
     for row in rows[1:]:
         table.add_row(*row)
     Console().print(table)
-    paths = write_tune_outputs(
-        result, s, out if out is not None else default_out_dir(s.name, "tune")
-    )
+    paths = write_tune_outputs(result, s, out_dir)
     if result.w2 is None or result.best is None:
         typer.echo(f"no feasible W2 in [{bounds[0]:g}, {bounds[1]:g}]")
         raise typer.Exit(1)

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from dynarm_cli.ingest.errors import BagWriteError
-from dynarm_cli.log.atomic import temp_path_for
+from dynarm_cli.log.atomic import is_write_error, temp_path_for, write_error
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -333,10 +333,12 @@ def dynarm_log_to_bag(
                 _strip_sqlite_definitions(inner)
             os.replace(inner, out)
             tmp.rmdir()
-    except BaseException:
+    except BaseException as exc:
         if tmp.is_dir():
             shutil.rmtree(tmp, ignore_errors=True)
         elif tmp.exists():
             tmp.unlink()
+        if is_write_error(exc, tmp):
+            raise write_error(out, exc) from exc  # type: ignore[arg-type]
         raise
     return out

@@ -3,13 +3,37 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
+from dynarm_cli.errors import OutputWriteError
+
 #: Suffix of every temporary file :func:`atomic_write` creates.
 TEMP_SUFFIX = ".tmp"
+
+#: OS errors that mean "the output cannot be written" whichever file they name: full disk, quota,
+#: read-only file system, file too large, I/O error.
+WRITE_ERRNOS: frozenset[int] = frozenset(
+    {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG, errno.EIO}
+)
+
+
+def write_error(path: Path, err: OSError) -> OutputWriteError:
+    """The one-line error of a failed write of ``path`` (``strerror (ERRNO)``)."""
+    code = errno.errorcode.get(err.errno or 0, str(err.errno))
+    return OutputWriteError(path, f"{err.strerror or err} ({code})")
+
+
+def is_write_error(err: BaseException, tmp: Path | None = None) -> bool:
+    """Whether ``err`` is an OS error of writing (see :data:`WRITE_ERRNOS`) or names ``tmp``."""
+    if not isinstance(err, OSError):
+        return False
+    if err.errno in WRITE_ERRNOS:
+        return True
+    return tmp is not None and err.filename is not None and str(err.filename) == str(tmp)
 
 
 def temp_path_for(path: Path) -> Path:
@@ -31,16 +55,26 @@ def atomic_write(path: Path) -> Iterator[Path]:
 
     Yields:
         The temporary path to write to.
+
+    Raises:
+        OutputWriteError: creating the folder or the temporary file, writing it (an OS error of
+            :data:`WRITE_ERRNOS`, or one naming the temporary file) or renaming it failed; the
+            temporary file is gone and ``path`` is untouched.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = temp_path_for(path)
-    fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
-    os.close(fd)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+        os.close(fd)
+    except OSError as err:
+        raise write_error(path, err) from err
     try:
         yield tmp
         os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
             tmp.unlink()
+        if is_write_error(exc, tmp):
+            raise write_error(path, exc) from exc  # type: ignore[arg-type]
         raise

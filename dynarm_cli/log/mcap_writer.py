@@ -13,6 +13,7 @@ to the target on :meth:`McapLogWriter.close`.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from collections.abc import Callable, Iterable
@@ -26,7 +27,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from dynarm_cli.log import cdr
-from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.atomic import atomic_write, is_write_error
 from dynarm_cli.log.channels import (
     CHANNELS,
     DIAGNOSTIC_STATUS,
@@ -179,6 +180,7 @@ class McapLogWriter:
         self._steps = 0
         self._last_ns = -1
         self._closed = False
+        self._written = False
         self._optional: tuple[str, ...] | None = None
         self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
         self._emitters: list[tuple[int, _Emit]] = []
@@ -381,14 +383,21 @@ class McapLogWriter:
             self._discard(exc)
             raise
         self._atomic.__exit__(None, None, None)
+        self._written = True
 
     def _discard(self, exc: BaseException) -> None:
         """Close and remove the temporary file."""
         self._closed = True
         file = getattr(self, "_file", None)
         if file is not None:
-            file.close()
+            with contextlib.suppress(OSError):  # a full disk fails the flush of close() too
+                file.close()
         self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+
+    @property
+    def written(self) -> bool:
+        """Whether this writer moved a finished (complete or partial) log to :attr:`path`."""
+        return self._written
 
     def close(self) -> None:
         """Finalise a complete log and move it to :attr:`path` (idempotent)."""
@@ -400,10 +409,13 @@ class McapLogWriter:
 
         With ``keep_partial`` the steps so far become a closed log marked ``complete: false``
         with ``error``'s text; otherwise the temporary file is removed and nothing is written.
+        A write error (disk full, read-only file system) is never kept as a partial log: the
+        temporary file is removed and :class:`~dynarm_cli.errors.OutputWriteError` naming
+        :attr:`path` is raised from it.
         """
         if self._closed:
             return
-        if self.keep_partial:
+        if self.keep_partial and not is_write_error(error):
             self._finalise(complete=False, error=f"{type(error).__name__}: {error}")
         else:
             self._discard(error)

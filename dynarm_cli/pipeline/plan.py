@@ -22,6 +22,7 @@ from dynarm_cli.pipeline.build import (
     log_meta,
     planner_settings,
 )
+from dynarm_cli.pipeline.limits import check_run_size
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference, Trajectory
@@ -48,7 +49,12 @@ def step_times(s: Scenario, traj: Trajectory) -> np.ndarray:
 
 def check_plan_inputs(s: Scenario) -> RobotModel:
     """Build and check everything a plan needs (robot, names, solver, planner gains, initial
-    posture, trajectory) without running it; the scenario's robot."""
+    posture, trajectory) without running it; the scenario's robot.
+
+    The run's estimated size is checked first (:func:`~dynarm_cli.pipeline.limits.check_run_size`),
+    so a run too large for ``limits.max_memory_mib`` is refused before anything is allocated.
+    """
+    check_run_size(s)
     robot = load_robot(s)
     build_id(s, robot)
     planner_settings(s, robot)

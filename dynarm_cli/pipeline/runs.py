@@ -52,11 +52,12 @@ def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = No
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / SIM_LOG
     outcome: SimOutcome | None = None
+    writer = McapLogWriter(log_path, meta, keep_partial=True)
     try:
-        with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+        with writer:
             outcome = run_simulation(s, writer.write_step, progress)
     finally:
-        if log_path.exists():
+        if writer.written:  # not a log of an earlier run left in out_dir
             timing = None
             if outcome is not None:
                 rtf = outcome.real_time_factor

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, StrictBool, StrictInt, StrictStr
+from pydantic import Field, StrictBool, StrictInt, StrictStr, field_validator
 
 from dynarm_cli.scenario.tasks import Task
 from dynarm_cli.scenario.values import (
@@ -30,10 +30,14 @@ from dynarm_cli.scenario.values import (
 __all__ = [
     "DEFAULT_CASE",
     "DERIVED_KEYS",
+    "MAX_DURATION_S",
+    "MAX_RATE_HZ",
+    "MIN_RATE_HZ",
     "TABLE_III_WEIGHTS",
     "IDConfig",
     "IKConfig",
     "JointPD",
+    "Limits",
     "ModelMismatch",
     "PlannerConfig",
     "Scenario",
@@ -53,6 +57,20 @@ TABLE_III_WEIGHTS: dict[str, tuple[float, float]] = {
 
 DEFAULT_CASE: str = "C"
 """Table III case used when a scenario gives neither ``id.case`` nor ``id.weights``."""
+
+MIN_RATE_HZ: float = 10.0
+"""Lowest control rate (``rate_hz``) and physics rate (``sim.step_hz``) [Hz]: at 10 Hz a 0.1 s
+motion still has two intervals; arm controllers run at 100 Hz to 1 kHz (docs/scenario.md)."""
+
+MAX_RATE_HZ: float = 100_000.0
+"""Highest control rate and physics rate [Hz]: 100 kHz, 100 x the paper's 1 kHz."""
+
+MAX_DURATION_S: float = 3600.0
+"""Longest run [s] (task motion + ``hold_after``): one hour; long runs are also bounded by
+``limits.max_memory_mib``."""
+
+DEFAULT_MAX_MEMORY_MIB: int = 4096
+"""Default ``limits.max_memory_mib`` [MiB]: about 5 minutes of a 1 kHz run on dynarm3."""
 
 
 class IKConfig(Frozen):
@@ -165,8 +183,9 @@ class SimConfig(Frozen):
 
     step_hz: PositiveReal = Field(
         default=1000.0,
-        le=1_000_000.0,
-        description="physics rate, an integer multiple of rate_hz [Hz]",
+        ge=MIN_RATE_HZ,
+        le=MAX_RATE_HZ,
+        description="physics rate, an integer multiple of rate_hz, 10 ... 100000 [Hz]",
     )
     controller: Literal["integrated", "separated", "quasi_static"] = Field(
         default="integrated",
@@ -202,6 +221,16 @@ class SimConfig(Frozen):
     )
 
 
+class Limits(Frozen):
+    """Bounds on the size of a run, checked before anything is allocated (docs/scenario.md)."""
+
+    max_memory_mib: StrictInt = Field(
+        default=DEFAULT_MAX_MEMORY_MIB,
+        ge=1,
+        description="largest estimated memory of a run, integer >= 1 [MiB]",
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # Scenario
 # --------------------------------------------------------------------------------------------
@@ -216,7 +245,7 @@ class ScenarioSpec(Frozen):
         description="a builtin robot name or a path to a robot YAML relative to the scenario",
     )
     rate_hz: PositiveReal = Field(
-        default=1000.0, le=100_000.0, description="0 < number <= 100000 [Hz]"
+        default=1000.0, ge=MIN_RATE_HZ, le=MAX_RATE_HZ, description="10 <= number <= 100000 [Hz]"
     )
     task: Task = Field(
         description="mapping with key type: min_jerk, circle, figure_eight, waypoints"
@@ -224,6 +253,19 @@ class ScenarioSpec(Frozen):
     planner: PlannerConfig = Field(default_factory=PlannerConfig, description="mapping")
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
+    limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
+
+    @field_validator("task")
+    @classmethod
+    def _duration_bounded(cls, task: Task) -> Task:
+        """The run (task motion + ``hold_after``) lasts at most :data:`MAX_DURATION_S`."""
+        motion = task.motion_time()
+        if not motion + task.hold_after <= MAX_DURATION_S:
+            raise ValueError(
+                f"lasts {motion + task.hold_after:.6g} s (motion {motion:.6g} s + hold_after "
+                f"{task.hold_after:.6g} s) (allowed: at most {MAX_DURATION_S:g} s in all)"
+            )
+        return task
 
 
 class Scenario(ScenarioSpec):
