@@ -61,7 +61,6 @@ def import_(
             "--output",
             help="Robot file to write. Default: ./<file stem>.robot.yaml.",
             show_default=False,
-            dir_okay=False,
         ),
     ] = None,
 ) -> None:

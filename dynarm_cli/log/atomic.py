@@ -64,7 +64,10 @@ def atomic_write(path: Path) -> Iterator[Path]:
     path = Path(path)
     tmp = temp_path_for(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except FileExistsError as err:  # a file where a folder is needed
+            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR)) from err
         fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
         os.close(fd)
     except OSError as err:
