@@ -216,7 +216,7 @@ def test_export_to_directory_or_device_is_one_line(
             "cannot create files in /proc: No such file or directory (ENOENT)",
         ),
     ):
-        code, out, err = run(["export", str(plan_log), "--format", fmt, "-o", str(target)], capsys)
+        code, _, err = run(["export", str(plan_log), "--format", fmt, "-o", str(target)], capsys)
         assert code == 2
         assert err == f"dynarm: error: {target}: {message} " + (
             "(allowed: a regular file, which is replaced, or a new file in a writable directory)\n"
@@ -320,13 +320,10 @@ def test_full_disk_keeps_the_earlier_run_and_its_summary(
 def test_atomic_write_error_names_the_target(tmp_path: Path, code: int, reason: str) -> None:
     target = tmp_path / "summary.json"
     target.write_text("old")
-    with pytest.raises(
-        OutputWriteError,
-        match=rf"^{tmp_path}/summary\.json: cannot be written: {reason}; nothing was written to it$",
-    ):
-        with atomic_write(target) as tmp:
-            tmp.write_text("half")
-            raise OSError(code, os.strerror(code))
+    message = rf"^{tmp_path}/summary\.json: cannot be written: {reason}; nothing was written to it$"
+    with pytest.raises(OutputWriteError, match=message), atomic_write(target) as tmp:
+        tmp.write_text("half")
+        raise OSError(code, os.strerror(code))
     assert target.read_text() == "old"
     assert listing(tmp_path) == {"summary.json"}
 
@@ -342,8 +339,9 @@ def test_atomic_write_other_errors_propagate(tmp_path: Path) -> None:
 
 def test_atomic_write_unwritable_folder(tmp_path: Path) -> None:
     (tmp_path / "afile").write_text("")
-    with pytest.raises(
-        OutputWriteError, match=r"afile/x\.json: cannot be written: Not a directory \(ENOTDIR\)"
+    message = r"afile/x\.json: cannot be written: Not a directory \(ENOTDIR\)"
+    with (
+        pytest.raises(OutputWriteError, match=message),
+        atomic_write(tmp_path / "afile" / "x.json"),
     ):
-        with atomic_write(tmp_path / "afile" / "x.json"):
-            pass  # pragma: no cover - never entered
+        pass  # pragma: no cover - never entered

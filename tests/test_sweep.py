@@ -313,7 +313,7 @@ def test_set_dotted() -> None:
         ),
         (
             "set: {rate_hz: 0}\naxes: {task.duration: [1.0]}\n",
-            r"set\.rate_hz: rate_hz: must be > 0",
+            r"set\.rate_hz: rate_hz: must be >= 10",
         ),
         (
             "set: {task.duration: 2}\naxes: {task.duration: [1.0]}\n",

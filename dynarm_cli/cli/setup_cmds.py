@@ -150,9 +150,7 @@ def _print_robots(summaries: list[RobotSummary], title: str) -> None:
 
 @app.command()
 def init(
-    directory: Annotated[
-        Path, typer.Argument(help="Folder to write into (created if missing).")
-    ],
+    directory: Annotated[Path, typer.Argument(help="Folder to write into (created if missing).")],
     force: Annotated[
         bool, typer.Option("--force", help="Replace files of the set that already exist.")
     ] = False,
