@@ -345,3 +345,25 @@ def test_atomic_write_unwritable_folder(tmp_path: Path) -> None:
         atomic_write(tmp_path / "afile" / "x.json"),
     ):
         pass  # pragma: no cover - never entered
+
+
+def test_atomic_write_never_replaces_a_device_or_folder(tmp_path: Path) -> None:
+    """Defect: ``export LOG -o /dev/null`` exited 0 and, run as root, replaced /dev/null by a
+    regular file (the temporary file was renamed onto it). A named pipe stands in for the device
+    here."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    for target in (fifo, folder):
+        with (
+            pytest.raises(
+                OutputPathError,
+                match=rf"^{target}: exists and is not a regular file "
+                r"\(allowed: a regular file, which is replaced\)$",
+            ),
+            atomic_write(target),
+        ):
+            pass  # pragma: no cover - never entered
+    assert fifo.is_fifo() and folder.is_dir()
+    assert listing(tmp_path) == {"pipe", "folder"}

@@ -9,7 +9,7 @@ import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
-from dynarm_cli.errors import OutputWriteError
+from dynarm_cli.errors import OutputPathError, OutputWriteError
 
 #: Suffix of every temporary file :func:`atomic_write` creates.
 TEMP_SUFFIX = ".tmp"
@@ -57,11 +57,18 @@ def atomic_write(path: Path) -> Iterator[Path]:
         The temporary path to write to.
 
     Raises:
+        OutputPathError: ``path`` exists and is not a regular file (a directory, a device such
+            as ``/dev/null``, a named pipe): renaming onto it would replace it.
         OutputWriteError: creating the folder or the temporary file, writing it (an OS error of
             :data:`WRITE_ERRNOS`, or one naming the temporary file) or renaming it failed; the
             temporary file is gone and ``path`` is untouched.
     """
     path = Path(path)
+    if os.path.lexists(path) and not (path.is_file() or path.is_symlink()):
+        # os.replace would put a regular file in place of a device (as root: /dev/null itself)
+        raise OutputPathError(
+            path, "exists and is not a regular file", "a regular file, which is replaced"
+        )
     tmp = temp_path_for(path)
     try:
         try:
