@@ -79,11 +79,14 @@ def _root(
     """Plan, simulate, log and report torque-thrust motions of rotor-distributed manipulators."""
 
 
-def _load(scenario: Path | None, **overrides: Any) -> Scenario:
+def _load(scenario: Path | None, **overrides: enum.Enum | str | None) -> Scenario:
+    """``scenario`` (default: the embedded one) with command-line ``overrides``; a choice option
+    (an enum) overrides by its value."""
     from dynarm_cli.scenario import default_scenario, load_scenario, with_overrides
 
     s = default_scenario() if scenario is None else load_scenario(scenario)
-    return with_overrides(s, **overrides)
+    values = {k: v.value if isinstance(v, enum.Enum) else v for k, v in overrides.items()}
+    return with_overrides(s, **values)
 
 
 ScenarioArg = Annotated[
@@ -93,6 +96,19 @@ ScenarioArg = Annotated[
         dir_okay=False,
     ),
 ]
+
+#: ``--solver``, as ``plan`` and ``simulate`` take it.
+SolverOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--solver",
+        metavar="<name>",
+        help="QP backend (any installed one, see 'dynarm solvers').",
+    ),
+]
+
+#: ``--case``, as ``plan`` and ``simulate`` take it.
+CaseOpt = Annotated[Case | None, typer.Option("--case", help="Table III weight case.")]
 
 
 #: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of

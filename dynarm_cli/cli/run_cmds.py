@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import enum
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dynarm_cli.cli.app import (
-    Case,
+    CaseOpt,
     Controller,
     Form,
     ScenarioArg,
+    SolverOpt,
     _formats,
     _load,
     _progress,
@@ -22,6 +25,8 @@ from dynarm_cli.cli.app import (
 
 if TYPE_CHECKING:
     from dynarm_cli.metrics.summary import RunSummary
+    from dynarm_cli.pipeline.runs import Progress, RunFiles
+    from dynarm_cli.scenario import Scenario
 
 
 @app.command()
@@ -31,15 +36,8 @@ def plan(
         Path | None,
         typer.Option("-o", "--out", help="Output directory [default: out/<scenario name>/plan]."),
     ] = None,
-    solver: Annotated[
-        str | None,
-        typer.Option(
-            "--solver",
-            metavar="<name>",
-            help="QP backend (any installed one, see 'dynarm solvers').",
-        ),
-    ] = None,
-    case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
+    solver: SolverOpt = None,
+    case: CaseOpt = None,
     form: Annotated[Form | None, typer.Option("--form", help="ID QP form.")] = None,
 ) -> None:
     """Plan joint torque and thrust for a scenario's task.
@@ -49,16 +47,9 @@ def plan(
     """
     from dynarm_cli.pipeline.runs import plan_to_files
 
-    s = _load(
-        scenario,
-        solver=solver,
-        case=case.value if case else None,
-        form=form.value if form else None,
+    files = _scenario_to_files(
+        "plan", plan_to_files, scenario, out, solver=solver, case=case, form=form
     )
-    out_dir = out if out is not None else default_out_dir(s.name, "plan")
-    with _progress("plan") as bar:
-        task = bar.add_task(s.name, total=None)
-        files = plan_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
     _print_plan_summary(files.summary, files.log, files.summary_path)
 
 
@@ -72,15 +63,8 @@ def simulate(
     controller: Annotated[
         Controller | None, typer.Option("--controller", help="Override sim.controller.")
     ] = None,
-    solver: Annotated[
-        str | None,
-        typer.Option(
-            "--solver",
-            metavar="<name>",
-            help="QP backend (any installed one, see 'dynarm solvers').",
-        ),
-    ] = None,
-    case: Annotated[Case | None, typer.Option("--case", help="Table III weight case.")] = None,
+    solver: SolverOpt = None,
+    case: CaseOpt = None,
 ) -> None:
     """Simulate the closed loop in DART.
 
@@ -88,17 +72,32 @@ def simulate(
     """
     from dynarm_cli.pipeline.runs import simulate_to_files
 
-    s = _load(
+    files = _scenario_to_files(
+        "simulate",
+        simulate_to_files,
         scenario,
+        out,
         solver=solver,
-        case=case.value if case else None,
-        controller=controller.value if controller else None,
+        case=case,
+        controller=controller,
     )
-    out_dir = out if out is not None else default_out_dir(s.name, "simulate")
-    with _progress("simulate") as bar:
-        task = bar.add_task(s.name, total=None)
-        files = simulate_to_files(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
     _print_sim_summary(files.summary, files.log, files.summary_path)
+
+
+def _scenario_to_files(
+    mode: str,
+    write: Callable[[Scenario, Path, Progress], RunFiles],
+    scenario: Path | None,
+    out: Path | None,
+    **overrides: enum.Enum | str | None,
+) -> RunFiles:
+    """Load ``scenario`` with ``overrides`` and ``write`` its run to ``out`` (default: the mode's
+    folder under ``out/<scenario name>/``), with a progress bar."""
+    s = _load(scenario, **overrides)
+    out_dir = out if out is not None else default_out_dir(s.name, mode)
+    with _progress(mode) as bar:
+        task = bar.add_task(s.name, total=None)
+        return write(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
 
 
 def _mm(value: float | None) -> str:
@@ -145,23 +144,28 @@ def _print_plan_summary(summary: RunSummary, log_path: Path, summary_path: Path)
         table.add_column(  # escaped: "[s]" is not Rich markup
             escape(col), justify="left" if col in ("quantity", "unit") else "right"
         )
-    for name, j in summary.joints.items():
-        table.add_row(
+    rows = [
+        (
             f"|tau| {name}",
             "N·m",
-            _num(j.peak_abs_tau, ".3f"),
-            _num(j.t_peak_abs_tau, ".3f"),
-            _num(j.limit.tau_max, "g"),
-            str(j.steps_at_limit),
+            j.peak_abs_tau,
+            j.t_peak_abs_tau,
+            j.limit.tau_max,
+            j.steps_at_limit,
         )
-    for name, r in summary.rotors.items():
+        for name, j in summary.joints.items()
+    ] + [
+        (f"thrust {name}", "N", r.max_thrust, r.t_max_thrust, r.limit.thrust_max, r.steps_at_max)
+        for name, r in summary.rotors.items()
+    ]
+    for quantity, unit, peak, t_peak, limit, steps_at_limit in rows:
         table.add_row(
-            f"thrust {name}",
-            "N",
-            _num(r.max_thrust, ".3f"),
-            _num(r.t_max_thrust, ".3f"),
-            _num(r.limit.thrust_max, "g"),
-            str(r.steps_at_max),
+            quantity,
+            unit,
+            _num(peak, ".3f"),
+            _num(t_peak, ".3f"),
+            _num(limit, "g"),
+            str(steps_at_limit),
         )
     con.print(table)
     st = totals.solve_time_us
