@@ -18,15 +18,24 @@ from dynarm_cli import __version__
 if TYPE_CHECKING:
     from dynarm_cli.scenario import Scenario
 
-app = typer.Typer(
-    name="dynarm",
-    help="Torque-thrust integrated inverse dynamics for rotor-distributed manipulators.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    # Plain click help: Rich markup mode ate "[default: ...]" in help strings, showed flags as
-    # "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py).
-    rich_markup_mode=None,
+
+def command_group(name: str, help_text: str) -> typer.Typer:
+    """A typer application with dynarm's settings: help when called bare, no shell completion,
+    plain tracebacks (the error boundary in ``cli/main.py`` prints expected errors) and plain
+    click help. Rich markup mode ate "[default: ...]" in help strings, showed flags as
+    "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py)."""
+    return typer.Typer(
+        name=name,
+        help=help_text,
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+    )
+
+
+app = command_group(
+    "dynarm", "Torque-thrust integrated inverse dynamics for rotor-distributed manipulators."
 )
 
 

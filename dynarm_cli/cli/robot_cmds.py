@@ -7,15 +7,9 @@ from typing import Annotated
 
 import typer
 
-from dynarm_cli.cli.app import app
+from dynarm_cli.cli.app import app, command_group
 
-robot_app = typer.Typer(
-    name="robot",
-    help="Import a URDF or xacro robot as a dynarm robot file.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
+robot_app = command_group("robot", "Import a URDF or xacro robot as a dynarm robot file.")
 app.add_typer(robot_app, name="robot")
 
 
