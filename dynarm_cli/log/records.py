@@ -131,12 +131,13 @@ class LogMeta:
         return len(self.rotor_names)
 
 
-@dataclass
-class StepRecord:
-    """One control step; joint vectors ``(Nq,)``, rotor vectors ``(Nr,)``, ee vectors ``(3,)``.
+@dataclass(kw_only=True)
+class StepVectors:
+    """The vector quantities of a control step: joint vectors ``(Nq,)``, rotor vectors ``(Nr,)``,
+    ee vectors ``(3,)`` in a :class:`StepRecord`; the same quantities stacked one row per step
+    (``(N, Nq)``, ``(N, Nr)``, ``(N, 3)``) in a :class:`LogData`.
 
     Attributes:
-        t: time since the start of the run [s] (sim time, ≥ 0).
         q, qd: joint position [rad] and velocity [rad/s] the inverse dynamics used.
         qdd: joint acceleration the inverse dynamics realised [rad/s²].
         q_des, qd_des: joint targets [rad], [rad/s].
@@ -146,19 +147,12 @@ class StepRecord:
         thrust: rotor thrust ``λ`` [N].
         ee_pos, ee_vel: actual end-effector position [m] and velocity [m/s] in the world frame.
         ee_pos_target, ee_vel_target, ee_acc_target: end-effector targets [m], [m/s], [m/s²].
-        status: inverse-dynamics status (``"optimal"``, ``"unconstrained"``,
-            ``"least_violation"``, ...).
-        solve_time: wall time of the inverse-dynamics solve [s].
-        residual: equality residual ``‖τ + Bλ − rnea‖∞`` [N·m].
-        active_limits: limits at their bound, e.g. ``("thrust.thrust2:max",)``.
-        flagged: ``True`` for a least-violation step (not every limit could be met).
         q_meas, qd_meas: measured joint state [rad], [rad/s] (simulator only, else ``None``).
         tau_cmd, thrust_cmd: commands before saturation [N·m], [N] (simulator only).
         tau_applied: joint torque the simulator applied [N·m] (``None`` when not written).
         thrust_applied: thrust the simulator applied [N] (``None`` when not written).
     """
 
-    t: float
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
@@ -173,17 +167,35 @@ class StepRecord:
     ee_pos_target: np.ndarray
     ee_vel_target: np.ndarray
     ee_acc_target: np.ndarray
-    status: str
-    solve_time: float
-    residual: float
-    active_limits: tuple[str, ...]
-    flagged: bool
     q_meas: np.ndarray | None = None
     qd_meas: np.ndarray | None = None
     tau_cmd: np.ndarray | None = None
     thrust_cmd: np.ndarray | None = None
     tau_applied: np.ndarray | None = None
     thrust_applied: np.ndarray | None = None
+
+
+@dataclass
+class StepRecord(StepVectors):
+    """One control step: its time, its vector quantities (:class:`StepVectors`, built by
+    keyword) and the inverse dynamics' outcome.
+
+    Attributes:
+        t: time since the start of the run [s] (sim time, ≥ 0).
+        status: inverse-dynamics status (``"optimal"``, ``"unconstrained"``,
+            ``"least_violation"``, ...).
+        solve_time: wall time of the inverse-dynamics solve [s].
+        residual: equality residual ``‖τ + Bλ − rnea‖∞`` [N·m].
+        active_limits: limits at their bound, e.g. ``("thrust.thrust2:max",)``.
+        flagged: ``True`` for a least-violation step (not every limit could be met).
+    """
+
+    t: float
+    status: str
+    solve_time: float
+    residual: float
+    active_limits: tuple[str, ...]
+    flagged: bool
 
 
 #: Size class of each vector field of :class:`StepRecord`: ``"joints"`` (Nq), ``"rotors"`` (Nr)
@@ -202,12 +214,13 @@ OPTIONAL_FIELDS: tuple[str, ...] = (
 
 
 @dataclass
-class LogData:
+class LogData(StepVectors):
     """A whole log as arrays, one row per control step (``N`` steps).
 
     Joint arrays are ``(N, Nq)`` in :attr:`LogMeta.joint_names` order, rotor arrays ``(N, Nr)``
     in :attr:`LogMeta.rotor_names` order, end-effector arrays ``(N, 3)`` (world frame). Units are
-    those of :class:`StepRecord`. Optional simulator channels are ``None`` when the log has none.
+    those of :class:`StepVectors` and :class:`StepRecord`. Optional simulator channels are
+    ``None`` when the log has none.
 
     Attributes:
         path: file the log was read from (``None`` when built in memory).
@@ -219,31 +232,11 @@ class LogData:
 
     meta: LogMeta
     t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    q_des: np.ndarray
-    qd_des: np.ndarray
-    tau: np.ndarray
-    tau_by_thrust: np.ndarray
-    rnea: np.ndarray
-    thrust: np.ndarray
-    ee_pos: np.ndarray
-    ee_vel: np.ndarray
-    ee_pos_target: np.ndarray
-    ee_vel_target: np.ndarray
-    ee_acc_target: np.ndarray
     status: list[str]
     solve_time: np.ndarray
     residual: np.ndarray
     active_limits: list[tuple[str, ...]]
     flagged: np.ndarray
-    q_meas: np.ndarray | None = None
-    qd_meas: np.ndarray | None = None
-    tau_cmd: np.ndarray | None = None
-    thrust_cmd: np.ndarray | None = None
-    tau_applied: np.ndarray | None = None
-    thrust_applied: np.ndarray | None = None
     complete: bool = True
     error: str = ""
     format_version: int = 1
