@@ -6,7 +6,7 @@ Units: positions in m (world frame {W}), times in s, speeds in m/s, angles in ra
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, ClassVar, Literal, Union
 
 from pydantic import BeforeValidator, Field, StrictBool, StrictInt, ValidationInfo, field_validator
 
@@ -45,95 +45,79 @@ class MinJerkTask(Frozen):
         return self.duration
 
 
-def _closed_curve_time(path_length: float, speed: float, ramp_time: float) -> float:
-    """Moving time [s] of a constant-speed closed-curve task with smooth start and stop.
+class _PlanarCircles(Frozen):
+    """What the circle and the figure-eight task share: a closed curve of circles of ``radius``
+    in ``plane`` around ``center``, run ``laps`` times at constant ``speed`` with smooth start
+    and stop.
 
-    The end effector accelerates from rest to ``speed`` [m/s] over ``ramp_time`` [s] with a
-    symmetric smooth speed profile, cruises, and decelerates to rest over another ``ramp_time``. A
-    ramp of length T_r with a symmetric profile covers ``speed * T_r / 2`` of arc, so both ramps
-    together cover ``speed * T_r`` and a path of length L [m] takes ``T = L / speed + T_r``.
+    One lap is ``LAP_ARC_PER_RADIUS * radius`` of arc. The end effector accelerates from rest to
+    ``speed`` [m/s] over ``ramp_time`` [s] with a symmetric smooth speed profile, cruises, and
+    decelerates to rest over another ``ramp_time``. A ramp of length T_r with a symmetric profile
+    covers ``speed * T_r / 2`` of arc, so both ramps together cover ``speed * T_r`` and a path of
+    length L [m] takes ``T = L / speed + T_r``.
     """
-    return path_length / speed + ramp_time
+
+    #: Arc of one lap per metre of radius [m/m] (2 π for a circle).
+    LAP_ARC_PER_RADIUS: ClassVar[float]
+
+    type: str
+    center: Point = Field(description="[x, y, z] in m")
+    radius: PositiveReal = Field(description="number > 0 [m]")
+    speed: PositiveReal = Field(description="tangential speed, number > 0 [m/s]")
+    plane: Literal["yz", "xz", "xy"] = Field(default="yz", description="yz, xz, xy")
+    laps: StrictInt = Field(default=1, ge=1, description="integer >= 1")
+    ramp_time: NonNegativeReal = Field(
+        default=0.5, validate_default=True, description="number >= 0 [s]"
+    )
+
+    @field_validator("ramp_time")
+    @classmethod
+    def _ramp_fits(cls, ramp_time: float, info: ValidationInfo) -> float:
+        """Require ``ramp_time <= L / speed`` so that the constant-speed phase is not negative."""
+        radius, speed, laps = (info.data.get(k) for k in ("radius", "speed", "laps"))
+        if isinstance(radius, float) and isinstance(speed, float) and isinstance(laps, int):
+            limit = laps * cls.LAP_ARC_PER_RADIUS * radius / speed
+            if ramp_time > limit:
+                raise _fail(
+                    f"must be <= path length / speed = {limit:.6g} s (the ramps would overlap), "
+                    f"got {_got(ramp_time)}"
+                )
+        return ramp_time
+
+    def path_length(self) -> float:
+        """Arc length over all laps [m]: ``laps * LAP_ARC_PER_RADIUS * radius``."""
+        return self.laps * self.LAP_ARC_PER_RADIUS * self.radius
+
+    def motion_time(self) -> float:
+        """Moving time [s]: ``path_length / speed + ramp_time`` (see the class docstring)."""
+        return self.path_length() / self.speed + self.ramp_time
 
 
-def _check_ramp(ramp_time: float, info: ValidationInfo, arc_per_radius: float) -> float:
-    """Require ``ramp_time <= L / speed`` so that the constant-speed phase is not negative."""
-    radius, speed, laps = (info.data.get(k) for k in ("radius", "speed", "laps"))
-    if isinstance(radius, float) and isinstance(speed, float) and isinstance(laps, int):
-        limit = laps * arc_per_radius * radius / speed
-        if ramp_time > limit:
-            raise _fail(
-                f"must be <= path length / speed = {limit:.6g} s (the ramps would overlap), "
-                f"got {_got(ramp_time)}"
-            )
-    return ramp_time
-
-
-class CircleTask(Frozen):
+class CircleTask(_PlanarCircles):
     """Constant-speed circle: ``p(θ) = center + radius (cos θ e1 + sin θ e2)``.
 
     ``(e1, e2)`` are the first and second axis of ``plane`` (yz: (y, z), xz: (x, z), xy: (x, y)),
     θ starts at ``start_angle`` and increases; one lap is ``2 π radius`` of arc.
     """
 
+    LAP_ARC_PER_RADIUS: ClassVar[float] = 2.0 * math.pi
+
     type: Literal["circle"] = Field(description="circle")
-    center: Point = Field(description="[x, y, z] in m")
-    radius: PositiveReal = Field(description="number > 0 [m]")
-    speed: PositiveReal = Field(description="tangential speed, number > 0 [m/s]")
-    plane: Literal["yz", "xz", "xy"] = Field(default="yz", description="yz, xz, xy")
-    laps: StrictInt = Field(default=1, ge=1, description="integer >= 1")
-    ramp_time: NonNegativeReal = Field(
-        default=0.5, validate_default=True, description="number >= 0 [s]"
-    )
     start_angle: Real = Field(default=0.0, description="number [rad]")
     hold_after: NonNegativeReal = Field(default=0.0, description="number >= 0 [s]")
 
-    @field_validator("ramp_time")
-    @classmethod
-    def _ramp_fits(cls, value: float, info: ValidationInfo) -> float:
-        """Check the speed ramps fit into the path."""
-        return _check_ramp(value, info, 2.0 * math.pi)
 
-    def path_length(self) -> float:
-        """Arc length over all laps [m]: ``laps * 2 π radius``."""
-        return self.laps * 2.0 * math.pi * self.radius
-
-    def motion_time(self) -> float:
-        """Moving time [s]: ``path_length / speed + ramp_time`` (see :func:`_closed_curve_time`)."""
-        return _closed_curve_time(self.path_length(), self.speed, self.ramp_time)
-
-
-class FigureEightTask(Frozen):
+class FigureEightTask(_PlanarCircles):
     """Constant-speed figure eight made of two circles of ``radius`` touching at ``center``.
 
     The circles lie side by side along the first axis of ``plane`` (paper Fig. 8: yz plane, circles
     side by side in y); one lap traverses both circles, ``4 π radius`` of arc.
     """
 
+    LAP_ARC_PER_RADIUS: ClassVar[float] = 4.0 * math.pi
+
     type: Literal["figure_eight"] = Field(description="figure_eight")
-    center: Point = Field(description="[x, y, z] in m")
-    radius: PositiveReal = Field(description="number > 0 [m]")
-    speed: PositiveReal = Field(description="tangential speed, number > 0 [m/s]")
-    plane: Literal["yz", "xz", "xy"] = Field(default="yz", description="yz, xz, xy")
-    laps: StrictInt = Field(default=1, ge=1, description="integer >= 1")
-    ramp_time: NonNegativeReal = Field(
-        default=0.5, validate_default=True, description="number >= 0 [s]"
-    )
     hold_after: NonNegativeReal = Field(default=0.0, description="number >= 0 [s]")
-
-    @field_validator("ramp_time")
-    @classmethod
-    def _ramp_fits(cls, value: float, info: ValidationInfo) -> float:
-        """Check the speed ramps fit into the path."""
-        return _check_ramp(value, info, 4.0 * math.pi)
-
-    def path_length(self) -> float:
-        """Arc length over all laps [m]: ``laps * 4 π radius`` (two circles per lap)."""
-        return self.laps * 4.0 * math.pi * self.radius
-
-    def motion_time(self) -> float:
-        """Moving time [s]: ``path_length / speed + ramp_time`` (see :func:`_closed_curve_time`)."""
-        return _closed_curve_time(self.path_length(), self.speed, self.ramp_time)
 
 
 class WaypointsTask(Frozen):
