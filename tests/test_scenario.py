@@ -429,7 +429,12 @@ ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
     (
         "ramp-too-long",
         lambda: minimal(task={**CIRCLE, "radius": 0.01}),
-        r"task\.ramp_time: must be <= path length / speed",
+        r"task\.ramp_time: must be <= path length / speed = 0\.0251327 s",
+    ),
+    (  # one lap of a figure eight is two circles: 4 pi r of arc
+        "eight-ramp-too-long",
+        lambda: minimal(task={**CIRCLE, "type": "figure_eight", "radius": 0.01}),
+        r"task\.ramp_time: must be <= path length / speed = 0\.0502655 s \(the ramps would overlap\)",
     ),
     (
         "eight-radius",
