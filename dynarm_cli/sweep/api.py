@@ -19,7 +19,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +31,10 @@ from dynarm_cli.sweep.runner import (
     PointTask,
     clean_point_dir,
     finished_status,
+    point_record,
     read_json,
     run_point,
+    utc_now,
     write_json,
 )
 from dynarm_cli.sweep.spec import Sweep, load_sweep
@@ -195,18 +196,9 @@ def _record_failure(task: PointTask, result: PointResult) -> None:
         return
     task.point_dir.mkdir(parents=True, exist_ok=True)
     clean_point_dir(task.point_dir)
-    now = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
     write_json(
         {
-            "sweep": task.sweep_name,
-            "point_id": task.point_id,
-            "index": task.index,
-            "values": task.values,
-            "mode": task.mode,
-            "task_hash": task.task_hash,
-            "wall_time": result.wall_time,
-            "started": None,
-            "finished": now,
+            **point_record(task, None, result.wall_time),
             "status": "failed",
             "error_type": result.error_type,
             "error": result.error,
@@ -235,7 +227,7 @@ def _manifest(
         "engine": engine.describe(),
         "status": status,
         "started": started,
-        "updated": datetime.now(timezone.utc).isoformat(timespec="milliseconds"),
+        "updated": utc_now(),
         "total": len(points),
         "ok": sum(r.status == "ok" for r in results.values()),
         "failed": sum(r.status == "failed" for r in results.values()),
@@ -293,7 +285,7 @@ def run_sweep(
     out_dir.mkdir(parents=True, exist_ok=True)
     with atomic_write(out_dir / "sweep.yaml") as tmp:
         tmp.write_text(sweep.text, encoding="utf-8")
-    started = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    started = utc_now()
     tasks = make_tasks(sweep, points, out_dir)
     by_index = {t.index: t for t in tasks}
     results: dict[int, PointResult] = {}

@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 from dynarm_cli.sweep.errors import SweepEngineError
-from dynarm_cli.sweep.runner import PointResult, PointTask
+from dynarm_cli.sweep.runner import PointResult, PointTask, failed_result
 
 __all__ = [
     "PRELOAD_MODULES",
@@ -69,19 +69,6 @@ def _died(task: PointTask, attempts: int, detail: str) -> PointResult:
         "failed",
         error_type="WorkerDiedError",
         error=f"the worker process died while running this point ({attempts} attempt(s)): {detail}",
-        attempts=attempts,
-    )
-
-
-def _raised(task: PointTask, exc: BaseException, attempts: int) -> PointResult:
-    """The result of a point whose point function raised instead of returning."""
-    message = " ".join(str(exc).split()) or type(exc).__name__
-    return PointResult(
-        task.index,
-        task.point_id,
-        "failed",
-        error_type=type(exc).__name__,
-        error=message,
         attempts=attempts,
     )
 
@@ -194,7 +181,7 @@ class LocalEngine:
                     suspects.append(task)
                     continue
                 except Exception as exc:
-                    on_result(_raised(task, exc, n))
+                    on_result(failed_result(task, exc, attempts=n))
                     continue
                 on_result(replace(result, attempts=n))
             return broken
@@ -312,7 +299,7 @@ class DaskEngine:
                 except KilledWorker as exc:
                     result = _died(task, self.retries + 1, " ".join(str(exc).split()))
                 except Exception as exc:
-                    result = _raised(task, exc, self.retries + 1)
+                    result = failed_result(task, exc, attempts=self.retries + 1)
                 fut.release()
                 on_result(result)
 

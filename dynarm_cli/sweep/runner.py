@@ -184,7 +184,7 @@ def clean_point_dir(point_dir: Path) -> None:
         stale.unlink(missing_ok=True)
 
 
-def _now() -> str:
+def utc_now() -> str:
     """UTC time, ISO 8601."""
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
 
@@ -194,8 +194,9 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-def _record(task: PointTask, started: str, wall: float) -> dict[str, Any]:
-    """Fields common to ``point.json`` and ``error.json``."""
+def point_record(task: PointTask, started: str | None, wall: float) -> dict[str, Any]:
+    """Fields common to ``point.json`` and ``error.json``: the point, its wall time [s], when it
+    started (``None`` when unknown) and finished (now)."""
     return {
         "sweep": task.sweep_name,
         "point_id": task.point_id,
@@ -205,10 +206,29 @@ def _record(task: PointTask, started: str, wall: float) -> dict[str, Any]:
         "task_hash": task.task_hash,
         "wall_time": wall,
         "started": started,
-        "finished": _now(),
-        "host": socket.gethostname(),
-        "pid": os.getpid(),
+        "finished": utc_now(),
     }
+
+
+def _worker_record(task: PointTask, started: str, wall: float) -> dict[str, Any]:
+    """:func:`point_record` of a point run in this process, with its host and process id."""
+    return {**point_record(task, started, wall), "host": socket.gethostname(), "pid": os.getpid()}
+
+
+def failed_result(
+    task: PointTask, exc: BaseException, *, wall_time: float = 0.0, attempts: int = 1
+) -> PointResult:
+    """The ``"failed"`` result of a point whose run raised ``exc``: the exception's class name
+    and its message on one line (the class name when the message is empty)."""
+    return PointResult(
+        task.index,
+        task.point_id,
+        "failed",
+        error_type=type(exc).__name__,
+        error=_one_line(str(exc)) or type(exc).__name__,
+        wall_time=wall_time,
+        attempts=attempts,
+    )
 
 
 def _execute(task: PointTask, out: Path) -> RunSummary:
@@ -232,31 +252,23 @@ def run_point(task: PointTask) -> PointResult:
     out = task.point_dir
     out.mkdir(parents=True, exist_ok=True)
     clean_point_dir(out)
-    started = _now()
+    started = utc_now()
     t0 = time.perf_counter()
     try:
         _execute(task, out)  # writes the log and summary.json
     except Exception as exc:
-        wall = time.perf_counter() - t0
-        message = _one_line(str(exc)) or type(exc).__name__
-        record = _record(task, started, wall)
+        result = failed_result(task, exc, wall_time=time.perf_counter() - t0)
+        record = _worker_record(task, started, result.wall_time)
         record.update(
             status="failed",
-            error_type=type(exc).__name__,
-            error=message,
+            error_type=result.error_type,
+            error=result.error,
             traceback=traceback.format_exc(),
         )
         write_json(record, out / ERROR_FILE)
-        return PointResult(
-            task.index,
-            task.point_id,
-            "failed",
-            error_type=type(exc).__name__,
-            error=message,
-            wall_time=wall,
-        )
+        return result
     wall = time.perf_counter() - t0
-    record = _record(task, started, wall)
+    record = _worker_record(task, started, wall)
     record["status"] = "ok"
     write_json(record, out / POINT_FILE)
     return PointResult(task.index, task.point_id, "ok", wall_time=wall)
