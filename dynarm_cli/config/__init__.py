@@ -12,8 +12,9 @@ The rules are documented in ``docs/scenario.md`` ("How files are read").
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TypeVar
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from dynarm_cli.config.validation import (
     MAX_REPORTED_ERRORS,
@@ -70,7 +71,10 @@ __all__ = [
     "parse_yaml",
     "read_yaml",
     "require_mapping",
+    "validate_model",
 ]
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
 
 
 def require_mapping(
@@ -102,3 +106,28 @@ def require_mapping(
             f"got {describe_value(data)} (allowed: keys {keys})"
         )
     )
+
+
+def validate_model(
+    model: type[ModelT],
+    data: Mapping[object, object],
+    source: str,
+    *,
+    error: ErrorFactory,
+    label_key: str | None = None,
+) -> ModelT:
+    """``model.model_validate(data)``; a ``ValidationError`` becomes one ``error`` line
+    (:func:`format_validation_error`, list items labelled by ``label_key``) without a traceback.
+
+    Args:
+        model: the schema of the file.
+        data: the file's top-level mapping (:func:`require_mapping`).
+        source: the file as named in messages.
+        error: the caller's error class.
+        label_key: a key whose string value labels list items in the path (``topic``).
+    """
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        message = format_validation_error(source, exc, model, data=data, label_key=label_key)
+        raise error(message) from None

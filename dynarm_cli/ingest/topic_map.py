@@ -20,12 +20,11 @@ from pydantic import (
     ConfigDict,
     Field,
     PrivateAttr,
-    ValidationError,
     field_validator,
     model_validator,
 )
 
-from dynarm_cli.config import format_validation_error, one_line, read_yaml, require_mapping
+from dynarm_cli.config import one_line, read_yaml, require_mapping, validate_model
 from dynarm_cli.ingest.errors import TopicMapError
 from dynarm_cli.runs.quantities import QUANTITIES
 
@@ -195,11 +194,7 @@ def parse_topic_map(data: object, source: str) -> TopicMap:
             their topic, ``topics[2](/joint_states).fields``).
     """
     mapping = require_mapping(data, source, TopicMap, error=TopicMapError)
-    try:
-        out = TopicMap.model_validate(mapping)
-    except ValidationError as exc:
-        message = format_validation_error(source, exc, TopicMap, data=mapping, label_key="topic")
-        raise TopicMapError(message) from None
+    out = validate_model(TopicMap, mapping, source, error=TopicMapError, label_key="topic")
     out._source = source
     seen: set[str] = set()
     for i, t in enumerate(out.topics):

@@ -14,9 +14,9 @@ import math
 import re
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from dynarm_cli.config import format_validation_error, read_yaml, require_mapping
+from dynarm_cli.config import read_yaml, require_mapping, validate_model
 from dynarm_cli.errors import RobotModelError
 
 _NAME = r"^[A-Za-z_][A-Za-z0-9_]*$"
@@ -136,8 +136,4 @@ def load_robot_spec(path: Path) -> RobotSpec:
     """
     doc = read_yaml(Path(path), kind="robot", error=RobotModelError)
     data = require_mapping(doc.data, doc.source, RobotSpec, error=RobotModelError)
-    try:
-        return RobotSpec.model_validate(data)
-    except ValidationError as exc:
-        message = format_validation_error(doc.source, exc, RobotSpec, data=data, label_key="name")
-        raise RobotModelError(message) from None
+    return validate_model(RobotSpec, data, doc.source, error=RobotModelError, label_key="name")

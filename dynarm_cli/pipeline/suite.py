@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from dynarm_cli.config import format_validation_error, read_yaml, require_mapping
+from dynarm_cli.config import read_yaml, require_mapping, validate_model
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
 from dynarm_cli.scenario import Scenario, load_scenario, with_overrides
@@ -64,13 +64,7 @@ def load_suite(path: Path) -> tuple[str, list[PlannedRun]]:
     """
     doc = read_yaml(Path(path), kind="suite", error=ScenarioError)
     data = require_mapping(doc.data, doc.source, SuiteSpec, error=ScenarioError)
-    try:
-        spec = SuiteSpec.model_validate(data)
-    except ValidationError as exc:
-        message = format_validation_error(
-            doc.source, exc, SuiteSpec, data=data, label_key="scenario"
-        )
-        raise ScenarioError(message) from None
+    spec = validate_model(SuiteSpec, data, doc.source, error=ScenarioError, label_key="scenario")
     base_dir = doc.path.resolve().parent
     runs = []
     for i, run in enumerate(spec.runs):

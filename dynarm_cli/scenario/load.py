@@ -11,16 +11,14 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from pydantic import ValidationError
-
 from dynarm_cli.config import (
     allowed_keys,
     dump_yaml,
-    format_validation_error,
     name_from_source,
     one_line,
     read_yaml,
     require_mapping,
+    validate_model,
 )
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.resources import default_scenario_file
@@ -69,10 +67,7 @@ def build_scenario(
             raise _error(source, f"{key}: unknown key (allowed: {allowed_keys(ScenarioSpec)})")
     fields = dict(mapping)
     fields.setdefault("name", name_from_source(source, "scenario"))
-    try:
-        spec = ScenarioSpec.model_validate(fields)
-    except ValidationError as exc:
-        raise ScenarioError(format_validation_error(source, exc, ScenarioSpec)) from None
+    spec = validate_model(ScenarioSpec, fields, source, error=ScenarioError)
 
     base_dir = base_dir.resolve()
     robot_file = resolve_robot_file(spec.robot, base_dir)

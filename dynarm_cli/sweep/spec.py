@@ -49,15 +49,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, StrictInt, StrictStr, ValidationError, field_validator, model_validator
+from pydantic import Field, StrictInt, StrictStr, field_validator, model_validator
 
 from dynarm_cli.config import describe_value as _got
 from dynarm_cli.config import (
     dump_yaml,
-    format_validation_error,
     name_from_source,
     read_yaml,
     require_mapping,
+    validate_model,
 )
 from dynarm_cli.config import fail as _fail
 from dynarm_cli.sweep.axes import (
@@ -214,10 +214,7 @@ def parse_sweep(data: object, source: str, base_dir: Path, *, text: str = "") ->
     mapping = require_mapping(data, source, SweepSpec, error=SweepError)
     fields = dict(mapping)
     fields.setdefault("name", name_from_source(source, "sweep"))
-    try:
-        spec = SweepSpec.model_validate(fields)
-    except ValidationError as exc:
-        raise SweepError(format_validation_error(source, exc, SweepSpec)) from None
+    spec = validate_model(SweepSpec, fields, source, error=SweepError)
     base_dir = Path(base_dir).resolve()
     base_path = (base_dir / spec.base).resolve()
     if not base_path.is_file():
