@@ -68,6 +68,10 @@ def test_truncated_ros2_bags(mcap_bag: Path, tmp_path: Path, dynarm3: RobotModel
     bare = next(mcap_bag.glob("*.mcap"))
     with pytest.raises(BagReadError, match=r"cut\.mcap: is truncated or was not closed"):
         load_dataset([_cut(bare, tmp_path / "cut.mcap")])
+    short = tmp_path / "short.mcap"
+    short.write_bytes(bare.read_bytes()[:12])
+    with pytest.raises(BagReadError, match=r"short\.mcap: is truncated \(shorter than an MCAP"):
+        load_dataset([short])
     bag_dir = tmp_path / "cut_dir"
     shutil.copytree(mcap_bag, bag_dir)
     _cut(bare, bag_dir / bare.name)

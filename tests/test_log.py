@@ -624,6 +624,15 @@ def test_truncated_file(small_log: tuple[Path, LogMeta, list[StepRecord]], tmp_p
     assert isinstance(err.value, DynarmError)
     with pytest.raises(LogFormatError, match="truncated"):
         log_channels(cut)
+    with pytest.raises(LogFormatError, match=r"cut\.mcap: is truncated or was not closed"):
+        read_log(cut)
+    short = tmp_path / "short.mcap"
+    short.write_bytes(data[:12])  # the start magic and a few bytes
+    with pytest.raises(
+        LogFormatError,
+        match=r"short\.mcap: is truncated \(shorter than an MCAP header and footer\)",
+    ):
+        read_log(short)
 
 
 def test_corrupt_file(small_log: tuple[Path, LogMeta, list[StepRecord]], tmp_path: Path) -> None:

@@ -33,6 +33,7 @@ from dynarm_cli.log.mcap_decode import (
     iter_raw,
     typestore,
 )
+from dynarm_cli.log.mcap_file import MCAP_MAGIC, mcap_truncation
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
     OPTIONAL_FIELDS,
@@ -42,9 +43,6 @@ from dynarm_cli.log.records import (
 )
 
 __all__ = ["ChannelInfo", "LogData", "log_channels", "read_log"]
-
-#: MCAP magic, at the start and at the end of every complete file.
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -62,14 +60,9 @@ def _check_magic(path: Path, f: IO[bytes]) -> None:
     if head != MCAP_MAGIC:
         what = "is empty" if not head else "is not an MCAP file (bad magic)"
         raise format_error(path, what)
-    f.seek(0, 2)
-    size = f.tell()
-    if size < 2 * len(MCAP_MAGIC):
-        raise format_error(path, "is truncated (no MCAP footer)")
-    f.seek(size - len(MCAP_MAGIC))
-    if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-        raise format_error(path, "is truncated or was not closed (no MCAP end magic)")
-    f.seek(0)
+    problem = mcap_truncation(f)
+    if problem is not None:
+        raise format_error(path, problem)
 
 
 class _OpenLog:

@@ -11,12 +11,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from dynarm_cli.ingest.errors import BagReadError
+from dynarm_cli.log.mcap_file import MCAP_MAGIC, mcap_truncation
 
 FORMAT_DYNARM = "dynarm"
 FORMAT_ROS1 = "ros1"
 FORMAT_ROS2 = "ros2"
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 ROS1_MAGIC = b"#ROSBAG V2.0"
 _ALLOWED_INPUTS = (
@@ -31,17 +31,9 @@ def _fail(path: Path | str, problem: str) -> BagReadError:
 def _mcap_complete(path: Path) -> None:
     """Raise when an MCAP file lacks its end magic (truncated or never closed)."""
     with open(path, "rb") as f:
-        f.seek(0, 2)
-        size = f.tell()
-        if size < 2 * len(MCAP_MAGIC):
-            raise _fail(path, "is truncated (shorter than an MCAP header and footer)")
-        f.seek(size - len(MCAP_MAGIC))
-        if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-            raise _fail(
-                path,
-                "is truncated or was not closed (no MCAP end magic); a recording that was "
-                "killed leaves such a file: `mcap recover` can rebuild it",
-            )
+        problem = mcap_truncation(f)
+    if problem is not None:
+        raise _fail(path, problem)
 
 
 def _is_dynarm_mcap(path: Path) -> bool:
