@@ -189,17 +189,31 @@ def _deep_check(s: Scenario, mode: str) -> None:
         prepare_plan(s)
 
 
+def _with_values(base: dict[str, Any], values: Mapping[str, Any], sweep: Sweep) -> dict[str, Any]:
+    """A copy of the scenario data ``base`` with the axis ``values`` set."""
+    data = copy.deepcopy(base)
+    for key, value in values.items():
+        _apply(data, f"axes.{key}", key, value, sweep)
+    return data
+
+
+def _checked(data: dict[str, Any], base_dir: Path, deep_mode: str | None) -> Scenario:
+    """The scenario of a point's data, validated; with ``deep_mode`` (``"plan"`` or
+    ``"simulate"``) also through the pipeline's robot-dependent checks of that mode."""
+    s = _parse(data, base_dir)
+    if deep_mode is not None:
+        _deep_check(s, deep_mode)
+    return s
+
+
 def _blame(
     sweep: Sweep, base: dict[str, Any], base_dir: Path, values: Mapping[str, Any], deep: bool
 ) -> None:
     """Raise a :class:`SweepError` naming the axis when one varied value is invalid on its own."""
     for key, value in values.items():
-        data = copy.deepcopy(base)
-        _apply(data, f"axes.{key}", key, value, sweep)
+        data = _with_values(base, {key: value}, sweep)
         try:
-            s = _parse(data, base_dir)
-            if deep:
-                _deep_check(s, sweep.mode)
+            _checked(data, base_dir, sweep.mode if deep else None)
         except DynarmError as exc:
             inner = _scenario_message(exc, _CHECK_SOURCE)
             if inner.startswith(f"{key}: "):
@@ -250,15 +264,11 @@ def expand_points(sweep: Sweep, *, deep_check: bool = True) -> list[SweepPoint]:
                 f"(allowed: distinct values per axis)"
             )
         seen[pid] = index
-        data = copy.deepcopy(base)
+        data = _with_values(base, values, sweep)
         if "name" not in values:
             data["name"] = f"{sweep.name}.{pid}"
-        for key, value in values.items():
-            _apply(data, f"axes.{key}", key, value, sweep)
         try:
-            s = _parse(data, base_dir)
-            if deep_check:
-                _deep_check(s, sweep.mode)
+            s = _checked(data, base_dir, sweep.mode if deep_check else None)
         except DynarmError as exc:
             _blame(sweep, base, base_dir, values, deep_check)
             label = ", ".join(f"{k}={_short(v)}" for k, v in values.items())
