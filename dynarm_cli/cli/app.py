@@ -18,15 +18,24 @@ from dynarm_cli import __version__
 if TYPE_CHECKING:
     from dynarm_cli.scenario import Scenario
 
-app = typer.Typer(
-    name="dynarm",
-    help="Torque-thrust integrated inverse dynamics for rotor-distributed manipulators.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    # Plain click help: Rich markup mode ate "[default: ...]" in help strings, showed flags as
-    # "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py).
-    rich_markup_mode=None,
+
+def command_group(name: str, help_text: str) -> typer.Typer:
+    """A typer application with dynarm's settings: help when called bare, no shell completion,
+    plain tracebacks (the error boundary in ``cli/main.py`` prints expected errors) and plain
+    click help. Rich markup mode ate "[default: ...]" in help strings, showed flags as
+    "--help <bool>" and folded choices mid-word at 80 columns (tests/test_cli_help.py)."""
+    return typer.Typer(
+        name=name,
+        help=help_text,
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+    )
+
+
+app = command_group(
+    "dynarm", "Torque-thrust integrated inverse dynamics for rotor-distributed manipulators."
 )
 
 
@@ -79,11 +88,14 @@ def _root(
     """Plan, simulate, log and report torque-thrust motions of rotor-distributed manipulators."""
 
 
-def _load(scenario: Path | None, **overrides: Any) -> Scenario:
+def _load(scenario: Path | None, **overrides: enum.Enum | str | None) -> Scenario:
+    """``scenario`` (default: the embedded one) with command-line ``overrides``; a choice option
+    (an enum) overrides by its value."""
     from dynarm_cli.scenario import default_scenario, load_scenario, with_overrides
 
     s = default_scenario() if scenario is None else load_scenario(scenario)
-    return with_overrides(s, **overrides)
+    values = {k: v.value if isinstance(v, enum.Enum) else v for k, v in overrides.items()}
+    return with_overrides(s, **values)
 
 
 ScenarioArg = Annotated[
@@ -93,6 +105,19 @@ ScenarioArg = Annotated[
         dir_okay=False,
     ),
 ]
+
+#: ``--solver``, as ``plan`` and ``simulate`` take it.
+SolverOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--solver",
+        metavar="<name>",
+        help="QP backend (any installed one, see 'dynarm solvers').",
+    ),
+]
+
+#: ``--case``, as ``plan`` and ``simulate`` take it.
+CaseOpt = Annotated[Case | None, typer.Option("--case", help="Table III weight case.")]
 
 
 #: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of
