@@ -102,14 +102,47 @@ def info(
         list[Path],
         typer.Argument(help="A dynarm log or the bag file(s) of one run."),
     ],
+    verify: Annotated[
+        bool,
+        typer.Option(
+            "--verify",
+            help="Read every chunk of a dynarm log and check its CRCs, counts and scenario "
+            "hash; exit 1 if anything is wrong.",
+        ),
+    ] = False,
 ) -> None:
     """Topics, types, counts, duration and rates of a log.
 
-    Like 'rosbag info', for ROS 1 bags, ROS 2 bags and MCAP files.
+    Like 'rosbag info', for ROS 1 bags, ROS 2 bags and MCAP files. With --verify, one line per
+    problem found and exit 1, or exit 0 for a healthy log (docs/log-format.md).
     """
+    if verify:
+        _verify(logs)
+        return
     from dynarm_cli.ingest import bag_info, format_info
 
     typer.echo(format_info(bag_info(logs)))
+
+
+def _verify(logs: list[Path]) -> None:
+    """``info --verify``: print the checks of each dynarm log; exit 1 on any problem."""
+    from dynarm_cli.log.verify import verify_log
+
+    bad = 0
+    for path in logs:
+        result = verify_log(path)
+        typer.echo(
+            f"{path}: {result.chunks} chunks, {result.messages} messages on "
+            f"{len(result.counts)} channels, steps {result.steps}, complete {result.complete}"
+        )
+        for note in result.notes:
+            typer.echo(f"{path}: note: {note}")
+        for problem in result.problems:
+            typer.echo(f"{path}: problem: {problem}")
+        typer.echo(f"{path}: {'ok' if result.ok else f'{len(result.problems)} problem(s)'}")
+        bad += not result.ok
+    if bad:
+        raise typer.Exit(1)
 
 
 def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:

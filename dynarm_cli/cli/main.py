@@ -45,7 +45,8 @@ def _click_errors() -> tuple[type[Exception], ...]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point with the single error boundary; returns the exit code."""
     try:
-        app(args=argv, standalone_mode=False)
+        # without standalone mode click *returns* the code of a `typer.Exit(n)` (it does not raise)
+        code = app(args=argv, standalone_mode=False)
     except DynarmError as exc:
         print(f"dynarm: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -60,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"dynarm: error: {_usage_error_line(exc)}", file=sys.stderr)
         return int(getattr(exc, "exit_code", 2))
-    return 0
+    return code if isinstance(code, int) else 0
 
 
 def _usage_error_line(exc: Exception) -> str:

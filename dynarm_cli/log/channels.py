@@ -18,6 +18,8 @@ METADATA_NAME = "dynarm"
 SCENARIO_ATTACHMENT = "scenario.yaml"
 #: Media type of the scenario attachment.
 SCENARIO_MEDIA_TYPE = "application/yaml"
+#: Metadata key holding the hex sha256 of the ``scenario.yaml`` attachment bytes.
+SCENARIO_SHA256_KEY = "scenario_yaml_sha256"
 #: Frame of every end-effector quantity.
 WORLD_FRAME = "world"
 #: ``name`` of the inverse-dynamics ``DiagnosticStatus`` messages.

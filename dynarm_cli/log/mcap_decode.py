@@ -55,6 +55,8 @@ class ChannelSeries:
     log_times: list[int]
     messages: list[Any]
     raw: list[bytes] = field(default_factory=list)
+    #: MCAP ``sequence`` of each message (dynarm writes the step index)
+    sequences: list[int] = field(default_factory=list)
     #: StepRecord field -> (N, k) array (None: optional field not written), when bulk-decoded
     arrays: dict[str, np.ndarray | None] | None = None
 
@@ -73,12 +75,14 @@ def typestore() -> Any:
     return get_typestore(Stores.ROS2_HUMBLE)
 
 
-def iter_raw(path: Path, reader: McapReader, topics: list[str]) -> Iterator[tuple[str, int, bytes]]:
-    """``(topic, log_time, CDR bytes)`` in file order (dynarm writes steps in time order, so each
-    channel's messages are in time order)."""
+def iter_raw(
+    path: Path, reader: McapReader, topics: list[str]
+) -> Iterator[tuple[str, int, int, bytes]]:
+    """``(topic, log_time, sequence, CDR bytes)`` in file order (dynarm writes steps in time
+    order, so each channel's messages are in time order)."""
     try:
         for _schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
-            yield channel.topic, message.log_time, message.data
+            yield channel.topic, message.log_time, message.sequence, message.data
     except LogFormatError:
         raise
     except Exception as exc:

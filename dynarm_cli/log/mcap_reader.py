@@ -10,6 +10,7 @@ log, missing channel, inconsistent channel lengths or names) raises
 from __future__ import annotations
 
 import json
+import mmap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -22,7 +23,17 @@ from dynarm_cli.log.channels import (
     FORMAT_VERSION,
     METADATA_NAME,
     SCENARIO_ATTACHMENT,
+    SCENARIO_SHA256_KEY,
     Channel,
+)
+from dynarm_cli.log.integrity import (
+    MCAP_MAGIC,
+    FileLayout,
+    attachment_crc_problem,
+    data_crc_problem,
+    file_layout,
+    scenario_hash_problem,
+    summary_crc_problem,
 )
 from dynarm_cli.log.mcap_decode import (
     ChannelSeries,
@@ -42,9 +53,6 @@ from dynarm_cli.log.records import (
 )
 
 __all__ = ["ChannelInfo", "LogData", "log_channels", "read_log"]
-
-#: MCAP magic, at the start and at the end of every complete file.
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -73,7 +81,11 @@ def _check_magic(path: Path, f: IO[bytes]) -> None:
 
 
 class _OpenLog:
-    """Opened, magic-checked MCAP file; wraps library errors into :class:`LogFormatError`."""
+    """Opened, magic-checked MCAP file; wraps library errors into :class:`LogFormatError`.
+
+    ``with _OpenLog(path) as log``: ``log.reader`` is the CRC-checking ``mcap`` reader and
+    ``log.buf`` a read-only memory map of the whole file (for :mod:`~dynarm_cli.log.integrity`).
+    """
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
@@ -85,16 +97,39 @@ class _OpenLog:
             self.file: IO[bytes] = open(self.path, "rb")  # noqa: SIM115 - closed in __exit__
         except OSError as exc:
             raise format_error(self.path, f"cannot open: {exc.strerror}") from exc
+        self.buf: mmap.mmap | None = None
 
-    def __enter__(self) -> McapReader:
+    def __enter__(self) -> _OpenLog:
         try:
             _check_magic(self.path, self.file)
-            return make_reader(self.file, validate_crcs=True)
+            self.buf = mmap.mmap(self.file.fileno(), 0, access=mmap.ACCESS_READ)
+            self.reader: McapReader = make_reader(self.file, validate_crcs=True)
+            return self
         except BaseException:
-            self.file.close()
+            self.__exit__()
             raise
 
+    def layout(self) -> FileLayout:
+        """Footer and ``DataEnd`` of the file.
+
+        Raises:
+            LogFormatError: a malformed footer or ``DataEnd`` record.
+        """
+        assert self.buf is not None
+        layout = file_layout(self.buf)
+        if isinstance(layout, str):
+            raise format_error(self.path, layout)
+        return layout
+
+    def check(self, problem: str) -> None:
+        """Raise ``problem`` (if any) as a corrupt-file :class:`LogFormatError`."""
+        if problem:
+            raise format_error(self.path, f"is corrupt: {problem}")
+
     def __exit__(self, *exc: object) -> None:
+        if self.buf is not None:
+            self.buf.close()
+            self.buf = None
         self.file.close()
 
 
@@ -105,9 +140,9 @@ def log_channels(path: Path) -> list[ChannelInfo]:
         LogFormatError: missing, not MCAP, truncated or corrupt file.
     """
     path = Path(path)
-    with _OpenLog(path) as reader:
+    with _OpenLog(path) as log:
         try:
-            summary = reader.get_summary()
+            summary = log.reader.get_summary()
         except Exception as exc:
             raise corrupt_error(path, exc) from exc
         if summary is None:
@@ -164,7 +199,16 @@ def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> Lo
 
 
 def read_log(path: Path) -> LogData:
-    """Read a whole dynarm log.
+    """Read a whole dynarm log, checking its integrity.
+
+    Every read checks the chunk CRCs (``mcap``), the data-section and summary CRCs and the
+    ``scenario.yaml`` attachment's CRC and sha256 (:mod:`~dynarm_cli.log.integrity`).
+
+    An incomplete log (``complete = false``, kept after a failure or an interrupt) reads back as
+    its longest consistent prefix: the steps present on every channel and counted by the
+    metadata, numbered 0, 1, … without a gap; what was left out is said in
+    :attr:`LogData.partial_note`. A complete log must hold exactly ``steps`` messages on every
+    channel.
 
     Args:
         path: ``.mcap`` file written by :class:`~dynarm_cli.log.mcap_writer.McapLogWriter`.
@@ -175,12 +219,17 @@ def read_log(path: Path) -> LogData:
         failure.
 
     Raises:
-        LogFormatError: missing, not MCAP, truncated or corrupt file; no ``dynarm`` metadata or
-            scenario attachment; a required channel is missing; channels disagree in length,
+        LogFormatError: missing, not MCAP, truncated or corrupt file (a CRC mismatch); no
+            ``dynarm`` metadata or scenario attachment, or an attachment whose hash differs
+            from the metadata's; a required channel is missing; channels disagree in length,
             time stamps or names with each other or with the metadata.
     """
     path = Path(path)
-    with _OpenLog(path) as reader:
+    with _OpenLog(path) as log:
+        layout = log.layout()
+        assert log.buf is not None
+        log.check(summary_crc_problem(log.buf, layout))
+        reader = log.reader
         try:
             summary = reader.get_summary()
             metadata = [m for m in reader.iter_metadata() if m.name == METADATA_NAME]
@@ -204,11 +253,24 @@ def read_log(path: Path) -> LogData:
             )
         if not attachments:
             raise format_error(path, f"has no '{SCENARIO_ATTACHMENT}' attachment")
+        # the hash first: its message names both hashes; then the CRCs of what is left
+        log.check(
+            scenario_hash_problem(
+                SCENARIO_ATTACHMENT, attachments[-1].data, data.get(SCENARIO_SHA256_KEY)
+            )
+        )
+        index = [a for a in summary.attachment_indexes if a.name == SCENARIO_ATTACHMENT]
+        if index:
+            log.check(
+                attachment_crc_problem(log.buf, index[-1].offset, index[-1].length, index[-1].name)
+            )
+        log.check(data_crc_problem(log.buf, layout))
         try:
             scenario_yaml = attachments[-1].data.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise format_error(path, f"'{SCENARIO_ATTACHMENT}' attachment is not UTF-8") from exc
         meta = metadata_to_meta(path, data, scenario_yaml)
+        complete, steps = _complete_and_steps(path, data)
 
         topics_in_file = {c.topic: c for c in summary.channels.values()}
         types_in_file = {
@@ -230,27 +292,91 @@ def read_log(path: Path) -> LogData:
             wanted.append(channel)
 
         series = {c.topic: ChannelSeries(c, [], [], []) for c in wanted}
-        for topic, log_time, raw in iter_raw(path, reader, [c.topic for c in wanted]):
+        for topic, log_time, sequence, raw in iter_raw(path, reader, [c.topic for c in wanted]):
             s = series[topic]
             s.log_times.append(log_time)
+            s.sequences.append(sequence)
             s.raw.append(raw)
+        note = "" if complete else _cut_partial(path, series, steps)
+        if not complete:
+            steps = series[CHANNELS[0].topic].count
         deserialize = typestore().deserialize_cdr
         for s in series.values():
             decode_series(path, s, meta, deserialize)
 
-    return _assemble(path, meta, data, series)
+    return _assemble(path, meta, data, series, complete=complete, steps=steps, note=note)
+
+
+def _complete_and_steps(path: Path, data: dict[str, str]) -> tuple[bool, int]:
+    """The metadata's ``complete`` flag and ``steps`` count.
+
+    Raises:
+        LogFormatError: ``complete`` is not ``true``/``false``, or ``steps`` is not a count.
+    """
+    flag = data.get("complete", "true")
+    if flag not in ("true", "false"):
+        raise format_error(
+            path, f"has a bad 'complete' in its metadata: {flag!r} (allowed: true, false)"
+        )
+    try:
+        steps = int(data["steps"])
+    except KeyError:
+        raise format_error(path, f"'{METADATA_NAME}' metadata lacks key 'steps'") from None
+    except ValueError:
+        raise format_error(path, "has a bad 'steps' in its metadata") from None
+    if steps < 0:
+        raise format_error(path, f"has a bad 'steps' in its metadata: {steps} < 0")
+    return flag == "true", steps
+
+
+def _cut_partial(path: Path, series: dict[str, ChannelSeries], steps: int) -> str:
+    """Cut an incomplete log's channels to their longest consistent prefix (in place).
+
+    The prefix is the first ``n = min(steps, every channel's count)`` steps; on every channel
+    those must be the steps ``0 … n−1`` in order (MCAP ``sequence``). Messages after them (the
+    step being written when the run stopped) are dropped.
+
+    Returns:
+        What was left out ("" when nothing).
+
+    Raises:
+        LogFormatError: a channel's first ``n`` messages are not the steps ``0 … n−1``.
+    """
+    counts = {topic: s.count for topic, s in series.items()}
+    n = min([steps, *counts.values()])
+    expected = np.arange(n, dtype=np.int64)
+    for topic, s in series.items():
+        if not np.array_equal(np.array(s.sequences[:n], dtype=np.int64), expected):
+            raise format_error(
+                path,
+                f"is an incomplete log whose channel {topic} does not hold the steps 0-{n - 1} "
+                "in order (a step is missing or repeated)",
+            )
+        del s.raw[n:], s.log_times[n:], s.sequences[n:]
+    parts = []
+    longer = sorted(topic for topic, count in counts.items() if count > n)
+    if longer:
+        parts.append(
+            f"dropped the half-written step {n} ({len(longer)} of {len(counts)} channels had it)"
+        )
+    if steps > n:
+        parts.append(f"the metadata counts {steps} steps, the channels hold {n}")
+    return "; ".join(parts)
 
 
 def _assemble(
-    path: Path, meta: LogMeta, data: dict[str, str], series: dict[str, ChannelSeries]
+    path: Path,
+    meta: LogMeta,
+    data: dict[str, str],
+    series: dict[str, ChannelSeries],
+    *,
+    complete: bool,
+    steps: int,
+    note: str,
 ) -> LogData:
     """Check lengths and stamps across channels and build :class:`LogData`."""
     reference = series[CHANNELS[0].topic]
     n = reference.count
-    try:
-        steps = int(data.get("steps", n))
-    except ValueError:
-        raise format_error(path, "has a bad 'steps' in its metadata") from None
     for s in series.values():
         if s.count != n:
             raise format_error(
@@ -276,8 +402,9 @@ def _assemble(
     return LogData(
         meta=meta,
         t=t_ns.astype(np.float64) / 1e9,
-        complete=data.get("complete", "true") == "true",
+        complete=complete,
         error=data.get("error", ""),
+        partial_note=note,
         format_version=int(data.get("format_version", FORMAT_VERSION)),
         path=str(path),
         **out,

@@ -41,9 +41,11 @@ from dynarm_cli.log.channels import (
     POINT_STAMPED,
     SCENARIO_ATTACHMENT,
     SCENARIO_MEDIA_TYPE,
+    SCENARIO_SHA256_KEY,
     VECTOR3_STAMPED,
     Channel,
 )
+from dynarm_cli.log.integrity import scenario_sha256
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
     OPTIONAL_FIELDS,
@@ -109,6 +111,7 @@ def meta_to_metadata(
         "rate_hz": repr(meta.rate_hz),
         "scenario_name": meta.scenario_name,
         "scenario_hash": meta.scenario_hash,
+        SCENARIO_SHA256_KEY: scenario_sha256(meta.scenario_yaml),
         "versions": json.dumps(meta.versions, sort_keys=True),
         "settings": json.dumps(meta.settings, sort_keys=True),
     }
@@ -191,6 +194,9 @@ class McapLogWriter:
                 chunk_size=chunk_size,
                 compression=_COMPRESSION[compression],
                 enable_crcs=True,
+                # CRC of the whole data section (header, chunks, metadata, attachments), checked
+                # by every read (log/integrity.py)
+                enable_data_crcs=True,
             )
             self._writer.start(profile="ros2", library=_LIBRARY)
             self._schemas = {

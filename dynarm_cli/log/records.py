@@ -215,6 +215,8 @@ class LogData:
             writer kept what was written so far.
         error: error text recorded with an incomplete log ("" otherwise).
         format_version: log format version of the file.
+        partial_note: what the reader left out of an incomplete log to keep it consistent,
+            e.g. the half-written last step of a run that was stopped ("" when nothing).
     """
 
     meta: LogMeta
@@ -248,6 +250,7 @@ class LogData:
     error: str = ""
     format_version: int = 1
     path: str | None = None
+    partial_note: str = ""
 
     @property
     def n_steps(self) -> int:
