@@ -372,3 +372,32 @@ def test_partial_logs_read_back_as_a_consistent_prefix(
         len(getattr(log, name)) == n for name in ("q", "thrust", "ee_pos", "status", "flagged")
     )
     assert np.array_equal(log.t, [r.t for r in records[:n]])
+
+
+def test_writer_interrupted_inside_a_step_leaves_a_readable_partial(tmp_path: Path) -> None:
+    """The observed case: an interrupt between the channels of step k of a keep_partial log
+    left `/dynarm/tau_by_thrust has 2930 messages, /dynarm/joints has 2931`, which was rejected."""
+    from dynarm_cli.log import McapLogWriter
+
+    meta = make_meta(4, 2, kind="sim")
+    records = make_records(meta, 12, seed=5, sim=True)
+    path = tmp_path / "sim.mcap"
+    calls = 0
+    with pytest.raises(KeyboardInterrupt), McapLogWriter(path, meta, keep_partial=True) as log:
+        real_add = log._writer.add_message
+
+        def add_then_interrupt(*args: Any) -> None:
+            nonlocal calls
+            calls += 1
+            if calls == 7 * len(log._emitters) + 3:  # the 3rd channel of step 7
+                raise KeyboardInterrupt
+            real_add(*args)
+
+        log._writer.add_message = add_then_interrupt  # type: ignore[method-assign]
+        for rec in records:
+            log.write_step(rec)
+    read = read_log(path)
+    assert not read.complete and read.error == "KeyboardInterrupt: "
+    assert_log_equals(read, meta, records[:7])
+    assert read.partial_note == "dropped the half-written step 7 (2 of 18 channels had it)"
+    assert verify_log(path).ok

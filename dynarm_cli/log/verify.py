@@ -252,12 +252,11 @@ def _check_metadata(
     if complete is False:
         notes.append(f"incomplete log (complete = false): {data.get('error') or 'no error text'}")
     dynarm_topics = {c.topic for c in CHANNELS}
-    if steps is not None and not scan.damaged_chunks:
+    # an incomplete log's channels may differ: the read's own note says what it leaves out
+    if steps is not None and not scan.damaged_chunks and complete is not False:
         for topic, n in sorted(counts.items()):
-            if topic not in dynarm_topics or n == steps:
-                continue
-            line = f"{topic} holds {n} messages, the metadata says steps = {steps}"
-            (notes if complete is False else problems).append(line)
+            if topic in dynarm_topics and n != steps:
+                problems.append(f"{topic} holds {n} messages, the metadata says steps = {steps}")
     if scan.attachment is None:
         problems.append(f"has no '{SCENARIO_ATTACHMENT}' attachment")
     elif SCENARIO_SHA256_KEY not in data:
