@@ -24,8 +24,8 @@ import zlib
 from dataclasses import dataclass
 from typing import TypeAlias
 
-#: MCAP magic, at the start and at the end of every complete file.
-MCAP_MAGIC = b"\x89MCAP0\r\n"
+from dynarm_cli.log.mcap_file import MCAP_MAGIC
+
 #: MCAP record opcodes used here (MCAP specification).
 OP_FOOTER = 0x02
 OP_MESSAGE = 0x05

@@ -27,7 +27,6 @@ from dynarm_cli.log.channels import (
     Channel,
 )
 from dynarm_cli.log.integrity import (
-    MCAP_MAGIC,
     FileLayout,
     attachment_crc_problem,
     data_crc_problem,
