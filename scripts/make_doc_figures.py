@@ -4,7 +4,8 @@
 
 Plans the paper's Fig. 5/6 task with the Table III cases A-D and simulates the figure-eight task
 (case C, integrated controller), then writes ``fig6_grid.png`` (the Fig. 6 grid) and
-``fig9.png`` (the Fig. 9 page) with :func:`dynarm_cli.report.render_png`. Takes about 15 s.
+``fig9.png`` (the Fig. 9 page) with :func:`dynarm_cli.report.render_png`; each run reaches the
+report as a :class:`~dynarm_cli.runs.dataset.Dataset`, through the dynarm adapter. Takes about 15 s.
 """
 
 from __future__ import annotations
@@ -17,28 +18,30 @@ from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import prepare_simulation, run_simulation
 from dynarm_cli.report import render_png
 from dynarm_cli.resources import scenarios_dir
+from dynarm_cli.runs.dataset import Dataset
+from dynarm_cli.runs.sources.dynarm import dataset_from_log
 from dynarm_cli.scenario import load_scenario
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = scenarios_dir()
 
 
-def plan(name: str) -> LogData:
+def plan(name: str) -> Dataset:
     """Plan ``scenarios/<name>.yaml`` in memory."""
     s = load_scenario(SCENARIOS / f"{name}.yaml")
     records: list[StepRecord] = []
     meta = prepare_plan(s)
     run_plan(s, records.append)
-    return LogData.from_records(meta, records)
+    return dataset_from_log(LogData.from_records(meta, records))
 
 
-def simulate(name: str) -> LogData:
+def simulate(name: str) -> Dataset:
     """Simulate ``scenarios/<name>.yaml`` in memory."""
     s = load_scenario(SCENARIOS / f"{name}.yaml")
     records: list[StepRecord] = []
     meta = prepare_simulation(s)
     run_simulation(s, records.append)
-    return LogData.from_records(meta, records)
+    return dataset_from_log(LogData.from_records(meta, records))
 
 
 def main() -> None:
@@ -49,11 +52,11 @@ def main() -> None:
     args = parser.parse_args()
     cases = [plan(f"fig5_case_{c}") for c in "ABCD"]
     figure_eight = simulate("fig8_figure_eight")
-    for key, logs, name in (
+    for key, runs, name in (
         ("fig6", cases, "fig6_grid.png"),
         ("fig9", [figure_eight], "fig9.png"),
     ):
-        result = render_png(key, logs, args.out_dir / name, dpi=args.dpi)
+        result = render_png(key, runs, args.out_dir / name, dpi=args.dpi)
         for skipped in result.skipped:
             print(f"skipped {skipped.figure}: {skipped.reason}")
         print(args.out_dir / name)

@@ -33,6 +33,8 @@ from dynarm_cli.report import render_png as report_render_png
 from dynarm_cli.report.figures import sample_index, view_plane
 from dynarm_cli.report.kinematics import robot_snapshots
 from dynarm_cli.report.tables import METRIC_COLUMNS, metrics_rows
+from dynarm_cli.runs.dataset import Dataset
+from dynarm_cli.runs.sources.dynarm import dataset_from_log
 from dynarm_cli.scenario import (
     Scenario,
     load_scenario,
@@ -143,6 +145,12 @@ def _paper(logs: dict[str, LogData]) -> list[LogData]:
     return [logs[n] for n in names]
 
 
+def _runs(logs: list[LogData]) -> list[Dataset]:
+    """The runs the report takes: each log through the dynarm adapter, as ``dynarm report`` has
+    them."""
+    return [dataset_from_log(log) for log in logs]
+
+
 def _keys(result: ReportResult) -> tuple[str, ...]:
     return result.figures
 
@@ -150,7 +158,7 @@ def _keys(result: ReportResult) -> tuple[str, ...]:
 def _html(
     tmp_path: Path, logs: list[LogData], title: str | None = None
 ) -> tuple[ReportResult, str]:
-    result = build_report(logs, tmp_path, formats=("html",), title=title)
+    result = build_report(_runs(logs), tmp_path, formats=("html",), title=title)
     return result, (tmp_path / "report.html").read_text(encoding="utf-8")
 
 
@@ -193,13 +201,13 @@ def test_report_error_is_a_dynarm_error() -> None:
 
 def test_unknown_format_names_the_allowed_ones(logs: dict[str, LogData], tmp_path: Path) -> None:
     with pytest.raises(ReportError, match=r"'docx'.*allowed: pdf, html"):
-        build_report([logs["A"]], tmp_path, formats=("docx",))
+        build_report(_runs([logs["A"]]), tmp_path, formats=("docx",))
     assert list(tmp_path.iterdir()) == []
 
 
 def test_no_logs_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(ReportError, match="no logs"):
-        build_report([], tmp_path)
+        build_report(_runs([]), tmp_path)
 
 
 def test_sim_log_without_a_task_gets_the_generic_tracking_figures(
@@ -210,7 +218,7 @@ def test_sim_log_without_a_task_gets_the_generic_tracking_figures(
     no_task = dataclasses.replace(
         log, meta=dataclasses.replace(log.meta, scenario_yaml="name: x\n")
     )
-    result = build_report([no_task], tmp_path, ("html",))
+    result = build_report(_runs([no_task]), tmp_path, ("html",))
     assert set(result.figures) == {"fig7", "fig9"}
 
 
@@ -414,8 +422,8 @@ def test_output_is_deterministic_apart_from_the_date(
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
     pair = [logs["A"], logs["s8"]]
     first, second = tmp_path / "1", tmp_path / "2"
-    build_report(pair, first)
-    build_report(pair, second)
+    build_report(_runs(pair), first)
+    build_report(_runs(pair), second)
     for name in ("report.pdf", "report.html"):
         assert (first / name).read_bytes() == (second / name).read_bytes(), name
     assert "2023-11-14 22:13:20 UTC" in (first / "report.html").read_text(encoding="utf-8")
@@ -441,7 +449,7 @@ def full_report(
 ) -> tuple[ReportResult, Path, float]:
     out = tmp_path_factory.mktemp("full_report")
     t0 = time.perf_counter()
-    result = build_report(_paper(logs), out, title="dynarm paper report")
+    result = build_report(_runs(_paper(logs)), out, title="dynarm paper report")
     return result, out, time.perf_counter() - t0
 
 
@@ -577,10 +585,10 @@ def test_chromium_screenshots_are_non_blank(
 
 def test_render_png(logs: dict[str, LogData], tmp_path: Path) -> None:
     path = tmp_path / "fig6.png"
-    result = report_render_png("fig6", [logs[c] for c in "ABCD"], path)
+    result = report_render_png("fig6", _runs([logs[c] for c in "ABCD"]), path)
     assert result.files == (path,) and result.figures == ("fig6",)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert _png_colours(path) > 10
     with pytest.raises(ReportError, match=r"no figure 'fig9' \(they give: fig5, fig6\)"):
-        report_render_png("fig9", [logs[c] for c in "ABCD"], tmp_path / "x.png")
+        report_render_png("fig9", _runs([logs[c] for c in "ABCD"]), tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()

@@ -16,6 +16,8 @@ import typer
 from dynarm_cli import __version__
 
 if TYPE_CHECKING:
+    from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.runs.dataset import Dataset
     from dynarm_cli.scenario import Scenario
 
 
@@ -120,6 +122,41 @@ SolverOpt = Annotated[
 CaseOpt = Annotated[Case | None, typer.Option("--case", help="Table III weight case.")]
 
 
+#: The options of a command that reads recorded runs (``analyze``, ``report``): how bags map to
+#: quantities and which robot model they are read with. ``--robot``'s default is the command's.
+TopicsOpt = Annotated[
+    Path | None,
+    typer.Option("--topics", help="Topic-map YAML for bags (default: the authors' map)."),
+]
+RobotOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--robot",
+        help="Robot YAML or built-in name the bags are read with (FK, limits; analyze: the ID "
+        "check).",
+    ),
+]
+UrdfOpt = Annotated[
+    Path | None,
+    typer.Option("--urdf", help="URDF to use instead of the robot file's (same joint names)."),
+]
+NamespaceOpt = Annotated[
+    str | None, typer.Option("--namespace", help="Robot namespace of the bag topics.")
+]
+MsgDirOpt = Annotated[
+    list[Path] | None,
+    typer.Option("--msg-dir", metavar="<dir>", help="Extra .msg definitions (repeatable)."),
+]
+#: ``logs`` of a command that reads recorded runs.
+RunsArg = Annotated[
+    list[Path],
+    typer.Argument(
+        help="Runs: each a dynarm MCAP log, a bag (ROS 1 .bag, ROS 2 directory, .mcap or .db3), "
+        "or 'a.bag,b.bag' for a split run.",
+    ),
+]
+
+
 #: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of
 #: one scenario keep their own ``summary.json``.
 MODE_OUT_DIRS = {"plan": "plan", "simulate": "sim", "tune": "tune"}
@@ -169,11 +206,16 @@ class Mode(str, enum.Enum):
     simulate = "simulate"
 
 
-def _write_report(logs: list[Any], out: Path, formats: tuple[str, ...]) -> None:
-    """Draw the report of ``logs`` into ``out``; say which figures were skipped and why."""
+def _write_report(
+    runs: list[Dataset],
+    out: Path,
+    formats: tuple[str, ...],
+    robot: RobotModel | None = None,
+) -> None:
+    """Draw the report of ``runs`` into ``out``; say which figures were skipped and why."""
     from dynarm_cli.report import build_report
 
-    result = build_report(logs, out, formats)
+    result = build_report(runs, out, formats, robot=robot)
     for skipped in result.skipped:
         typer.echo(f"figure {skipped.figure} not drawn: {skipped.reason}", err=True)
     for path in result.files:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -11,11 +11,20 @@ from dynarm_cli.cli.app import (
     BagCompression,
     Case,
     ExportFormat,
+    MsgDirOpt,
+    NamespaceOpt,
+    RobotOpt,
+    RunsArg,
+    TopicsOpt,
+    UrdfOpt,
     _formats,
     _runs,
     _write_report,
     app,
 )
+
+if TYPE_CHECKING:
+    from dynarm_cli.runs.dataset import Dataset
 
 
 def _is_dynarm_log(path: Path) -> bool:
@@ -114,9 +123,14 @@ def info(
 
 def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:
     """The robot model of ``--robot`` (file or built-in name), with ``--urdf`` replacing its URDF."""
-    if robot is None:
-        return None
     from dynarm_cli.errors import RobotModelError
+
+    if robot is None:
+        if urdf is not None:
+            raise RobotModelError(
+                f"--urdf {urdf}: needs --robot (the robot file whose URDF it replaces)"
+            )
+        return None
     from dynarm_cli.model.robot import RobotModel
     from dynarm_cli.model.robot_spec import load_robot_spec
     from dynarm_cli.scenario import builtin_robots, resolve_robot_file
@@ -135,35 +149,36 @@ def _robot_for(robot: str | None, urdf: Path | None = None) -> Any:
     return RobotModel(spec, path.resolve())
 
 
+def _load_runs(
+    logs: list[Path],
+    topics: Path | None,
+    msg_dir: list[Path] | None,
+    namespace: str | None,
+    rate: float | None = None,
+) -> list[Dataset]:
+    """Each run of ``logs`` (``a.bag,b.bag`` joins a split run) through the adapter of its
+    source."""
+    from dynarm_cli.runs.load import load_dataset
+
+    return [
+        load_dataset(
+            files, topic_map=topics, msg_dirs=msg_dir or (), rate_hz=rate, namespace=namespace
+        )
+        for files in _runs(logs)
+    ]
+
+
 @app.command()
 def analyze(
-    logs: Annotated[
-        list[Path],
-        typer.Argument(
-            help="Runs to analyse: each a dynarm log, a bag, or 'a.bag,b.bag' for a split run.",
-        ),
-    ],
-    topics: Annotated[
-        Path | None, typer.Option("--topics", help="Topic-map YAML (default: the authors' map).")
-    ] = None,
-    robot: Annotated[
-        str | None,
-        typer.Option("--robot", help="Robot YAML or built-in name for FK and the ID check."),
-    ] = "dynarm3",
-    urdf: Annotated[
-        Path | None,
-        typer.Option("--urdf", help="URDF to use instead of the robot file's (same joint names)."),
-    ] = None,
+    logs: RunsArg,
+    topics: TopicsOpt = None,
+    robot: RobotOpt = "dynarm3",
+    urdf: UrdfOpt = None,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
         "out/analysis"
     ),
-    msg_dir: Annotated[
-        list[Path] | None,
-        typer.Option("--msg-dir", metavar="<dir>", help="Extra .msg definitions (repeatable)."),
-    ] = None,
-    namespace: Annotated[
-        str | None, typer.Option("--namespace", help="Robot namespace of the topics.")
-    ] = None,
+    msg_dir: MsgDirOpt = None,
+    namespace: NamespaceOpt = None,
     rate: Annotated[
         float | None, typer.Option("--rate", help="Resample onto this rate [Hz].")
     ] = None,
@@ -182,18 +197,12 @@ def analyze(
     from dynarm_cli.log.atomic import atomic_write
     from dynarm_cli.metrics.analysis import analyze as analyze_dataset
     from dynarm_cli.metrics.compare import compare_runs
-    from dynarm_cli.metrics.log_view import log_view
     from dynarm_cli.metrics.summary import SUMMARY_VERSION, RunSummaries, write_summary
-    from dynarm_cli.runs.load import load_dataset
 
     model = _robot_for(robot, urdf)
-    results, log_datas = [], []
-    for files in _runs(logs):
-        dataset = load_dataset(
-            files, topic_map=topics, msg_dirs=msg_dir or (), rate_hz=rate, namespace=namespace
-        )
-        results.append(analyze_dataset(dataset, model, id_case=id_case.value if id_case else None))
-        log_datas.append(log_view(dataset, model))
+    datasets = _load_runs(logs, topics, msg_dir, namespace, rate)
+    case = id_case.value if id_case else None
+    results = [analyze_dataset(dataset, model, id_case=case) for dataset in datasets]
     out.mkdir(parents=True, exist_ok=True)
     if len(results) == 1:
         write_summary(results[0], out / "summary.json")
@@ -207,7 +216,7 @@ def analyze(
         for item in result.analysis.skipped if result.analysis is not None else ():
             typer.echo(f"skipped {item.what}: {item.reason}", err=True)
     if report:
-        _write_report(log_datas, out, ("pdf", "html"))
+        _write_report(datasets, out, ("pdf", "html"), model)
     typer.echo(f"summary: {out / 'summary.json'}")
 
 
@@ -232,19 +241,25 @@ def _print_rows(rows: list[dict[str, Any]]) -> None:
 
 @app.command()
 def report(
-    logs: Annotated[list[Path], typer.Argument(help="dynarm MCAP logs (plan and/or sim).")],
+    logs: RunsArg,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
         "reports/report"
     ),
     fmt: Annotated[
         str, typer.Option("--format", help="Report formats: pdf, html or pdf,html.")
     ] = "pdf,html",
+    topics: TopicsOpt = None,
+    robot: RobotOpt = None,
+    urdf: UrdfOpt = None,
+    msg_dir: MsgDirOpt = None,
+    namespace: NamespaceOpt = None,
 ) -> None:
-    """Draw the paper's figures from dynarm logs.
+    """Draw the paper's figures from recorded runs: dynarm logs and robot bags.
 
-    One PDF (a figure a page) and one self-contained HTML, in reports/report/ unless -o is given.
+    A dynarm log is drawn with its own scenario, robot and limits; a bag with the limits and FK of
+    --robot (none by default). One PDF (a figure a page) and one self-contained HTML, in
+    reports/report/ unless -o is given.
     """
-    from dynarm_cli.log import read_log
-
     formats = _formats(fmt)
-    _write_report([read_log(p) for p in logs], out, formats)
+    model = _robot_for(robot, urdf)
+    _write_report(_load_runs(logs, topics, msg_dir, namespace), out, formats, model)

@@ -199,9 +199,9 @@ def run(
 
     Writes the logs and the report (report.pdf, report.html) to reports/<name>/ unless -o is given.
     """
-    from dynarm_cli.log import read_log
     from dynarm_cli.pipeline.suite import load_suite, run_suite, scenario_suite
     from dynarm_cli.resources import paper_suite_file
+    from dynarm_cli.runs.sources.dynarm import load_log
     from dynarm_cli.scenario import load_scenario
 
     formats = _formats(fmt)
@@ -220,4 +220,4 @@ def run(
         files = run_suite(runs, out_dir, step)
     for f in files:
         typer.echo(f"log: {f.log}")
-    _write_report([read_log(f.log) for f in files], out_dir, formats)
+    _write_report([load_log(f.log) for f in files], out_dir, formats)

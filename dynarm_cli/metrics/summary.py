@@ -1,7 +1,8 @@
 """The summary of a recorded run (``summary.json``): one versioned schema for plan, sim, analyze.
 
-:func:`summarize` turns a log into a :class:`RunSummary`; :func:`write_summary` writes it
-atomically and :func:`read_summary` reads it back (the one typed way in: sweeps resume from it).
+:func:`summarize` turns a run (a :class:`~dynarm_cli.runs.dataset.Dataset` of any source, or the
+log view of one) into a :class:`RunSummary`; :func:`write_summary` writes it atomically and
+:func:`read_summary` reads it back (the one typed way in: sweeps resume from it).
 Every field and its unit is documented in ``docs/summary.md``.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
@@ -22,9 +24,14 @@ from dynarm_cli.metrics.limits import (
     rotor_usage,
     saturation,
 )
+from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.metrics.result import JsonResult, ResultFormatError
 from dynarm_cli.metrics.solver import RunTotals, run_totals
 from dynarm_cli.metrics.tracking import Tracking, tracking
+from dynarm_cli.runs.dataset import Dataset
+
+if TYPE_CHECKING:
+    from dynarm_cli.model.robot import RobotModel
 
 #: Version of the summary schema (2: typed schema of docs/summary.md, ``saturation``, ``timing``).
 SUMMARY_VERSION = 2
@@ -118,8 +125,24 @@ class RunSummary(JsonResult):
         return max(ratios) if ratios else None
 
 
-def summarize(log: LogData, timing: RunTiming | None = None) -> RunSummary:
-    """The :class:`RunSummary` of a log (``timing`` of the run that wrote it, if known)."""
+def summarize(
+    run: Dataset | LogData,
+    timing: RunTiming | None = None,
+    *,
+    robot: RobotModel | None = None,
+) -> RunSummary:
+    """The :class:`RunSummary` of a run.
+
+    Args:
+        run: the run's :class:`~dynarm_cli.runs.dataset.Dataset` (plan, simulate and analyze
+            load theirs through the adapter of the source, :mod:`dynarm_cli.runs.sources`), or
+            its :class:`~dynarm_cli.log.records.LogData` view when the caller already has it.
+            A dataset is summarised through :func:`~dynarm_cli.metrics.log_view.log_view`: a
+            dynarm log's dataset gives the summary of the log itself.
+        timing: wall time of the run that wrote it, if known.
+        robot: the robot model of a dataset read from a bag (limits, FK); unused for a log.
+    """
+    log = log_view(run, robot) if isinstance(run, Dataset) else run
     meta = log.meta
     return RunSummary(
         summary_version=SUMMARY_VERSION,

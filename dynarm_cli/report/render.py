@@ -1,6 +1,8 @@
 """Build the report: PDF (vector, one figure per page) and one self-contained HTML file.
 
-Matplotlib and Pinocchio are imported inside the functions, so importing this module is cheap.
+The report reads recorded runs of any source (:class:`~dynarm_cli.runs.dataset.Dataset`: dynarm
+logs, ROS 1 and ROS 2 bags); :func:`report_logs` turns them into the arrays the figures draw, in
+this one place. Matplotlib and Pinocchio are imported inside the functions, so importing this module is cheap.
 Nothing here prints; every file is written atomically (:func:`dynarm_cli.log.atomic.atomic_write`).
 """
 
@@ -19,6 +21,7 @@ from typing import TYPE_CHECKING
 from dynarm_cli import __version__
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
+from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
 from dynarm_cli.report.select import (
     PlannedFigure,
@@ -38,7 +41,9 @@ from dynarm_cli.report.tables import (
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from dynarm_cli.model.robot import RobotModel
     from dynarm_cli.report.figures import DrawContext, DrawnFigure
+    from dynarm_cli.runs.dataset import Dataset
 
 #: Output formats :func:`build_report` writes, and their file names.
 FORMATS: dict[str, str] = {"pdf": "report.pdf", "html": "report.html"}
@@ -70,10 +75,23 @@ def report_date() -> datetime:
     return datetime.now(timezone.utc).replace(microsecond=0)
 
 
+def report_logs(runs: Sequence[Dataset], robot: RobotModel | None = None) -> list[LogData]:
+    """The drawing arrays of each run: its :func:`~dynarm_cli.metrics.log_view.log_view`.
+
+    A run read from a dynarm log (on its own steps) is drawn from that log itself: its scenario,
+    robot and limits, whatever ``robot`` is. Any other run (a bag) is drawn with the joint names,
+    limits and FK of ``robot`` (``None``: the run's own names, no limits, no FK).
+
+    Raises:
+        ReportError: no runs.
+    """
+    if not runs:
+        raise ReportError("no logs given: a report needs at least one plan or sim log")
+    return [log_view(run, None if run.log is not None else robot) for run in runs]
+
+
 def _plan(logs: Sequence[LogData]) -> tuple[list[PlannedFigure], list[Skipped]]:
     """Figures to draw, or :class:`ReportError` when there is none."""
-    if not logs:
-        raise ReportError("no logs given: a report needs at least one plan or sim log")
     planned, skipped = plan_report(logs)
     if not planned:
         why = "; ".join(f"{s.figure}: {s.reason}" for s in skipped) or "no usable log"
@@ -383,19 +401,23 @@ def _write_html(
 
 
 def build_report(
-    logs: Sequence[LogData],
+    runs: Sequence[Dataset],
     out_dir: Path,
     formats: Collection[str] = ("pdf", "html"),
     title: str | None = None,
+    *,
+    robot: RobotModel | None = None,
 ) -> ReportResult:
-    """Draw every figure the logs allow and write ``report.pdf`` and/or ``report.html``.
+    """Draw every figure the runs allow and write ``report.pdf`` and/or ``report.html``.
 
     Args:
-        logs: plan and/or sim logs (see :mod:`dynarm_cli.report.select` for which figures they
+        runs: recorded runs of any source, loaded through :mod:`dynarm_cli.runs` (dynarm plan
+            and sim logs, robot bags; see :mod:`dynarm_cli.report.select` for which figures they
             give).
         out_dir: directory to write into (created when missing).
         formats: any of ``"pdf"``, ``"html"``.
         title: report title (default :data:`DEFAULT_TITLE`).
+        robot: robot model of the bags among ``runs`` (see :func:`report_logs`).
 
     Returns:
         The files written, the keys of the drawn figures and what was skipped and why.
@@ -406,6 +428,7 @@ def build_report(
     from dynarm_cli.report.figures import DrawContext, report_style
 
     fmts = _formats(formats)
+    logs = report_logs(runs, robot)
     planned, skipped = _plan(logs)
     title = title or DEFAULT_TITLE
     date = report_date()
@@ -436,21 +459,29 @@ def build_report(
     )
 
 
-def render_png(fig_key: str, logs: Sequence[LogData], path: Path, dpi: int = 150) -> ReportResult:
-    """Draw one figure of the report of ``logs`` as a PNG (e.g. for the README).
+def render_png(
+    fig_key: str,
+    runs: Sequence[Dataset],
+    path: Path,
+    dpi: int = 150,
+    *,
+    robot: RobotModel | None = None,
+) -> ReportResult:
+    """Draw one figure of the report of ``runs`` as a PNG (e.g. for the README).
 
     Args:
         fig_key: a figure key of the report (``"fig6"``, ``"fig9"``, ``"fig5-2"``, ...).
-        logs: the logs the report would be built from.
+        runs: the runs the report would be built from (as :func:`build_report` takes them).
         path: PNG file to write (atomically).
         dpi: resolution [dots per inch].
+        robot: robot model of the bags among ``runs`` (see :func:`report_logs`).
 
     Raises:
-        ReportError: the logs give no figure ``fig_key`` (the message lists the ones they give).
+        ReportError: the runs give no figure ``fig_key`` (the message lists the ones they give).
     """
     from dynarm_cli.report.figures import CannotDrawError, DrawContext, make_figure, report_style
 
-    planned, skipped = _plan(logs)
+    planned, skipped = _plan(report_logs(runs, robot))
     match = [p for p in planned if p.spec.key == fig_key]
     if not match:
         keys = ", ".join(p.spec.key for p in planned)

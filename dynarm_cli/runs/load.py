@@ -66,10 +66,9 @@ def load_dataset(
             raise BagReadError(
                 f"{', '.join(map(str, paths))}: a dynarm log is one whole run: pass it alone"
             )
-        from dynarm_cli.log.mcap_reader import read_log
-        from dynarm_cli.runs.sources.dynarm import dataset_from_log
+        from dynarm_cli.runs.sources.dynarm import load_log
 
-        return dataset_from_log(read_log(paths[0]), rate_hz)
+        return load_log(paths[0], rate_hz)
     if len(set(formats)) > 1:
         raise BagReadError(
             f"{', '.join(map(str, paths))}: ROS 1 and ROS 2 bags cannot be one run; pass one kind"

@@ -13,7 +13,7 @@ import numpy as np
 
 from dynarm_cli.log.records import LogData
 from dynarm_cli.runs.align import Series
-from dynarm_cli.runs.dataset import Dataset, Skipped, TopicUse
+from dynarm_cli.runs.dataset import Dataset, Quantity, Skipped, TopicUse
 from dynarm_cli.runs.quantities import QUANTITIES, labels_of
 from dynarm_cli.runs.sources.collect import Collected, assemble
 from dynarm_cli.runs.sources.detect import FORMAT_DYNARM
@@ -64,18 +64,73 @@ def collect_log(log: LogData) -> Collected:
     return collected
 
 
-def dataset_from_log(log: LogData, rate_hz: float | None = None) -> Dataset:
-    """A :class:`Dataset` of a dynarm log (on its own steps unless ``rate_hz`` is given)."""
-    name = Path(log.path).stem if log.path else log.meta.scenario_name
-    ds = assemble(
-        collect_log(log),
+def _empty_dataset(log: LogData, name: str) -> Dataset:
+    """The dataset of a log without steps (a simulation that failed at its first step): every
+    quantity of the log with zero rows, so its summary and report say "no steps" as the log's
+    would."""
+    meta = log.meta
+    quantities = {}
+    for qname, spec in QUANTITIES.items():
+        if spec.log_field is None or spec.log_topic is None:
+            continue
+        labels = labels_of(spec, meta.joint_names, meta.rotor_names)
+        quantities[qname] = Quantity(
+            name=qname,
+            group=spec.group,
+            labels=labels,
+            values=np.empty((0, len(labels))),
+            unit=spec.unit,
+            method="exact",
+            topics=(spec.log_topic,),
+        )
+    return Dataset(
         name=name,
-        files=[log.path] if log.path else [],
+        t=np.empty(0),
+        t0_ns=0,
+        quantities=quantities,
+        joint_names=meta.joint_names,
+        rotor_names=meta.rotor_names,
+        files=(log.path,) if log.path else (),
         source_format=FORMAT_DYNARM,
-        topic_map="",
-        grid_topic="/dynarm/joints",
-        rate_hz=rate_hz,
+        grid="none: the log has no steps",
+        skipped=[Skipped("every quantity", "the dynarm log has no steps")],
+        t_ns=np.empty(0, dtype=np.int64),
     )
-    ds.log = log if rate_hz is None else None
+
+
+def dataset_from_log(log: LogData, rate_hz: float | None = None) -> Dataset:
+    """A :class:`Dataset` of a dynarm log (on its own steps unless ``rate_hz`` is given).
+
+    On its own steps the dataset keeps the log (:attr:`Dataset.log`): the report and the summary
+    of the run are then those of the log itself. A log without steps gives a dataset without
+    rows.
+    """
+    name = Path(log.path).stem if log.path else log.meta.scenario_name
+    if log.n_steps == 0:
+        ds = _empty_dataset(log, name)
+    else:
+        ds = assemble(
+            collect_log(log),
+            name=name,
+            files=[log.path] if log.path else [],
+            source_format=FORMAT_DYNARM,
+            topic_map="",
+            grid_topic="/dynarm/joints",
+            rate_hz=rate_hz,
+        )
+    ds.log = log if rate_hz is None or log.n_steps == 0 else None
     ds.scenario_yaml = log.meta.scenario_yaml
     return ds
+
+
+def load_log(path: Path, rate_hz: float | None = None) -> Dataset:
+    """Read the dynarm MCAP log at ``path`` into a :class:`Dataset` (see
+    :func:`dataset_from_log`).
+
+    Raises:
+        LogFormatError: a missing, truncated or corrupt log (from
+            :func:`~dynarm_cli.log.mcap_reader.read_log`).
+    """
+    from dynarm_cli.log.mcap_reader import read_log
+
+    return dataset_from_log(read_log(Path(path)), rate_hz)

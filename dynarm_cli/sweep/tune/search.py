@@ -1,8 +1,10 @@
 """The search of ``dynarm tune``: run a scenario per thrust weight, score it, refine the best.
 
-Scores come from the typed summary of each run (:func:`~dynarm_cli.metrics.summary.summarize`:
-peaks, ratios, saturation, tracking) and the electrical power of its log (:func:`_power`); see
-the package docstring for the objectives, constraints and search.
+Each run is a :class:`~dynarm_cli.runs.dataset.Dataset` (the log through the dynarm adapter,
+:func:`~dynarm_cli.runs.sources.dynarm.dataset_from_log`). Scores come from its typed summary
+(:func:`~dynarm_cli.metrics.summary.summarize`: peaks, ratios, saturation, tracking) and its
+electrical power (:func:`_power`); see the package docstring for the objectives, constraints and
+search.
 """
 
 from __future__ import annotations
@@ -27,13 +29,15 @@ from dynarm_cli.sweep.tune.model import (
 )
 
 if TYPE_CHECKING:
-    from dynarm_cli.log.records import LogData
     from dynarm_cli.metrics.summary import RunSummary
+    from dynarm_cli.runs.dataset import Dataset
 
 
-def run_in_memory(s: Scenario, mode: str) -> LogData:
-    """Plan or simulate ``s`` and return the log in memory (no file)."""
+def run_in_memory(s: Scenario, mode: str) -> Dataset:
+    """Plan or simulate ``s`` and return the run in memory (no file), through the dynarm
+    adapter."""
     from dynarm_cli.log.records import LogData, StepRecord
+    from dynarm_cli.runs.sources.dynarm import dataset_from_log
 
     records: list[StepRecord] = []
     if mode == "simulate":
@@ -46,11 +50,11 @@ def run_in_memory(s: Scenario, mode: str) -> LogData:
 
         meta = prepare_plan(s)
         run_plan(s, records.append)
-    return LogData.from_records(meta, records)
+    return dataset_from_log(LogData.from_records(meta, records))
 
 
-Runner = Callable[[Scenario, str], "LogData"]
-"""Runs a scenario in a mode and returns its log (default :func:`run_in_memory`)."""
+Runner = Callable[[Scenario, str], "Dataset"]
+"""Runs a scenario in a mode and returns the run (default :func:`run_in_memory`)."""
 
 
 def _with_w2(s: Scenario, w2: float) -> Scenario:
@@ -62,20 +66,26 @@ def _with_w2(s: Scenario, w2: float) -> Scenario:
     return parse_scenario(data, s.source, s.base_dir)
 
 
-def _power(log: LogData, mode: str, power: PowerModel) -> tuple[float | None, float | None]:
-    """Mean electrical power [W] and energy [J] of one run (:class:`PowerModel`; simulations:
-    applied torque and thrust); ``None`` for an empty run."""
-    if log.n_steps == 0:
+def _power(
+    run: Dataset, summary: RunSummary, mode: str, power: PowerModel
+) -> tuple[float | None, float | None]:
+    """Mean electrical power [W] and energy [J] of one run (:class:`PowerModel`).
+
+    Thrust is the ID's (``thrust_id``) and torque the ID's (``tau``) over the skeleton joints (as
+    the summary groups them); simulations use the applied thrust (``thrust_applied``) and torque
+    (``tau_meas``). The energy is the mean power times the time the run's rows stand for
+    (:meth:`~dynarm_cli.runs.dataset.Dataset.dt`). ``None`` for an empty run; the energy is
+    ``None`` for a single row, whose duration is unknown.
+    """
+    if run.n_steps == 0:
         return None, None
-    meta = log.meta
-    index = {n: i for i, n in enumerate(meta.joint_names)}
-    sk = [index[n] for n in meta.skeleton_joints]
+    skeleton = [name for name, j in summary.joints.items() if j.group == "skeleton"]
     sim = mode == "simulate"
-    tau = log.tau_applied if sim and log.tau_applied is not None else log.tau
-    lam = log.thrust_applied if sim and log.thrust_applied is not None else log.thrust
-    p = power.power(lam, tau[:, sk])
-    duration = float(log.t[-1] - log.t[0]) + 1.0 / meta.rate_hz
-    return float(np.mean(p)), float(np.mean(p) * duration)
+    tau_name = "tau_meas" if sim and run.has("tau_meas") else "tau"
+    lam_name = "thrust_applied" if sim and run.has("thrust_applied") else "thrust_id"
+    p = power.power(run.get(lam_name, run.rotor_names), run.get(tau_name, skeleton))
+    mean = float(np.mean(p))
+    return mean, mean * float(np.sum(run.dt())) if run.n_steps > 1 else None
 
 
 def _violations(summary: RunSummary, mode: str, bound: float) -> list[str]:
@@ -130,7 +140,7 @@ def evaluate_weights(
     power = power or PowerModel()
     bound = DEFAULT_TRACKING_BOUND[mode] if max_tracking_error is None else max_tracking_error
     try:
-        log = runner(_with_w2(s, w2), mode)
+        run = runner(_with_w2(s, w2), mode)
     except DynarmError as exc:
         message = " ".join(str(exc).split())
         return TuneEvaluation(
@@ -141,15 +151,15 @@ def evaluate_weights(
             violations=(f"run failed: {type(exc).__name__}",),
             error=message,
         )
-    summary = summarize(log)
-    mean_power, energy = _power(log, mode, power)
+    summary = summarize(run)
+    mean_power, energy = _power(run, summary, mode, power)
     candidates = {
         "peak_torque_ratio": summary.peak_skeleton_tau_ratio_rated(),
         "peak_thrust_ratio": summary.peak_thrust_ratio(),
         "electric_power": mean_power,
     }
     violations = _violations(summary, mode, bound)
-    if not log.complete:
+    if not summary.complete:
         violations.append("incomplete run")
     error = _tracking_error(summary, mode)
     return TuneEvaluation(
