@@ -1,15 +1,18 @@
-"""`dynarm info`, `dynarm analyze`, `dynarm export` on dynarm logs and on bags."""
+"""`dynarm info`, `dynarm analyze`, `dynarm export`, `dynarm report` on dynarm logs and on bags."""
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
 
 from dynarm_cli.cli.main import main
+from dynarm_cli.log import McapLogWriter
 from dynarm_cli.metrics.summary import RunSummaries, read_summary
+from dynarm_cli.model.robot import RobotModel
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +76,12 @@ def test_export_bag_to_csv(sim_log: Path, tmp_path: Path) -> None:
             ["analyze", "--urdf", "/nonexistent/r.urdf", "/nonexistent/x.bag"],
             "--urdf /nonexistent/r.urdf: file not found",
         ),
+        (["report", "/nonexistent/x.bag"], "/nonexistent/x.bag: file not found"),
+        (["report", "--robot", "nosuchrobot", "/nonexistent/x.bag"], "--robot nosuchrobot"),
+        (
+            ["report", "--urdf", "/nonexistent/r.urdf", "/nonexistent/x.bag"],
+            "--urdf /nonexistent/r.urdf: needs --robot (the robot file whose URDF it replaces)",
+        ),
     ],
 )
 def test_log_command_errors(
@@ -101,3 +110,59 @@ def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> Non
     html = (out / "report.html").read_text()
     assert '<figure id="fig7"' in html and '<figure id="fig9"' in html
     assert (out / "report.pdf").stat().st_size > 10_000
+
+
+def _figures(html: str) -> dict[str, str]:
+    """``<figure id=...>`` blocks of a report page by id."""
+    return dict(re.findall(r'<figure id="([^"]+)">(.*?)</figure>', html, flags=re.DOTALL))
+
+
+def test_report_reads_a_split_bag_and_a_log_with_analyze_options(
+    sim_log: Path,
+    tmp_path: Path,
+    dynarm3: RobotModel,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``dynarm report`` takes any run: a bag recorded in two files under another namespace
+    (``a.bag,b.bag`` with ``--namespace``) draws the figures of the whole bag, next to a dynarm
+    log drawn from itself."""
+    from tests.test_ingest import spec_for, write_bag
+
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    (tmp_path / "one").mkdir()
+    # one name for both runs (a run is named after its first file; titles show it)
+    whole = write_bag(tmp_path / "one" / "run_0.bag", spec_for(dynarm3, namespace="/arm2"), 1)
+    first = write_bag(tmp_path / "run_0.bag", spec_for(dynarm3, namespace="/arm2", stop=0.5), 1)
+    second = write_bag(tmp_path / "run_1.bag", spec_for(dynarm3, namespace="/arm2", start=0.5), 1)
+    common = ["--robot", "dynarm3", "--namespace", "arm2", "--format", "html"]
+    assert main(["report", str(whole), "-o", str(tmp_path / "whole"), *common]) == 0
+    split = f"{first},{second}"
+    assert main(["report", split, "-o", str(tmp_path / "split"), *common]) == 0
+    assert main(["report", str(sim_log), split, "-o", str(tmp_path / "both"), *common]) == 0
+    whole_figures = _figures((tmp_path / "whole" / "report.html").read_text())
+    assert set(whole_figures) == {"fig7", "fig9"}
+    assert _figures((tmp_path / "split" / "report.html").read_text()) == whole_figures
+    both = (tmp_path / "both" / "report.html").read_text()
+    # the log's own task (min_jerk: Fig. 5 is of plans, Fig. 7 of sims) and the bag's figures
+    assert list(_figures(both)) == ["fig7", "fig7-2", "fig9"]
+    assert "report.html" in capsys.readouterr().out
+    # without --namespace the map's own namespace finds none of the bag's topics
+    assert main(["report", str(whole), "-o", str(tmp_path / "none")]) != 0
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "none").exists()
+
+
+def test_report_of_a_log_without_steps(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.test_summary import hand_meta
+
+    path = tmp_path / "empty.mcap"
+    with McapLogWriter(path, hand_meta()):
+        pass
+    assert main(["report", str(path), "-o", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"dynarm: error: no figure can be drawn from the 1 log(s) (all figures: log {path}: "
+        "no steps)"
+    )

@@ -102,6 +102,31 @@ def test_analyze_writes_the_report_of_the_sample(
     assert (out / "summary.json").is_file() and (out / "report.html").is_file()
 
 
+def test_report_draws_the_sample(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``dynarm report robot_run.bag --robot dynarm3`` (the README's line) draws the bag's
+    figures with dynarm3's limits: the same files as the report ``dynarm analyze`` draws."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    report, analysis = tmp_path / "report", tmp_path / "analysis"
+    assert main(["report", str(SAMPLE), "--robot", "dynarm3", "-o", str(report)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    written = [f"report: {report / name}" for name in ("report.pdf", "report.html")]
+    assert captured.out.splitlines() == written
+    html = (report / "report.html").read_text(encoding="utf-8")
+    assert '<figure id="fig7"' in html and '<figure id="fig9"' in html
+    # the metrics row names the robot: the limits and FK came from --robot
+    assert "<td>dynarm3</td>" in html
+    assert main(["analyze", str(SAMPLE), "--robot", "dynarm3", "-o", str(analysis)]) == 0
+    for name in ("report.pdf", "report.html"):
+        assert (report / name).read_bytes() == (analysis / name).read_bytes(), name
+    # without --robot: the bag's own names, no limits, no robot
+    assert main(["report", str(SAMPLE), "-o", str(tmp_path / "bare"), "--format", "html"]) == 0
+    bare = (tmp_path / "bare" / "report.html").read_text(encoding="utf-8")
+    assert "<td>dynarm3</td>" not in bare and "<td>unknown</td>" in bare
+
+
 def test_export_compression_is_for_rosbag1_only(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["export", "plan.mcap", "--format", "csv", "--compression", "bz2"]) == 2
     err = capsys.readouterr().err.strip()

@@ -13,6 +13,8 @@ import pytest
 from dynarm_cli.log import LogData, LogMeta, McapLogWriter, StepRecord, read_log
 from dynarm_cli.metrics import LIMIT_TOL, RunSummary, read_summary, summarize, write_summary
 from dynarm_cli.metrics.limits import JointLimitSet, SaturationCount
+from dynarm_cli.metrics.log_view import log_view
+from dynarm_cli.runs.sources.dynarm import dataset_from_log, load_log
 
 INF = math.inf
 
@@ -184,6 +186,41 @@ def test_summary_of_file_equals_in_memory(tmp_path: Path, hand_log: LogData) -> 
         for rec in hand_records():
             log.write_step(rec)
     assert summarize(read_log(path)) == summarize(hand_log)
+
+
+def test_summary_of_the_run_is_the_summary_of_its_log(tmp_path: Path, hand_log: LogData) -> None:
+    """plan and simulate summarise the log they wrote as a run (through the dynarm adapter)."""
+    path = tmp_path / "hand.mcap"
+    with McapLogWriter(path, hand_meta()) as log:
+        for rec in hand_records():
+            log.write_step(rec)
+    run = load_log(path)
+    assert run.log is not None and run.n_steps == 5
+    assert summarize(run) == summarize(hand_log)
+    assert summarize(dataset_from_log(hand_log)) == summarize(hand_log)
+
+
+def test_summary_of_a_resampled_run_is_that_of_its_view(hand_log: LogData) -> None:
+    """Off its own steps a dynarm log is a run like a bag: summarised through its log view."""
+    run = dataset_from_log(hand_log, rate_hz=500.0)
+    assert run.log is None and run.n_steps == 3
+    summary = summarize(run)
+    assert summary == summarize(log_view(run, None))
+    assert summary.totals.steps == 3
+    # steps 0, 2, 4 kept: |Bλ| of j1 is 0, 10, 0 there (40 at the dropped step 3)
+    assert summary.joints["j1"].peak_abs_tau_by_thrust == 10.0
+
+
+def test_a_log_without_steps_is_a_run_without_rows(tmp_path: Path) -> None:
+    """A simulation that fails at its first step leaves a log without steps: its run has no rows
+    and the summary of an empty log (the adapter failed on it: "cannot reshape array of size 0")."""
+    path = tmp_path / "empty.mcap"
+    with McapLogWriter(path, hand_meta()):
+        pass
+    run = load_log(path)
+    assert run.n_steps == 0 and run.log is not None
+    assert run.get("tau").shape == (0, 2) and run.get("thrust").shape == (0, 2)
+    assert summarize(run) == summarize(LogData.from_records(hand_meta(), []))
 
 
 def test_write_summary_json(tmp_path: Path, hand_log: LogData) -> None:

@@ -642,6 +642,52 @@ def test_tune_peak_torque_ratio(tmp_path: Path) -> None:
     assert temp_files(tmp_path) == []
 
 
+def test_tune_power_objective_reads_the_run() -> None:
+    """``electric_power`` of a run (a Dataset through the dynarm adapter): k λ^1.5 over the rotors
+    plus R τ² / K_t² over the skeleton joints; a plan's ID thrust and torque, a simulation's
+    applied ones. The energy is that power over the run's duration (N steps of 1 / rate)."""
+    import dataclasses
+
+    from dynarm_cli.runs.sources.dynarm import dataset_from_log
+    from dynarm_cli.scenario import load_scenario, parse_scenario
+    from dynarm_cli.sweep.tune import PowerModel, evaluate_weights, run_in_memory
+
+    base = load_scenario(FIG5)
+    data = base.spec_dict()
+    data["rate_hz"] = 200.0
+    s = parse_scenario(data, base.source, base.base_dir)
+    plan = run_in_memory(s, "plan")
+    log = plan.log
+    assert log is not None and log.n_steps > 100
+    model = PowerModel()
+    skeleton = [log.meta.joint_names.index(n) for n in log.meta.skeleton_joints]
+    assert 0 < len(skeleton) < len(log.meta.joint_names)  # the gimbals draw no power
+
+    def expected(thrust: np.ndarray, tau: np.ndarray) -> float:
+        rotors = model.rotor_coefficient * np.sum(np.clip(thrust, 0.0, None) ** 1.5, axis=1)
+        joints = model.joint_coefficient * np.sum(tau[:, skeleton] ** 2, axis=1)
+        return float(np.mean(rotors + joints))
+
+    duration = float(log.t[-1] - log.t[0]) + 1.0 / log.meta.rate_hz
+    sim_log = dataclasses.replace(log, tau_applied=2.0 * log.tau, thrust_applied=0.5 * log.thrust)
+    sim = dataset_from_log(sim_log)
+    for mode, run, want in (
+        ("plan", plan, expected(log.thrust, log.tau)),
+        ("plan", sim, expected(log.thrust, log.tau)),  # a plan's power: the ID's, not applied
+        ("simulate", sim, expected(0.5 * log.thrust, 2.0 * log.tau)),
+    ):
+        e = evaluate_weights(
+            s, 0.1, objective="electric_power", mode=mode, runner=lambda *_, r=run: r
+        )
+        assert e.objective == e.mean_power
+        assert e.mean_power == pytest.approx(want, rel=1e-12), mode
+        assert e.energy == pytest.approx(want * duration, rel=1e-12), mode
+    # a run that stopped early is infeasible (its summary says so)
+    cut = dataset_from_log(dataclasses.replace(log, complete=False, error="stopped"))
+    e = evaluate_weights(s, 0.1, objective="electric_power", runner=lambda *_: cut)
+    assert not e.feasible and "incomplete run" in e.violations
+
+
 def test_tune_rejects_bad_requests() -> None:
     from dynarm_cli.scenario import load_scenario
     from dynarm_cli.sweep.tune import PowerModel, tune
