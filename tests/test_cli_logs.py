@@ -154,12 +154,22 @@ def test_report_reads_a_split_bag_and_a_log_with_analyze_options(
     assert not (tmp_path / "none").exists()
 
 
-def test_report_of_a_log_without_steps(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_report_and_analysis_of_a_log_without_steps(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A simulation that fails at its first step leaves a log without steps: ``analyze`` summarises
+    it (it failed with a traceback, ``cannot reshape array of size 0``), ``report`` says why it
+    draws nothing."""
     from tests.test_summary import hand_meta
 
     path = tmp_path / "empty.mcap"
     with McapLogWriter(path, hand_meta()):
         pass
+    assert main(["analyze", str(path), "--no-report", "-o", str(tmp_path / "a")]) == 0
+    summary = read_summary(tmp_path / "a" / "summary.json")
+    assert summary.totals.steps == 0 and summary.analysis is not None
+    assert summary.analysis.steps == 0
+    capsys.readouterr()
     assert main(["report", str(path), "-o", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == (
