@@ -2,7 +2,8 @@
 
 The logs come from the real pipeline, run in-process once per session. Most are stacked in
 memory (:meth:`LogData.from_records`); the case A plan and the failing dynarm4x2 simulation go
-through an MCAP file and :func:`read_log`, as the CLI does. Chromium and poppler render the
+through an MCAP file and :func:`read_log`, as the CLI does. The report takes runs: each log goes
+through the dynarm adapter (:func:`_runs`). Chromium and poppler render the
 outputs; those tests are skipped when the tools are missing, except on CI (``CI`` set), where
 they fail.
 """

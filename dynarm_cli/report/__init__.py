@@ -2,9 +2,11 @@
 
 Public API:
 
-- :func:`build_report` → :class:`ReportResult`: write ``report.pdf`` and/or ``report.html``.
+- :func:`build_report` → :class:`ReportResult`: write ``report.pdf`` and/or ``report.html`` of
+  recorded runs of any source (:class:`~dynarm_cli.runs.dataset.Dataset`).
 - :func:`render_png`: one figure as a PNG (README images, ``scripts/make_doc_figures.py``).
-- :func:`plan_report`: which figures a set of logs gives, and what is skipped, without drawing.
+- :func:`report_logs`: the drawing arrays of the runs (their log views), made in this one place.
+- :func:`plan_report`: which figures those arrays give, and what is skipped, without drawing.
 - :class:`FigureSpec`, :class:`Skipped`, :class:`ReportError`.
 
 Importing this package is cheap: matplotlib and Pinocchio are imported inside the functions.
@@ -14,7 +16,7 @@ See ``docs/report.md`` for which logs give which figures.
 from __future__ import annotations
 
 from dynarm_cli.report.errors import ReportError
-from dynarm_cli.report.render import FORMATS, build_report, render_png
+from dynarm_cli.report.render import FORMATS, build_report, render_png, report_logs
 from dynarm_cli.report.select import FigureSpec, ReportResult, Skipped, plan_report
 
 __all__ = [
@@ -26,4 +28,5 @@ __all__ = [
     "build_report",
     "plan_report",
     "render_png",
+    "report_logs",
 ]
