@@ -790,11 +790,17 @@ def test_csv_sim_columns_come_last(tmp_path: Path) -> None:
     log = read_log(write(tmp_path / "sim.mcap", meta, records))
     cols = csv_columns(log)
     j = meta.joint_names
-    assert cols[-10:] == [
+    assert cols[-20:] == [
         f"q_meas.{j[0]}",
         f"q_meas.{j[1]}",
         f"qd_meas.{j[0]}",
         f"qd_meas.{j[1]}",
+        f"q_true.{j[0]}",
+        f"q_true.{j[1]}",
+        f"qd_true.{j[0]}",
+        f"qd_true.{j[1]}",
+        *(f"ee_pos_meas.{a}" for a in "xyz"),
+        *(f"ee_vel_meas.{a}" for a in "xyz"),
         f"tau_cmd.{j[0]}",
         f"tau_cmd.{j[1]}",
         "thrust_cmd.thrust1",
@@ -802,12 +808,14 @@ def test_csv_sim_columns_come_last(tmp_path: Path) -> None:
         f"tau_applied.{j[1]}",
         "thrust_applied.thrust1",
     ]
-    assert cols.index("ee_vel_target.z") == len(cols) - 11
+    assert cols.index("ee_vel_target.z") == len(cols) - 21
     export_csv(log, tmp_path / "sim.csv")
     with open(tmp_path / "sim.csv", newline="") as f:
         rows = list(csv.reader(f))
     assert float(rows[2][-1]) == records[1].thrust_applied[0]  # type: ignore[index]
     assert float(rows[3][cols.index(f"q_meas.{j[1]}")]) == records[2].q_meas[1]  # type: ignore[index]
+    assert float(rows[3][cols.index(f"q_true.{j[0]}")]) == records[2].q_true[0]  # type: ignore[index]
+    assert float(rows[1][cols.index("ee_vel_meas.z")]) == records[0].ee_vel_meas[2]  # type: ignore[index]
 
 
 def test_docs_cover_every_channel_and_metadata_key() -> None:

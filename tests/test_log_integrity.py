@@ -399,5 +399,5 @@ def test_writer_interrupted_inside_a_step_leaves_a_readable_partial(tmp_path: Pa
     read = read_log(path)
     assert not read.complete and read.error == "KeyboardInterrupt: "
     assert_log_equals(read, meta, records[:7])
-    assert read.partial_note == "dropped the half-written step 7 (2 of 18 channels had it)"
+    assert read.partial_note == "dropped the half-written step 7 (2 of 21 channels had it)"
     assert verify_log(path).ok

@@ -174,9 +174,13 @@ def test_realism_options_are_seeded_and_matter() -> None:
 
 def test_sensor_noise_reaches_the_controller_only() -> None:
     _, log = _sim("fig5_case_C", sim__sensor_noise__q=1e-3, sim__sensor_noise__qd=1e-2)
-    assert log.q_meas is not None
-    noise = log.q - log.q_meas
-    assert 0.5e-3 < float(np.std(noise)) < 2e-3
+    assert log.q_meas is not None and log.q_true is not None and log.qd_meas is not None
+    assert log.qd_true is not None
+    # the controller used the measured state; the true state is the simulator's own
+    np.testing.assert_array_equal(log.q, log.q_meas)
+    np.testing.assert_array_equal(log.qd, log.qd_meas)
+    assert 0.5e-3 < float(np.std(log.q_meas - log.q_true)) < 2e-3
+    assert 0.5e-2 < float(np.std(log.qd_meas - log.qd_true)) < 2e-2
 
 
 def test_divergence_stops_with_an_error() -> None:

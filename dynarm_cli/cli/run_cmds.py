@@ -115,9 +115,19 @@ def _print_sim_summary(summary: RunSummary, log_path: Path, summary_path: Path) 
     tr, sat, timing = summary.tracking, summary.saturation, summary.timing
     rtf = timing.real_time_factor if timing is not None else None
     line = f"[bold]{summary.scenario_name}[/] ({summary.settings.get('controller')}): "
+    meas = summary.tracking_measured
     if tr is not None:
         line += (
-            f"ee error max {_mm(tr.ee_pos_error_max)} mm, RMS {_mm(tr.ee_pos_error_rms)} mm; "
+            f"ee error max {_mm(tr.ee_pos_error_max)} mm, RMS {_mm(tr.ee_pos_error_rms)} mm "
+            f"({'true' if tr.state == 'true' else 'measured: the log has no true'} state"
+        )
+        if tr.state == "true" and meas is not None:
+            line += (
+                f"; measured state: max {_mm(meas.ee_pos_error_max)} mm, "
+                f"RMS {_mm(meas.ee_pos_error_rms)} mm"
+            )
+        line += (
+            "); "
             f"joint error max {_num(tr.skeleton_q_error_max, '.4f')} rad (skeleton), "
             f"{tr.vectoring_q_error_max or 0:.4f} rad (gimbals); peak skeleton torque "
             f"{_num(tr.peak_abs_tau_applied_skeleton, '.2f')} N·m; max thrust "

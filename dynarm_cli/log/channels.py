@@ -130,7 +130,12 @@ CHANNELS: tuple[Channel, ...] = (
         "/dynarm/rnea", "rnea", "joints", "M(q)q̈ + h(q, q̇), joint moment the motion needs [N·m]"
     ),
     _effort("/dynarm/thrust", "thrust", "rotors", "rotor thrust λ [N], names = rotors"),
-    _in_world("/dynarm/ee/pos", POINT_STAMPED, "ee_pos", "actual end-effector position [m]"),
+    _in_world(
+        "/dynarm/ee/pos",
+        POINT_STAMPED,
+        "ee_pos",
+        "actual end-effector position [m] (simulator: of the true joint state)",
+    ),
     _in_world(
         "/dynarm/ee/vel", VECTOR3_STAMPED, "ee_vel", "actual end-effector linear velocity [m/s]"
     ),
@@ -166,7 +171,31 @@ CHANNELS: tuple[Channel, ...] = (
         (("position", "q_meas"), ("velocity", "qd_meas")),
         names="joints",
         optional=True,
-        description="measured joint state [rad], [rad/s] (simulator)",
+        description="measured joint state [rad], [rad/s], sensor noise included (simulator)",
+    ),
+    Channel(
+        "/dynarm/joints_true",
+        JOINT_STATE,
+        (("position", "q_true"), ("velocity", "qd_true")),
+        names="joints",
+        optional=True,
+        description="the simulator's true joint state [rad], [rad/s] (simulator)",
+    ),
+    Channel(
+        "/dynarm/ee/pos_meas",
+        POINT_STAMPED,
+        (("point", "ee_pos_meas"),),
+        frame_id=WORLD_FRAME,
+        optional=True,
+        description="end-effector position of the measured joint state [m] (simulator)",
+    ),
+    Channel(
+        "/dynarm/ee/vel_meas",
+        VECTOR3_STAMPED,
+        (("vector", "ee_vel_meas"),),
+        frame_id=WORLD_FRAME,
+        optional=True,
+        description="end-effector velocity of the measured joint state [m/s] (simulator)",
     ),
     _effort(
         "/dynarm/joints_cmd",

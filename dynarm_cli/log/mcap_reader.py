@@ -164,6 +164,18 @@ def _floats(values: list[Any]) -> np.ndarray:
     return np.array([float(v) for v in values], dtype=np.float64)
 
 
+def _realism(value: Any) -> dict[str, float | int]:
+    """The ``sim_realism`` JSON object: names to numbers (``seed`` an integer)."""
+    if not isinstance(value, dict):
+        raise ValueError(f"not a JSON object: {value!r}")
+    out: dict[str, float | int] = {}
+    for name, number in value.items():
+        if isinstance(number, bool) or not isinstance(number, int | float):
+            raise ValueError(f"{name}: {number!r} is not a number")
+        out[str(name)] = number
+    return out
+
+
 def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> LogMeta:
     """Rebuild :class:`LogMeta` from the ``dynarm`` metadata record.
 
@@ -179,6 +191,8 @@ def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> Lo
             kwargs[key] = _floats(json.loads(data[key]))
         for key in ("versions", "settings"):
             kwargs[key] = dict(json.loads(data[key]))
+        key = "sim_realism"  # absent from logs written before it existed
+        kwargs[key] = _realism(json.loads(data.get(key, "{}")))
         for key in ("kind", "robot_name", "scenario_name", "scenario_hash"):
             kwargs[key] = data[key]
         key = "rate_hz"

@@ -114,6 +114,7 @@ def meta_to_metadata(
         SCENARIO_SHA256_KEY: scenario_sha256(meta.scenario_yaml),
         "versions": json.dumps(meta.versions, sort_keys=True),
         "settings": json.dumps(meta.settings, sort_keys=True),
+        "sim_realism": json.dumps(meta.sim_realism, sort_keys=True, allow_nan=False),
     }
     for name in (*JOINT_LIMIT_FIELDS, *ROTOR_LIMIT_FIELDS):
         data[name] = _json_floats(getattr(meta, name))

@@ -66,6 +66,11 @@ class LogMeta:
         scenario_hash: hash of the scenario text (e.g. ``sha256:...``).
         versions: package versions (dynarm, pinocchio, qpsolvers, solver backend, python, ...).
         settings: free-form run settings (solver, form, case, torque_limits, ...).
+        sim_realism: the realism settings the simulated robot really had, exact (metadata key
+            ``sim_realism``): ``mass_scale``, ``inertia_scale`` (of every simulated body),
+            ``sensor_noise_q`` [rad], ``sensor_noise_qd`` [rad/s], ``thrust_noise`` [N],
+            ``rotor_time_constant`` [s], ``step_hz`` [Hz] and ``seed``; empty for plans and logs
+            written before it existed.
     """
 
     kind: str
@@ -87,6 +92,7 @@ class LogMeta:
     scenario_hash: str
     versions: dict[str, str] = field(default_factory=dict)
     settings: dict[str, str] = field(default_factory=dict)
+    sim_realism: dict[str, float | int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         """Normalise names to tuples and limits to float64 vectors; check sizes.
@@ -145,9 +151,14 @@ class StepVectors:
         tau_by_thrust: ``B(q) λ``, moment of the thrust on each joint [N·m].
         rnea: ``M(q) q̈ + h(q, q̇)`` [N·m].
         thrust: rotor thrust ``λ`` [N].
-        ee_pos, ee_vel: actual end-effector position [m] and velocity [m/s] in the world frame.
+        ee_pos, ee_vel: actual end-effector position [m] and velocity [m/s] in the world frame
+            (simulator: the forward kinematics of the true joint state ``q_true``, ``qd_true``).
         ee_pos_target, ee_vel_target, ee_acc_target: end-effector targets [m], [m/s], [m/s²].
-        q_meas, qd_meas: measured joint state [rad], [rad/s] (simulator only, else ``None``).
+        q_meas, qd_meas: measured joint state [rad], [rad/s], with the simulator's sensor noise:
+            the state the controller saw (simulator only, else ``None``).
+        q_true, qd_true: the simulator's true joint state [rad], [rad/s] (simulator only).
+        ee_pos_meas, ee_vel_meas: end-effector position [m] and velocity [m/s] of the measured
+            joint state (forward kinematics; simulator only).
         tau_cmd, thrust_cmd: commands before saturation [N·m], [N] (simulator only).
         tau_applied: joint torque the simulator applied [N·m] (``None`` when not written).
         thrust_applied: thrust the simulator applied [N] (``None`` when not written).
@@ -169,6 +180,10 @@ class StepVectors:
     ee_acc_target: np.ndarray
     q_meas: np.ndarray | None = None
     qd_meas: np.ndarray | None = None
+    q_true: np.ndarray | None = None
+    qd_true: np.ndarray | None = None
+    ee_pos_meas: np.ndarray | None = None
+    ee_vel_meas: np.ndarray | None = None
     tau_cmd: np.ndarray | None = None
     thrust_cmd: np.ndarray | None = None
     tau_applied: np.ndarray | None = None
@@ -206,6 +221,10 @@ VECTOR_FIELDS: dict[str, str] = dict(LOG_VECTOR_FIELDS)
 OPTIONAL_FIELDS: tuple[str, ...] = (
     "q_meas",
     "qd_meas",
+    "q_true",
+    "qd_true",
+    "ee_pos_meas",
+    "ee_vel_meas",
     "tau_cmd",
     "thrust_cmd",
     "tau_applied",

@@ -24,7 +24,7 @@ from dynarm_cli.metrics.limits import (
 )
 from dynarm_cli.metrics.result import JsonResult, ResultFormatError
 from dynarm_cli.metrics.solver import RunTotals, run_totals
-from dynarm_cli.metrics.tracking import Tracking, tracking
+from dynarm_cli.metrics.tracking import Tracking, measured_tracking, tracking
 
 #: Version of the summary schema (2: typed schema of docs/summary.md, ``saturation``, ``timing``).
 SUMMARY_VERSION = 2
@@ -56,7 +56,10 @@ class RunSummary(JsonResult):
         joints: per-joint peaks and limit checks.
         rotors: per-rotor thrust range.
         totals: run-wide statistics.
-        tracking: closed-loop tracking errors (simulations; ``None`` otherwise).
+        tracking: closed-loop tracking errors of the true state (simulations; ``None``
+            otherwise; ``tracking.state`` says ``measured`` for a log without the true state).
+        tracking_measured: the same errors of the measured (noisy) state, side by side
+            (``None`` without it).
         saturation: saturated steps, command and applied.
         timing: wall time and real-time factor (simulations run by dynarm; else ``None``).
         analysis: the metrics of ``dynarm analyze`` (``None`` for plan and sim).
@@ -76,6 +79,7 @@ class RunSummary(JsonResult):
     tracking: Tracking | None
     saturation: Saturation
     timing: RunTiming | None = None
+    tracking_measured: Tracking | None = None
     analysis: RunAnalysis | None = field(default=None)
 
     def skeleton_joints(self) -> dict[str, JointUsage]:
@@ -136,6 +140,7 @@ def summarize(log: LogData, timing: RunTiming | None = None) -> RunSummary:
         tracking=tracking(log),
         saturation=saturation(log),
         timing=timing,
+        tracking_measured=measured_tracking(log),
     )
 
 

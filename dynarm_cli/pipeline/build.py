@@ -232,7 +232,23 @@ def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
             "source": s.source,
             **(_sim_settings(s) if kind == "sim" else {}),
         },
+        sim_realism=sim_realism(s) if kind == "sim" else {},
     )
+
+
+def sim_realism(s: Scenario) -> dict[str, float | int]:
+    """The realism settings of the simulated robot, exact (the log's ``sim_realism``)."""
+    c = s.sim
+    return {
+        "mass_scale": float(c.model_mismatch.mass_scale),
+        "inertia_scale": float(c.model_mismatch.inertia_scale),
+        "sensor_noise_q": float(c.sensor_noise.q),
+        "sensor_noise_qd": float(c.sensor_noise.qd),
+        "thrust_noise": float(c.thrust_noise),
+        "rotor_time_constant": float(c.rotor_time_constant),
+        "step_hz": float(c.step_hz),
+        "seed": int(c.seed),
+    }
 
 
 def _sim_settings(s: Scenario) -> dict[str, str]:

@@ -180,6 +180,12 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         thrust_applied = thrust_sum / n_sub if n_sub > 1 else thrust_sum
         wall += time.perf_counter() - t0
         ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
+        # what the robot would compute from its sensors (the same arrays without sensor noise)
+        ee_pos_m, ee_vel_m = (
+            (ee_pos, ee_vel)
+            if q_m is q_true and qd_m is qd_true
+            else ee_state(robot, ee_data, q_m, qd_m)
+        )
         ee_delta = ee_pos - pos[k]
         ee_err = math.sqrt(float(ee_delta @ ee_delta))
         if ee_err > cfg.max_ee_error:
@@ -210,8 +216,12 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
                 residual=res.residual,
                 active_limits=res.active_limits,
                 flagged=res.flagged,
-                q_meas=q_true,
-                qd_meas=qd_true,
+                q_meas=q_m,
+                qd_meas=qd_m,
+                q_true=q_true,
+                qd_true=qd_true,
+                ee_pos_meas=ee_pos_m,
+                ee_vel_meas=ee_vel_m,
                 tau_cmd=tau_cmd,
                 thrust_cmd=thrust_cmd,
                 tau_applied=tau_applied,

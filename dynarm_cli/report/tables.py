@@ -26,7 +26,11 @@ METRIC_COLUMNS: tuple[tuple[str, str], ...] = (
     ("scenario", "scenario name"),
     ("kind", "plan (open-loop inverse dynamics) or sim (closed loop in DART)"),
     ("controller / case", "sim.controller (sim logs) and the Table III case or the weights"),
-    ("ee err max [mm]", "max ‖p − p_target‖ of the simulated end effector (sim logs)"),
+    (
+        "ee err max [mm]",
+        "max ‖p − p_target‖ of the simulated end effector's true position (sim logs); "
+        "'(meas. x)': of the measured state, when sensor noise makes it differ",
+    ),
     ("ee err RMS [mm]", "RMS of ‖p − p_target‖ (sim logs)"),
     ("peak |τ| [N·m]", "largest skeleton joint torque (sim: applied torque)"),
     ("|τ| / rated", "largest ratio of peak |τ| to the joint's rated torque"),
@@ -108,6 +112,16 @@ def _saturation(summary: RunSummary) -> str:
     return text
 
 
+def _measured_note(summary: RunSummary) -> str:
+    """``" (meas. x)"``: the measured state's max ee error [mm] where it differs from the true."""
+    true, meas = summary.tracking, summary.tracking_measured
+    if true is None or meas is None or true.state != "true":
+        return ""
+    if meas.ee_pos_error_max == true.ee_pos_error_max:
+        return ""
+    return f" (meas. {_fmt(meas.ee_pos_error_max, 2, 1e3)})"
+
+
 def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
     """One row of :data:`METRIC_COLUMNS` cells per log."""
     rows: list[list[str]] = []
@@ -127,7 +141,8 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
                 info.log.meta.scenario_name,
                 info.kind,
                 who,
-                _fmt(tracking.ee_pos_error_max if tracking else None, 2, 1e3),
+                _fmt(tracking.ee_pos_error_max if tracking else None, 2, 1e3)
+                + _measured_note(summary),
                 _fmt(tracking.ee_pos_error_rms if tracking else None, 2, 1e3),
                 peak_tau,
                 ratio_rated,

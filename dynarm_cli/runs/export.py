@@ -6,7 +6,8 @@ Written once (:func:`write_table`) for both forms of a run:
   [rad], ``qd.<joint>`` [rad/s], ``qdd.<joint>`` [rad/s²] (the values the ID used);
   ``tau.<joint>`` [N·m]; ``tau_by_thrust.<joint>`` [N·m]; ``thrust.<rotor>`` [N];
   ``ee_pos.{x,y,z}``, ``ee_pos_target.{x,y,z}`` [m]; ``ee_vel.{x,y,z}``, ``ee_vel_target.{x,y,z}``
-  [m/s]; then the simulator's ``q_meas``, ``qd_meas``, ``tau_cmd``, ``thrust_cmd``,
+  [m/s]; then the simulator's ``q_meas``, ``qd_meas`` (measured), ``q_true``, ``qd_true``
+  (true), ``ee_pos_meas``, ``ee_vel_meas`` (of the measured state), ``tau_cmd``, ``thrust_cmd``,
   ``tau_applied``, ``thrust_applied`` columns when the log has them.
 * :func:`export_dataset` — a run on its grid (any source): ``t`` [s] from the first grid point,
   then ``<quantity>.<label>`` in the order of :data:`~dynarm_cli.runs.quantities.QUANTITIES`,
@@ -53,6 +54,10 @@ LOG_COLUMN_GROUPS: tuple[tuple[str, str], ...] = (
 LOG_OPTIONAL_GROUPS: tuple[tuple[str, str], ...] = (
     ("q_meas", "joints"),
     ("qd_meas", "joints"),
+    ("q_true", "joints"),
+    ("qd_true", "joints"),
+    ("ee_pos_meas", "xyz"),
+    ("ee_vel_meas", "xyz"),
     ("tau_cmd", "joints"),
     ("thrust_cmd", "rotors"),
     ("tau_applied", "joints"),

@@ -63,6 +63,8 @@ _HOLD: Interp = "hold"
 _TABLE: tuple[tuple[str, Shape, str, Interp, str | None, str | None, str], ...] = (
     ("q_meas", _J, "rad", _LIN, "q_meas", "joint_states", "measured joint angle"),
     ("qd_meas", _J, "rad/s", _LIN, "qd_meas", "joint_states", "measured joint velocity"),
+    ("q_true", _J, "rad", _LIN, "q_true", "joints_true", "true joint angle (simulator)"),
+    ("qd_true", _J, "rad/s", _LIN, "qd_true", "joints_true", "true joint velocity (simulator)"),
     ("tau_meas", _J, "N·m", _LIN, "tau_applied", "joints_applied", "measured joint effort"),
     ("q_des", _J, "rad", _HOLD, "q_des", "joints_target", "joint position command"),
     ("qd_des", _J, "rad/s", _HOLD, "qd_des", "joints_target", "joint velocity command"),
@@ -84,6 +86,8 @@ _TABLE: tuple[tuple[str, Shape, str, Interp, str | None, str | None, str], ...] 
     ("ee_acc_target", _X, "m/s²", _LIN, "ee_acc_target", "ee/acc_target", "ee target acceleration"),
     ("ee_pos_gt", _X, "m", _LIN, "ee_pos", "ee/pos", "end-effector ground-truth position"),
     ("ee_vel_gt", _X, "m/s", _LIN, "ee_vel", "ee/vel", "end-effector ground-truth velocity"),
+    ("ee_pos_meas", _X, "m", _LIN, "ee_pos_meas", "ee/pos_meas", "ee position of measured q"),
+    ("ee_vel_meas", _X, "m/s", _LIN, "ee_vel_meas", "ee/vel_meas", "ee velocity of measured q"),
     ("is_transforming", _S, "bool", _HOLD, None, None, "the robot is deforming"),
 )
 
