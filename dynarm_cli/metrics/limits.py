@@ -66,8 +66,9 @@ class JointUsage(JsonResult):
         steps_over_rated, steps_over_peak: steps with ``|τ|`` beyond rated / peak (+ tol).
         steps_over_velocity_max: steps with ``|q̇|`` beyond the speed limit.
         peak_abs_tau_applied: peak applied ``|τ|`` [N·m] (simulations).
-        max_abs_q_error, max_abs_qd_error: max ``|q_meas − q_des|`` [rad], ``|q̇_meas − q̇_des|``
-            [rad/s] (simulations).
+        max_abs_q_error, max_abs_qd_error: max ``|q − q_des|`` [rad], ``|q̇ − q̇_des|`` [rad/s]
+            of the true state ``q_true`` (simulations; a log without it: of ``q_meas``, as
+            :func:`~dynarm_cli.metrics.tracking.tracking`).
         steps_saturated: steps with the joint command at its actuator limit (simulations).
     """
 
@@ -164,6 +165,8 @@ def _count(mask: np.ndarray) -> int:
 def joint_usage(log: LogData) -> dict[str, JointUsage]:
     """Per-joint peaks and limit checks (see :class:`JointUsage`)."""
     meta, tol = log.meta, LIMIT_TOL
+    q_sim = log.q_true if log.q_true is not None else log.q_meas
+    qd_sim = log.qd_true if log.qd_true is not None else log.qd_meas
     out: dict[str, JointUsage] = {}
     for j, name in enumerate(meta.joint_names):
         tau, qd = log.tau[:, j], log.qd[:, j]
@@ -192,11 +195,9 @@ def joint_usage(log: LogData) -> dict[str, JointUsage]:
             peak_abs_tau_applied=peak_abs(log.tau_applied[:, j])
             if log.tau_applied is not None
             else None,
-            max_abs_q_error=peak_abs(log.q_meas[:, j] - log.q_des[:, j])
-            if log.q_meas is not None
-            else None,
-            max_abs_qd_error=peak_abs(log.qd_meas[:, j] - log.qd_des[:, j])
-            if log.qd_meas is not None
+            max_abs_q_error=peak_abs(q_sim[:, j] - log.q_des[:, j]) if q_sim is not None else None,
+            max_abs_qd_error=peak_abs(qd_sim[:, j] - log.qd_des[:, j])
+            if qd_sim is not None
             else None,
             steps_saturated=steps_at_limit(log.tau_cmd[:, j : j + 1], -limit, limit)
             if log.tau_cmd is not None
