@@ -124,6 +124,7 @@ EXPECTED_FILES = {
     "scenarios/fig5_case_C.yaml",
     "scenarios/fig5_case_D.yaml",
     "scenarios/fig8_figure_eight.yaml",
+    "scenarios/fig8_realism.yaml",
     "scenarios/dynarm4x2_swing.yaml",
     "scenarios/sweeps/ci_sweep.yaml",
     "scenarios/sweeps/paper_weight_sweep.yaml",
@@ -142,7 +143,7 @@ def starter_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     target = tmp_path / "mine"
     assert main(["init", str(target)]) == 0
     out = capsys.readouterr().out
-    assert f"14 files in {target}" in out
+    assert f"15 files in {target}" in out
     return target
 
 
