@@ -24,10 +24,10 @@ from dynarm_cli.log.mcap_writer import McapLogWriter
 from dynarm_cli.log.records import LogData, StepRecord
 from dynarm_cli.metrics.summary import read_summary, summarize
 from dynarm_cli.metrics.tracking import measured_tracking, tracking
-from dynarm_cli.pipeline.build import load_robot
+from dynarm_cli.pipeline.build import load_robot, sim_realism
 from dynarm_cli.pipeline.simulate import prepare_simulation, run_simulation
 from dynarm_cli.runs.export import export_log
-from dynarm_cli.scenario import Scenario, load_scenario
+from dynarm_cli.scenario import Scenario, load_scenario, parse_scenario
 from dynarm_cli.scenario.edit import with_edits
 from tests.conftest import ROOT
 from tests.test_log import copy_log
@@ -291,6 +291,22 @@ def test_a_bad_realism_record_is_refused(
         read_log(bad)
 
 
+def test_the_log_replays_from_its_own_record(noiseless: LogData) -> None:
+    """The attached scenario and ``sim_realism`` agree, and re-running the attached scenario
+    gives the logged true state bit for bit (seeded noise, lag and mismatch)."""
+    from dynarm_cli.config.yaml_io import parse_yaml
+    from dynarm_cli.errors import ScenarioError
+
+    meta = noiseless.meta
+    data = parse_yaml(meta.scenario_yaml, "scenario.yaml", error=ScenarioError)
+    replay = parse_scenario(data, "scenario.yaml", ROOT / "scenarios")
+    assert sim_realism(replay) == meta.sim_realism
+    records: list[StepRecord] = []
+    run_simulation(replay, records.append)
+    np.testing.assert_array_equal(np.array([r.q_true for r in records]), noiseless.q_true)
+    np.testing.assert_array_equal(np.array([r.qd_true for r in records]), noiseless.qd_true)
+
+
 def test_simulate_prints_true_and_measured_side_by_side(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -310,3 +326,14 @@ def test_simulate_prints_true_and_measured_side_by_side(
     assert data["tracking_measured"]["state"] == "measured"
     # the realism: the measured error is larger than the true one on this seed
     assert meas.ee_pos_error_max > true.ee_pos_error_max  # type: ignore[operator]
+
+
+def test_a_summary_written_before_still_reads(noiseless: LogData, tmp_path: Path) -> None:
+    """Sweeps resume from summary.json files without ``tracking.state``/``tracking_measured``
+    (their errors were of the simulator's state: ``true``)."""
+    data = summarize(noiseless).to_json()
+    del data["tracking_measured"], data["tracking"]["state"]
+    (tmp_path / "summary.json").write_text(json.dumps(data))
+    old = read_summary(tmp_path / "summary.json")
+    assert old.tracking is not None and old.tracking.state == "true"
+    assert old.tracking_measured is None

@@ -122,8 +122,14 @@ def _print_sim_summary(summary: RunSummary, log_path: Path, summary_path: Path) 
             f"({'true' if tr.state == 'true' else 'measured: the log has no true'} state"
         )
         if tr.state == "true" and meas is not None:
+            same = (meas.ee_pos_error_max, meas.ee_pos_error_rms) == (
+                tr.ee_pos_error_max,
+                tr.ee_pos_error_rms,
+            )
             line += (
-                f"; measured state: max {_mm(meas.ee_pos_error_max)} mm, "
+                " = measured state"
+                if same
+                else f"; measured state: max {_mm(meas.ee_pos_error_max)} mm, "
                 f"RMS {_mm(meas.ee_pos_error_rms)} mm"
             )
         line += (
