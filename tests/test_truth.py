@@ -337,3 +337,33 @@ def test_a_summary_written_before_still_reads(noiseless: LogData, tmp_path: Path
     old = read_summary(tmp_path / "summary.json")
     assert old.tracking is not None and old.tracking.state == "true"
     assert old.tracking_measured is None
+
+
+def test_fig9_and_the_snapshots_show_the_true_state(noisy: LogData) -> None:
+    """Fig. 9's joint velocities and the robot snapshots are of the simulator's true state."""
+    from matplotlib.figure import Figure
+
+    from dynarm_cli.report import plan_report
+    from dynarm_cli.report.figures import sample_index
+    from dynarm_cli.report.figures.context import DrawContext
+    from dynarm_cli.report.figures.tracking import draw_fig9
+    from dynarm_cli.report.kinematics import robot_snapshots
+
+    assert noisy.qd_true is not None and noisy.q_true is not None
+    planned, _ = plan_report([noisy])
+    fig9 = next(p for p in planned if p.spec.key == "fig9")
+    figure = Figure()
+    draw_fig9(figure, fig9, DrawContext(skipped=[]))
+    [ax] = [a for a in figure.axes if a.get_title(loc="left") == "(c) joint velocity"]
+    idx = sample_index(noisy.n_steps)
+    drawn = [np.asarray(line.get_ydata()) for line in ax.get_lines()]
+    true = noisy.qd_true[idx]
+    assert drawn and all(
+        any(np.array_equal(d, true[:, j]) for j in range(true.shape[1])) for d in drawn
+    )
+    assert not any(
+        np.array_equal(d, noisy.qd[idx][:, j]) for d in drawn for j in range(noisy.meta.nq)
+    )
+    first = robot_snapshots(noisy, count=2)[0]
+    end = _fk(_realism(), noisy.q_true[:1])[0]
+    assert np.allclose(first.ee, end, rtol=0, atol=1e-12)

@@ -59,7 +59,8 @@ def _robot_file(log: LogData) -> Path:
 
 
 def robot_snapshots(log: LogData, count: int = 8) -> list[Snapshot]:
-    """``count`` snapshots evenly spaced in time (first and last step included).
+    """``count`` snapshots evenly spaced in time (first and last step included), of the true
+    joint state in a simulation log (``q_true``), else of ``q``.
 
     Raises:
         SnapshotUnavailableError: the robot cannot be loaded, or its joint or rotor names differ from
@@ -98,7 +99,7 @@ def robot_snapshots(log: LogData, count: int = 8) -> list[Snapshot]:
     steps = np.unique(np.linspace(0, log.n_steps - 1, max(count, 1)).round().astype(int))
     out: list[Snapshot] = []
     for k in steps:
-        q = np.asarray(log.q[k], dtype=np.float64)
+        q = np.asarray((log.q if log.q_true is None else log.q_true)[k], dtype=np.float64)
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         origin = {j: np.array(data.oMi[j].translation) for j in [0, *order]}

@@ -138,7 +138,8 @@ def draw_fig9(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
         raise CannotDrawError(f"log {info.source}: no applied joint torque or thrust channel")
     idx = sample_index(log.n_steps)
     t = log.t[idx]
-    sk, dropped = relevant_columns([log.tau_applied, log.qd], skeleton_index(log))
+    qd = log.qd_true if log.qd_true is not None else log.qd  # the simulator's, not the noisy one
+    sk, dropped = relevant_columns([log.tau_applied, qd], skeleton_index(log))
     names = [log.meta.joint_names[j] for j in sk]
     j_colors = colors(len(sk))
     (ax_p, ax_tau), (ax_v, ax_l) = parent.subplots(2, 2)
@@ -160,9 +161,9 @@ def draw_fig9(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     handles = column_lines(ax_tau, t, log.tau_applied[idx][:, sk], names, j_colors)
     torque_limits(ax_tau, log, sk)
     time_series_axes(ax_tau, "τ [N·m]", log, title="(b) applied joint torque", t_end=task_end(info))
-    column_lines(ax_v, t, log.qd[idx][:, sk], names, j_colors)
+    column_lines(ax_v, t, qd[idx][:, sk], names, j_colors)
     vmax = log.meta.velocity_max[sk]
-    peak_qd = float(np.max(np.abs(log.qd[:, sk]))) if sk else 0.0
+    peak_qd = float(np.max(np.abs(qd[:, sk]))) if sk else 0.0
     near = vmax[np.isfinite(vmax) & (peak_qd > 0.5 * vmax)]
     if near.size:
         limit_lines(ax_v, near, limit_label("max", near, "rad/s", True), symmetric=True)
