@@ -367,3 +367,22 @@ def test_fig9_and_the_snapshots_show_the_true_state(noisy: LogData) -> None:
     first = robot_snapshots(noisy, count=2)[0]
     end = _fk(_realism(), noisy.q_true[:1])[0]
     assert np.allclose(first.ee, end, rtol=0, atol=1e-12)
+
+
+def test_the_report_metrics_cell_adds_the_measured_error(
+    noisy: LogData, noiseless: LogData
+) -> None:
+    from dynarm_cli.report.select import describe_logs
+    from dynarm_cli.report.tables import METRIC_COLUMNS, metrics_rows
+
+    header = [h for h, _ in METRIC_COLUMNS]
+    rows = [
+        dict(zip(header, r, strict=True)) for r in metrics_rows(describe_logs([noisy, noiseless]))
+    ]
+    true, meas = summarize(noisy).tracking, summarize(noisy).tracking_measured
+    assert true is not None and meas is not None
+    assert true.ee_pos_error_max is not None and meas.ee_pos_error_max is not None
+    assert rows[0]["ee err max [mm]"] == (
+        f"{1e3 * true.ee_pos_error_max:.2f} (meas. {1e3 * meas.ee_pos_error_max:.2f})"
+    )
+    assert "meas." not in rows[1]["ee err max [mm]"]  # no sensor noise: one number
