@@ -45,9 +45,10 @@ def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, 
 def test_run_size_of_the_default_scenario(dynarm3: RobotModel) -> None:
     size = run_size(default_scenario())
     assert size.steps == 1001  # 1 s at 1 kHz, both ends
-    # 12 joint vectors (state, targets, ID, measured, commanded, applied), 3 rotor vectors,
-    # 5 end-effector vectors, 5 scalars (solve time, residual, status, flagged, limits), time
-    assert size.values_per_step == 12 * dynarm3.nq + 3 * dynarm3.nr + 5 * 3 + 5 + 1
+    # 14 joint vectors (state, targets, ID, measured, true, commanded, applied), 3 rotor vectors,
+    # 7 end-effector vectors (true and measured), 5 scalars (solve time, residual, status,
+    # flagged, limits), time
+    assert size.values_per_step == 14 * dynarm3.nq + 3 * dynarm3.nr + 7 * 3 + 5 + 1
     assert size.memory_bytes == 1001 * size.values_per_step * BYTES_PER_VALUE_IN_MEMORY
     assert 8 * size.values_per_step * 1001 < size.log_bytes < 3 * 8 * size.values_per_step * 1001
 
@@ -66,8 +67,8 @@ def test_a_long_run_is_refused_with_its_estimate(tmp_path: Path) -> None:
     s = load_scenario(scenario_file(tmp_path, task__hold_after=3599.0))
     with pytest.raises(
         RunTooLargeError,
-        match=r"^\S+big\.yaml: run too large: 3600001 steps \(3600 s at 1000 Hz\) x 174 values "
-        r"need about 46\.7 GiB of memory and a log of about \d+\.\d GiB before compression "
+        match=r"^\S+big\.yaml: run too large: 3600001 steps \(3600 s at 1000 Hz\) x 204 values "
+        r"need about 54\.7 GiB of memory and a log of about \d+\.\d GiB before compression "
         r"\(allowed: at most limits\.max_memory_mib = 4096 MiB; raise it, shorten the task or "
         r"lower rate_hz\)$",
     ):
@@ -77,10 +78,10 @@ def test_a_long_run_is_refused_with_its_estimate(tmp_path: Path) -> None:
 
 
 def test_the_bound_is_configurable(tmp_path: Path) -> None:
-    roomy = load_scenario(scenario_file(tmp_path, task__hold_after=299.0, limits={}))
-    assert check_run_size(roomy).steps == 300_001  # 300 s at 1 kHz: 3.9 GiB, under 4 GiB
+    roomy = load_scenario(scenario_file(tmp_path, task__hold_after=249.0, limits={}))
+    assert check_run_size(roomy).steps == 250_001  # 250 s at 1 kHz: 3.8 GiB, under 4 GiB
     tight = load_scenario(scenario_file(tmp_path, limits={"max_memory_mib": 1}))
-    with pytest.raises(RunTooLargeError, match=r"13\.3 MiB of memory .* = 1 MiB;"):
+    with pytest.raises(RunTooLargeError, match=r"15\.6 MiB of memory .* = 1 MiB;"):
         check_run_size(tight)
     raised = load_scenario(
         scenario_file(tmp_path, task__hold_after=3599.0, limits={"max_memory_mib": 60_000})
@@ -100,7 +101,7 @@ def test_cli_refuses_a_long_run_at_once(
     assert code == 2 and stdout == ""
     assert re.fullmatch(
         rf"dynarm: error: {re.escape(str(path))}: run too large: 3001001 steps \(3001 s at 1000 Hz"
-        r"\) x 174 values need about 38\.9 GiB of memory .* lower rate_hz\)\n",
+        r"\) x 204 values need about 45\.6 GiB of memory .* lower rate_hz\)\n",
         err,
     ), err
     assert not out.exists()
