@@ -541,8 +541,9 @@ def test_keep_partial_leaves_valid_incomplete_log(tmp_path: Path) -> None:
             if k == 5:
                 raise FloatingPointError("simulation diverged at t=0.005 s")
             log.write_step(rec)
-    assert [p.name for p in tmp_path.iterdir()] == ["run.mcap"]
-    log_data = read_log(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["run.partial.mcap"]
+    assert log.kept == tmp_path / "run.partial.mcap"
+    log_data = read_log(tmp_path / "run.partial.mcap")
     assert log_data.complete is False
     assert log_data.error == "FloatingPointError: simulation diverged at t=0.005 s"
     assert_log_equals(log_data, meta, records[:5])

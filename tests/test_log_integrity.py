@@ -374,15 +374,20 @@ def test_partial_logs_read_back_as_a_consistent_prefix(
     assert np.array_equal(log.t, [r.t for r in records[:n]])
 
 
-def test_writer_interrupted_inside_a_step_leaves_a_readable_partial(tmp_path: Path) -> None:
-    """The observed case: an interrupt between the channels of step k of a keep_partial log
-    left `/dynarm/tau_by_thrust has 2930 messages, /dynarm/joints has 2931`, which was rejected."""
+def test_writer_interrupted_inside_a_step_finishes_the_step(tmp_path: Path) -> None:
+    """The observed case: a SIGINT between the channels of step k of a keep_partial log left
+    `/dynarm/tau_by_thrust has 2930 messages, /dynarm/joints has 2931` (and, inside a chunk
+    flush, `is corrupt (EndOfFile)` or fewer messages than its metadata's steps). The signal is
+    now held until the step is whole: the partial log has steps 0..7 and nothing half-written."""
+    import signal
+
     from dynarm_cli.log import McapLogWriter
 
     meta = make_meta(4, 2, kind="sim")
     records = make_records(meta, 12, seed=5, sim=True)
     path = tmp_path / "sim.mcap"
     calls = 0
+    written = 0
     with pytest.raises(KeyboardInterrupt), McapLogWriter(path, meta, keep_partial=True) as log:
         real_add = log._writer.add_message
 
@@ -390,14 +395,45 @@ def test_writer_interrupted_inside_a_step_leaves_a_readable_partial(tmp_path: Pa
             nonlocal calls
             calls += 1
             if calls == 7 * len(log._emitters) + 3:  # the 3rd channel of step 7
-                raise KeyboardInterrupt
+                signal.raise_signal(signal.SIGINT)
             real_add(*args)
 
         log._writer.add_message = add_then_interrupt  # type: ignore[method-assign]
         for rec in records:
             log.write_step(rec)
-    read = read_log(path)
+            written += 1
+    assert written == 7  # the interrupt took effect when step 7 was complete
+    assert [p.name for p in tmp_path.iterdir()] == ["sim.partial.mcap"]
+    read = read_log(tmp_path / "sim.partial.mcap")
     assert not read.complete and read.error == "KeyboardInterrupt: "
-    assert_log_equals(read, meta, records[:7])
-    assert read.partial_note == "dropped the half-written step 7 (2 of 18 channels had it)"
-    assert verify_log(path).ok
+    assert_log_equals(read, meta, records[:8])
+    assert read.partial_note == ""
+    assert verify_log(tmp_path / "sim.partial.mcap").ok
+
+
+def test_writer_failing_inside_the_mcap_library_keeps_nothing(tmp_path: Path) -> None:
+    """An error raised by the MCAP writer itself (a full disk) leaves the file in an unknown
+    state: nothing is kept, not even with keep_partial, and no temporary file is left."""
+    from dynarm_cli.log import McapLogWriter
+
+    meta = make_meta(4, 2, kind="sim")
+    records = make_records(meta, 12, seed=5, sim=True)
+    calls = 0
+    path = tmp_path / "sim.mcap"
+    with (
+        pytest.raises(OSError, match="No space"),
+        McapLogWriter(path, meta, keep_partial=True) as log,
+    ):
+        real_add = log._writer.add_message
+
+        def add_then_fail(*args: Any) -> None:
+            nonlocal calls
+            calls += 1
+            if calls == 5 * len(log._emitters) + 2:
+                raise OSError(28, "No space left on device")
+            real_add(*args)
+
+        log._writer.add_message = add_then_fail  # type: ignore[method-assign]
+        for rec in records:
+            log.write_step(rec)
+    assert list(tmp_path.iterdir()) == []

@@ -25,7 +25,7 @@ import pytest
 import yaml
 
 from dynarm_cli.errors import DynarmError, SimulationDivergedError
-from dynarm_cli.log import LogData, McapLogWriter, StepRecord, read_log
+from dynarm_cli.log import LogData, McapLogWriter, StepRecord, partial_log_path, read_log
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import prepare_simulation, run_simulation
 from dynarm_cli.report import ReportError, ReportResult, Skipped, build_report, plan_report
@@ -85,7 +85,7 @@ def _run_to_file(s: Scenario, kind: str, path: Path) -> LogData:
             run(s, writer.write_step)
     except DynarmError:
         pass
-    return read_log(path)
+    return read_log(path if path.exists() else partial_log_path(path))
 
 
 @pytest.fixture(scope="session")
@@ -132,7 +132,7 @@ def diverged(logs: dict[str, LogData], tmp_path_factory: pytest.TempPathFactory)
             w.write_step(rec)
 
         run_simulation(s, sink)
-    log = read_log(path)
+    log = read_log(partial_log_path(path))
     assert not log.complete and log.n_steps == 400
     return log
 

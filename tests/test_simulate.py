@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -235,11 +234,13 @@ def test_cli_diverged_simulation_keeps_a_closed_partial_log(
     assert code != 0 and len(err.strip().splitlines()) == 1
     assert "beyond its limits" in err or "end-effector error" in err
     assert err.startswith("dynarm: error: ")
-    log = read_log(tmp_path / "out" / "sim.mcap")
+    partial = tmp_path / "out" / "sim.partial.mcap"
+    log = read_log(partial)
     assert not log.complete and "SimulationDivergedError" in log.error
     assert 100 < log.n_steps < 2500
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["complete"] is False
+    assert err.strip().endswith(f"; partial log kept: {partial} ({log.n_steps} steps)")
+    # the rule of docs/simulation.md: a run that does not finish keeps its partial log only
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["sim.partial.mcap"]
 
 
 def test_infeasible_step_in_simulation_stops_cleanly() -> None:

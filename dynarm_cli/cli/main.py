@@ -4,6 +4,12 @@ The CLI owns output, logging and progress bars; library modules never print or e
 boundary (:func:`main`) turns every :class:`~dynarm_cli.errors.DynarmError` into a single line on
 stderr and a non-zero exit; any other exception is a bug and keeps its traceback. Heavy imports
 (pinocchio, qpsolvers, dartpy, matplotlib) happen inside the commands so ``dynarm --help`` is fast.
+
+SIGINT and SIGTERM take the same orderly path (:func:`dynarm_cli.interrupts.handle_signals`): an
+:class:`~dynarm_cli.interrupts.Interrupted` unwinds the command (temporary files removed, a run's
+partial log closed), and the boundary prints one line, ``dynarm: interrupted (SIGINT) at t =
+1.234 s; partial log kept: DIR/sim.partial.mcap (1235 steps)`` or ``dynarm: interrupted
+(SIGTERM); nothing written``, and returns 130 / 143.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ import typer
 
 from dynarm_cli.cli.app import app
 from dynarm_cli.errors import DynarmError
+from dynarm_cli.interrupts import Interrupted, exception_notes, handle_signals
+from dynarm_cli.log.atomic import Committed, recorded_outputs
 
 #: Command modules, imported for their registration on ``app``, in the order of ``--help``.
 COMMAND_MODULES = ("run_cmds", "log_cmds", "sweep_cmds", "robot_cmds", "setup_cmds", "misc_cmds")
@@ -44,13 +52,25 @@ def _click_errors() -> tuple[type[Exception], ...]:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point with the single error boundary; returns the exit code."""
+    with handle_signals(), recorded_outputs() as written:
+        try:
+            return _run(argv)
+        except Interrupted as exc:
+            print(interrupted_line(exc, written), file=sys.stderr)
+            return exc.exit_code
+
+
+def _run(argv: list[str] | None) -> int:
+    """The command, with every expected outcome turned into an exit code (and one line)."""
     try:
         # without standalone mode click *returns* the code of a `typer.Exit(n)` (it does not raise)
         code = app(args=argv, standalone_mode=False)
     except DynarmError as exc:
-        print(f"dynarm: error: {exc}", file=sys.stderr)
+        print(f"dynarm: error: {'; '.join([str(exc), *exception_notes(exc)])}", file=sys.stderr)
         return exc.exit_code
     except typer.Exit as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt):  # typer's silent Exit(130) of a Ctrl-C
+            raise Interrupted(2) from exc.__cause__
         return int(exc.exit_code or 0)
     except typer.Abort:
         print("dynarm: aborted", file=sys.stderr)
@@ -79,6 +99,21 @@ def _usage_error_line(exc: Exception) -> str:
     if command_path:
         line += f" (see: {command_path} --help)"
     return line
+
+
+def interrupted_line(exc: Interrupted, written: list[Committed], most: int = 3) -> str:
+    """The one line of an interrupted command: the signal, the time of the last step kept, the
+    partial log (the writer's note) and the complete files written before the interrupt."""
+    line = f"dynarm: interrupted ({exc.signal_name})"
+    if exc.at_time is not None:
+        line += f" at t = {exc.at_time:.3f} s"
+    parts = exception_notes(exc)
+    complete = [str(c.path) for c in written if not c.partial]
+    if complete:
+        shown = ", ".join(complete[:most])
+        more = f" and {len(complete) - most} more" if len(complete) > most else ""
+        parts.append(f"complete files written before it: {shown}{more}")
+    return f"{line}; {'; '.join(parts) or 'nothing written'}"
 
 
 def entry() -> None:

@@ -31,8 +31,6 @@ topic                                     content
 
 from __future__ import annotations
 
-import os
-import shutil
 import sqlite3
 from collections.abc import Callable
 from pathlib import Path
@@ -41,7 +39,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from dynarm_cli.ingest.errors import BagWriteError
-from dynarm_cli.log.atomic import temp_path_for
+from dynarm_cli.log.atomic import commit, create_temp, discard
 
 if TYPE_CHECKING:
     from rosbags.typesys.store import Typestore
@@ -303,11 +301,13 @@ def dynarm_log_to_bag(
     serialize: Callable[[Any, str], Any] = (
         store.serialize_ros1 if ros_version == 1 else store.serialize_cdr
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = temp_path_for(out)
+    # a temporary directory next to ``out`` (also removes dead processes' temporary files); the
+    # bag is written inside it, then renamed to ``out``
+    tmp = create_temp(out, directory=True)
+    inner = tmp / out.name
     try:
         if ros_version == 1:
-            writer1 = Writer1(tmp)
+            writer1 = Writer1(inner)
             if compression != "none":
                 writer1.set_compression(Writer1.CompressionFormat[compression.upper()])
             with writer1 as w1:
@@ -317,10 +317,7 @@ def dynarm_log_to_bag(
                 }
                 for tk, topic, msg in stream:
                     w1.write(conns1[topic], tk, serialize(msg, types[topic]))
-            os.replace(tmp, out)
         else:
-            tmp.mkdir()
-            inner = tmp / out.name
             plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
             with Writer2(inner, version=9, storage_plugin=plugin) as w2:
                 conns2 = {
@@ -331,12 +328,9 @@ def dynarm_log_to_bag(
                     w2.write(conns2[topic], tk, serialize(msg, types[topic]))
             if not embed_definitions:
                 _strip_sqlite_definitions(inner)
-            os.replace(inner, out)
-            tmp.rmdir()
+        commit(inner, out)
+        tmp.rmdir()
     except BaseException:
-        if tmp.is_dir():
-            shutil.rmtree(tmp, ignore_errors=True)
-        elif tmp.exists():
-            tmp.unlink()
+        discard(tmp)
         raise
     return out

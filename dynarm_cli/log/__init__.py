@@ -16,7 +16,7 @@ from __future__ import annotations
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.channels import CHANNELS, FORMAT_VERSION, Channel
 from dynarm_cli.log.mcap_reader import ChannelInfo, log_channels, read_log
-from dynarm_cli.log.mcap_writer import McapLogWriter, write_log
+from dynarm_cli.log.mcap_writer import McapLogWriter, partial_log_path, write_log
 from dynarm_cli.log.records import LogData, LogMeta, StepRecord
 
 __all__ = [
@@ -30,6 +30,7 @@ __all__ = [
     "StepRecord",
     "atomic_write",
     "log_channels",
+    "partial_log_path",
     "read_log",
     "write_log",
 ]

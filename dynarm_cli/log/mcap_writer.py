@@ -8,7 +8,9 @@ encoder of ``mcap_ros2`` is too slow for 1 kHz logs; the messages are encoded by
 templates of :mod:`dynarm_cli.log.cdr`, byte-identical to ``mcap_ros2``'s encoder.
 
 The output is atomic: everything goes to a temporary file in the target directory that is renamed
-to the target on :meth:`McapLogWriter.close`.
+to the target on :meth:`McapLogWriter.close`. Each step, the set-up and the close are critical
+sections (:func:`~dynarm_cli.interrupts.deferred_signals`): an interrupt lands between two steps,
+never inside one, so a partial log (:func:`partial_log_path`) always reads back.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ import numpy as np
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
+from dynarm_cli.interrupts import Interrupted, add_note, deferred_signals
 from dynarm_cli.log import cdr
-from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.atomic import commit, create_temp, discard
 from dynarm_cli.log.channels import (
     CHANNELS,
     DIAGNOSTIC_STATUS,
@@ -140,6 +143,16 @@ def join_limit(key: str, value: str) -> str:
     return f"{key}:{value}" if value else key
 
 
+#: The infix of a partial log's name: ``sim.mcap`` → ``sim.partial.mcap``.
+PARTIAL_INFIX = ".partial"
+
+
+def partial_log_path(path: Path) -> Path:
+    """Where a run that does not finish keeps its log: ``DIR/sim.mcap`` → ``DIR/sim.partial.mcap``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}{PARTIAL_INFIX}{path.suffix}")
+
+
 class McapLogWriter:
     """Context manager writing one dynarm log (MCAP, ROS 2 messages).
 
@@ -150,14 +163,19 @@ class McapLogWriter:
                 log.write_step(rec)
 
     The file appears at ``path`` only when the log is closed (temporary file + rename). On an
-    exception inside the ``with`` block the temporary file is removed, unless ``keep_partial`` is
-    set: then the steps written so far are finalised into a valid log whose ``dynarm`` metadata
-    says ``complete: false`` with the error text (e.g. a diverged simulation).
+    exception inside the ``with`` block (an :class:`~dynarm_cli.interrupts.Interrupted` included)
+    the temporary file is removed, unless ``keep_partial`` is set and at least one step was
+    written: then the steps written so far are finalised into a valid log at
+    :func:`partial_log_path` (``sim.partial.mcap``) whose ``dynarm`` metadata says
+    ``complete: false`` with the error text (e.g. a diverged simulation), and the exception gets
+    the note ``partial log kept: PATH (N steps)``. Every step is written whole or not at all.
+    A failure inside the MCAP library itself (e.g. a full disk) leaves nothing: the file's state
+    is then unknown.
 
     Args:
         path: log file to create (``.mcap`` suffix recommended; rosbags needs it).
         meta: run description; fixes the joint and rotor order of every step.
-        keep_partial: on an exception, keep the steps written so far as a closed log.
+        keep_partial: on an exception, keep the steps written so far as a closed partial log.
         compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
         chunk_size: MCAP chunk size [bytes].
 
@@ -179,16 +197,32 @@ class McapLogWriter:
         self.path = Path(path)
         self.meta = meta
         self.keep_partial = keep_partial
+        #: the file this writer left: ``path``, the partial log, or ``None`` (not closed, or
+        #: nothing kept)
+        self.kept: Path | None = None
+        self._broken = False
         self._steps = 0
         self._last_ns = -1
         self._closed = False
         self._optional: tuple[str, ...] | None = None
         self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
         self._emitters: list[tuple[int, _Emit]] = []
-        self._atomic = atomic_write(self.path)
-        self._tmp = self._atomic.__enter__()
+        self._file: IO[bytes] | None = None
+        self._tmp = create_temp(self.path)
         try:
-            self._file: IO[bytes] = open(self._tmp, "wb")  # noqa: SIM115 - closed in close()
+            self._start(chunk_size, compression)
+        except BaseException as exc:
+            self._discard(exc)
+            raise
+
+    # -- setup ---------------------------------------------------------------------------------
+
+    def _start(self, chunk_size: int, compression: str) -> None:
+        """Open the temporary file and write the header, schemas, attachment and channels."""
+        meta = self.meta
+        msgdefs = {t: ros2_msgdef(t).encode("utf-8") for t in MESSAGE_TYPES}  # may load rosbags
+        with deferred_signals():
+            self._file = open(self._tmp, "wb")  # noqa: SIM115 - closed in _finalise/_discard
             self._writer = McapWriter(
                 self._file,
                 chunk_size=chunk_size,
@@ -201,7 +235,7 @@ class McapLogWriter:
             self._writer.start(profile="ros2", library=_LIBRARY)
             self._schemas = {
                 # schema name = ROS 2 type ``pkg/msg/Name``, as ``ros2 bag`` writes it
-                t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
+                t: self._writer.register_schema(t, "ros2msg", msgdefs[t])
                 for t in MESSAGE_TYPES
             }
             self._writer.add_attachment(
@@ -214,11 +248,6 @@ class McapLogWriter:
             for channel in CHANNELS:
                 if not channel.optional:
                     self._add_channel(channel, frozenset())
-        except BaseException as exc:
-            self._discard(exc)
-            raise
-
-    # -- setup ---------------------------------------------------------------------------------
 
     def _add_channel(self, channel: Channel, present: frozenset[str]) -> None:
         """Register ``channel`` and its precompiled encoder."""
@@ -304,6 +333,11 @@ class McapLogWriter:
         """Number of steps written so far."""
         return self._steps
 
+    @property
+    def last_time(self) -> float | None:
+        """Time [s] of the last step written, ``None`` before the first."""
+        return None if self._last_ns < 0 else self._last_ns / 1e9
+
     def _check(self, rec: StepRecord) -> None:
         """Validate a record against the meta; normalise nothing (the record is not modified).
 
@@ -352,67 +386,86 @@ class McapLogWriter:
                 f"StepRecord.t={t} does not advance past the previous step "
                 f"({self._last_ns / 1e9} s); steps need increasing times (1 ns resolution)"
             )
-        if self._optional is None:
-            self._start_optional(rec)
-        self._check(rec)
-        stamp = cdr.stamp_bytes(t_ns)
-        # Encode every message before writing any, so a failure never leaves half a step.
-        encoded = [(channel_id, emit(stamp, rec)) for channel_id, emit in self._emitters]
-        add = self._writer.add_message
-        seq = self._steps
-        for channel_id, data in encoded:
-            add(channel_id, t_ns, data, t_ns, seq)
-        self._steps += 1
-        self._last_ns = t_ns
+        with deferred_signals():  # the channels registered on the first step, and the step
+            if self._optional is None:
+                self._start_optional(rec)
+            self._check(rec)
+            stamp = cdr.stamp_bytes(t_ns)
+            # Encode every message before writing any, so a failure never leaves half a step.
+            encoded = [(channel_id, emit(stamp, rec)) for channel_id, emit in self._emitters]
+            add = self._writer.add_message
+            seq = self._steps
+            try:
+                for channel_id, data in encoded:
+                    add(channel_id, t_ns, data, t_ns, seq)
+            except BaseException:
+                self._broken = True  # the MCAP writer's state is unknown: keep nothing
+                raise
+            self._steps += 1
+            self._last_ns = t_ns
 
     # -- closing -------------------------------------------------------------------------------
 
-    def _finalise(self, *, complete: bool, error: str) -> None:
-        """Write the metadata, finish the MCAP file and rename it into place."""
+    def _finalise(self, *, complete: bool, error: str, target: Path) -> None:
+        """Write the metadata, finish the MCAP file and rename it to ``target``."""
         self._closed = True
         try:
-            self._writer.add_metadata(
-                METADATA_NAME,
-                meta_to_metadata(
-                    self.meta,
-                    complete=complete,
-                    error=error,
-                    steps=self._steps,
-                    optional=self._optional or (),
-                ),
-            )
-            self._writer.finish()
-            self._file.close()
+            with deferred_signals():
+                self._writer.add_metadata(
+                    METADATA_NAME,
+                    meta_to_metadata(
+                        self.meta,
+                        complete=complete,
+                        error=error,
+                        steps=self._steps,
+                        optional=self._optional or (),
+                    ),
+                )
+                self._writer.finish()
+                assert self._file is not None
+                self._file.close()
+                commit(self._tmp, target, partial=not complete)
+                self.kept = target
         except BaseException as exc:
-            self._discard(exc)
+            if self.kept is None:  # an interrupt held until the rename is not a failure
+                self._discard(exc)
             raise
-        self._atomic.__exit__(None, None, None)
 
     def _discard(self, exc: BaseException) -> None:
         """Close and remove the temporary file."""
         self._closed = True
-        file = getattr(self, "_file", None)
-        if file is not None:
-            file.close()
-        self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+        with deferred_signals():
+            if self._file is not None:
+                self._file.close()
+            discard(self._tmp)
 
     def close(self) -> None:
         """Finalise a complete log and move it to :attr:`path` (idempotent)."""
         if not self._closed:
-            self._finalise(complete=True, error="")
+            self._finalise(complete=True, error="", target=self.path)
 
     def abort(self, error: BaseException) -> None:
         """End the log after a failure (what ``__exit__`` does on an exception).
 
-        With ``keep_partial`` the steps so far become a closed log marked ``complete: false``
-        with ``error``'s text; otherwise the temporary file is removed and nothing is written.
+        With ``keep_partial`` and at least one step written, the steps so far become a closed
+        log at :func:`partial_log_path` marked ``complete: false`` with ``error``'s text, and
+        ``error`` gets the note ``partial log kept: PATH (N steps)`` (an
+        :class:`~dynarm_cli.interrupts.Interrupted` also its ``at_time``); otherwise the
+        temporary file is removed and nothing is written.
         """
         if self._closed:
             return
-        if self.keep_partial:
-            self._finalise(complete=False, error=f"{type(error).__name__}: {error}")
-        else:
+        if not (self.keep_partial and self._steps > 0 and not self._broken):
             self._discard(error)
+            return
+        target = partial_log_path(self.path)
+        try:
+            self._finalise(complete=False, error=f"{type(error).__name__}: {error}", target=target)
+        finally:
+            if self.kept is not None:
+                add_note(error, f"partial log kept: {target} ({self._steps} steps)")
+                if isinstance(error, Interrupted) and error.at_time is None:
+                    error.at_time = self.last_time
 
     def __enter__(self) -> McapLogWriter:
         """Return the writer."""

@@ -1,10 +1,23 @@
 """Run a scenario into files: the log, its summary, atomically (shared by the CLI and sweeps).
 
-* :func:`plan_to_files` — ``plan.mcap`` + ``summary.json``; a failing plan leaves neither.
+* :func:`plan_to_files` — ``plan.mcap`` + ``summary.json``.
 * :func:`simulate_to_files` — ``sim.mcap`` + ``summary.json`` (with the wall time and real-time
-  factor in ``timing``); a
-  diverged simulation leaves a valid, closed partial log marked incomplete and its summary, and
-  the error propagates.
+  factor in ``timing``).
+
+One rule for a run that does not finish (docs/simulation.md, "Runs that do not finish"):
+
+* it stops after its first logged step (diverged, infeasible, any error, SIGINT / SIGTERM): the
+  steps logged so far are kept as ``plan.partial.mcap`` / ``sim.partial.mcap``, a valid closed log
+  with ``complete = false`` and the reason in its metadata, and **no** ``summary.json`` is written
+  (``dynarm analyze DIR/sim.partial.mcap`` summarises it); the error propagates with the note
+  ``partial log kept: PATH (N steps)``;
+* it stops before (bad input, an interrupt during the set-up or the plan's first pass): nothing
+  is written.
+
+Only a finished run writes ``<kind>.mcap``; just before it is renamed into place, the directory's
+stale ``summary.json`` and ``<kind>.partial.mcap`` (an earlier run's) are removed, so a summary
+never sits next to a log it does not describe. An interrupt after that (while the summary is
+computed) keeps the complete log without a summary.
 """
 
 from __future__ import annotations
@@ -13,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from dynarm_cli.log import McapLogWriter, read_log
+from dynarm_cli.log import McapLogWriter, partial_log_path, read_log
 from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
@@ -34,33 +47,38 @@ class RunFiles:
     summary: RunSummary
 
 
-def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
-    """Plan ``s`` into ``out_dir/plan.mcap`` and ``out_dir/summary.json``."""
-    meta = prepare_plan(s)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log_path = out_dir / PLAN_LOG
-    with McapLogWriter(log_path, meta) as writer:
-        run_plan(s, writer.write_step, progress)
-    summary = summarize(read_log(log_path))
+def remove_superseded(out_dir: Path, log_path: Path) -> None:
+    """Remove what a finished run's new log supersedes: ``summary.json`` and the partial log."""
+    (out_dir / SUMMARY).unlink(missing_ok=True)
+    partial_log_path(log_path).unlink(missing_ok=True)
+
+
+def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) -> RunFiles:
+    summary = summarize(read_log(log_path), timing)
     write_summary(summary, out_dir / SUMMARY)
     return RunFiles(log_path, out_dir / SUMMARY, summary)
 
 
+def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
+    """Plan ``s`` into ``out_dir/plan.mcap`` and ``out_dir/summary.json`` (module docstring)."""
+    meta = prepare_plan(s)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / PLAN_LOG
+    with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+        run_plan(s, writer.write_step, progress)
+        remove_superseded(out_dir, log_path)
+    return _summarize_to_file(log_path, out_dir, None)
+
+
 def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
-    """Simulate ``s`` into ``out_dir/sim.mcap`` and ``out_dir/summary.json``."""
+    """Simulate ``s`` into ``out_dir/sim.mcap`` and ``out_dir/summary.json`` (module docstring)."""
     meta = prepare_simulation(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / SIM_LOG
-    outcome: SimOutcome | None = None
-    try:
-        with McapLogWriter(log_path, meta, keep_partial=True) as writer:
-            outcome = run_simulation(s, writer.write_step, progress)
-    finally:
-        if log_path.exists():
-            timing = None
-            if outcome is not None:
-                rtf = outcome.real_time_factor
-                timing = RunTiming(outcome.wall_time, rtf if rtf != float("inf") else None)
-            summary = summarize(read_log(log_path), timing)
-            write_summary(summary, out_dir / SUMMARY)
-    return RunFiles(log_path, out_dir / SUMMARY, summary)
+    outcome: SimOutcome
+    with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+        outcome = run_simulation(s, writer.write_step, progress)
+        remove_superseded(out_dir, log_path)
+    rtf = outcome.real_time_factor
+    timing = RunTiming(outcome.wall_time, rtf if rtf != float("inf") else None)
+    return _summarize_to_file(log_path, out_dir, timing)

@@ -1,0 +1,200 @@
+"""SIGINT and SIGTERM as one orderly stop: :class:`Interrupted`, raised where it is safe.
+
+Two building blocks, usable by any command (and by a sweep's processes):
+
+* :func:`handle_signals` — while active, SIGINT and SIGTERM raise :class:`Interrupted` in the
+  main thread (SIGTERM thus takes the same path as Ctrl-C: ``finally`` blocks and context
+  managers run, temporary files are removed, a partial log is closed). The previous handlers are
+  restored on exit. After the first signal further ones are ignored until the context ends, so a
+  second Ctrl-C cannot break the clean-up that the first one started.
+* :func:`deferred_signals` — a critical section (a log step, the close of a file, a rename):
+  a signal that arrives inside it is held and delivered when the section ends, so a file is never
+  left half-way through a record. It works with or without :func:`handle_signals`: without it the
+  signal is re-delivered to whatever handler was installed (Python's default raises
+  ``KeyboardInterrupt``).
+
+:class:`Interrupted` derives from ``BaseException`` (not ``KeyboardInterrupt``): click and typer
+turn a ``KeyboardInterrupt`` into a silent exit code, and ``except Exception`` must not swallow a
+stop. Library code never prints; :func:`add_note` lets a layer say what it kept (e.g. the writer's
+``partial log kept: DIR/sim.partial.mcap``) for the CLI's one line.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+from types import FrameType, TracebackType
+from typing import Any
+
+__all__ = [
+    "HANDLED_SIGNALS",
+    "Interrupted",
+    "add_note",
+    "deferred_signals",
+    "exception_notes",
+    "handle_signals",
+]
+
+#: The signals that stop a command in order.
+HANDLED_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(BaseException):
+    """The process got SIGINT or SIGTERM; raised by the handler of :func:`handle_signals`.
+
+    Attributes:
+        signum: the signal number.
+        at_time: time [s] of the last step of a run kept as a partial log (set by the log
+            writer), else ``None``.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        self.at_time: float | None = None
+        super().__init__(self.signal_name)
+
+    @property
+    def signal_name(self) -> str:
+        """``"SIGINT"``, ``"SIGTERM"``, …"""
+        try:
+            return signal.Signals(self.signum).name
+        except ValueError:  # pragma: no cover - only the handled signals are raised
+            return f"signal {self.signum}"
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's code of a process killed by the signal: 128 + signum (130, 143)."""
+        return 128 + self.signum
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Picklable (a sweep's worker may send it back)."""
+        return (type(self), (self.signum,), {"at_time": self.at_time})
+
+
+class _State:
+    """Per-process signal state, touched only from the main thread."""
+
+    def __init__(self) -> None:
+        self.handling = 0  # depth of handle_signals()
+        self.stopping = False  # an Interrupted has been raised; ignore further signals
+        self.depth = 0  # depth of deferred_signals()
+        self.pending: int | None = None  # a signal held by a critical section
+
+
+_STATE = _State()
+
+
+def _on_signal(signum: int, frame: FrameType | None) -> None:
+    """Hold the signal inside a critical section, else raise :class:`Interrupted` once."""
+    state = _STATE
+    if state.depth > 0:
+        if state.pending is None:
+            state.pending = signum
+        return
+    if state.stopping:
+        return
+    state.stopping = True
+    raise Interrupted(signum)
+
+
+def _in_main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextlib.contextmanager
+def handle_signals() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`Interrupted` while the block runs (main thread).
+
+    A signal ignored by the parent (``SIG_IGN``, as a non-interactive shell does for SIGINT of
+    background jobs) is handled too: a stop that a user sends is obeyed. Outside the main thread
+    this does nothing (Python delivers signals to the main thread only).
+    """
+    if not _in_main_thread():
+        yield
+        return
+    state = _STATE
+    previous = {s: signal.getsignal(s) for s in HANDLED_SIGNALS}
+    for s in HANDLED_SIGNALS:
+        signal.signal(s, _on_signal)
+    state.handling += 1
+    try:
+        yield
+    finally:
+        state.handling -= 1
+        if state.handling == 0:
+            for s, handler in previous.items():
+                signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+            state.stopping = False
+            state.pending = None
+
+
+class _Deferred:
+    """The context manager of :func:`deferred_signals` (a class: it runs once per log step)."""
+
+    __slots__ = ("_saved",)
+
+    def __init__(self) -> None:
+        self._saved: dict[signal.Signals, Any] | None = None
+
+    def __enter__(self) -> None:
+        if not _in_main_thread():
+            return
+        state = _STATE
+        if state.depth == 0 and state.handling == 0:
+            # no handle_signals(): hold signals with our handler for the section's duration
+            saved = {s: signal.getsignal(s) for s in HANDLED_SIGNALS}
+            self._saved = {s: h for s, h in saved.items() if h is not None}
+            for s in self._saved:
+                signal.signal(s, _on_signal)
+        state.depth += 1
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if not _in_main_thread():
+            return
+        state = _STATE
+        state.depth -= 1
+        if state.depth > 0:
+            return
+        pending, state.pending = state.pending, None
+        saved, self._saved = self._saved, None
+        if saved is not None:
+            for s, handler in saved.items():
+                signal.signal(s, handler)
+            if pending is not None:
+                signal.raise_signal(pending)  # to the restored handler (default: KeyboardInterrupt)
+            return
+        if pending is not None and not state.stopping:
+            state.stopping = True
+            raise Interrupted(pending)
+
+
+def deferred_signals() -> _Deferred:
+    """A critical section: SIGINT/SIGTERM arriving inside it take effect when it ends.
+
+    Nestable and cheap under :func:`handle_signals` (a counter); without it each outermost
+    section installs a holding handler and restores the previous one. Keep sections short (one
+    log step, one close, one rename): the stop waits for them.
+    """
+    return _Deferred()
+
+
+def add_note(exc: BaseException, note: str) -> None:
+    """Attach a one-line ``note`` to ``exc`` (``BaseException.add_note`` of Python ≥ 3.11, the
+    same ``__notes__`` list on 3.10); the CLI appends the notes to its one line."""
+    adder = getattr(exc, "add_note", None)
+    if callable(adder):
+        adder(note)
+    else:  # pragma: no cover - Python 3.10
+        exc.__notes__ = [*exception_notes(exc), note]  # type: ignore[attr-defined]
+
+
+def exception_notes(exc: BaseException) -> list[str]:
+    """The notes attached to ``exc`` (:func:`add_note`)."""
+    return [str(n) for n in getattr(exc, "__notes__", ()) or ()]
