@@ -35,6 +35,8 @@ __all__ = [
     "deferred_signals",
     "exception_notes",
     "handle_signals",
+    "interrupt_in_chain",
+    "received_signal",
 ]
 
 #: The signals that stop a command in order.
@@ -81,6 +83,7 @@ class _State:
         self.stopping = False  # an Interrupted has been raised; ignore further signals
         self.depth = 0  # depth of deferred_signals()
         self.pending: int | None = None  # a signal held by a critical section
+        self.raised: int | None = None  # the signal of the Interrupted raised, if any
 
 
 _STATE = _State()
@@ -96,6 +99,7 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     if state.stopping:
         return
     state.stopping = True
+    state.raised = signum
     raise Interrupted(signum)
 
 
@@ -128,6 +132,7 @@ def handle_signals() -> Iterator[None]:
                 signal.signal(s, handler if handler is not None else signal.SIG_DFL)
             state.stopping = False
             state.pending = None
+            state.raised = None
 
 
 class _Deferred:
@@ -172,6 +177,7 @@ class _Deferred:
             return
         if pending is not None and not state.stopping:
             state.stopping = True
+            state.raised = pending
             raise Interrupted(pending)
 
 
@@ -183,6 +189,30 @@ def deferred_signals() -> _Deferred:
     log step, one close, one rename): the stop waits for them.
     """
     return _Deferred()
+
+
+def received_signal() -> int | None:
+    """The signal whose :class:`Interrupted` was raised in this :func:`handle_signals` block.
+
+    Lets the CLI notice an interrupt that library code swallowed (an exception raised inside a
+    ``__del__`` or a weakref callback is only printed by Python), so a signalled run never
+    exits 0.
+    """
+    return _STATE.raised
+
+
+def interrupt_in_chain(exc: BaseException) -> Interrupted | None:
+    """The :class:`Interrupted` that ``exc`` is, or was raised while handling (its
+    ``__context__`` / ``__cause__`` chain): e.g. a library's clean-up failing on the state the
+    interrupt left (matplotlib's PDF writer closing a half-written page)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, Interrupted):
+            return current
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return None
 
 
 def add_note(exc: BaseException, note: str) -> None:

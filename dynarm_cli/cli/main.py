@@ -21,7 +21,13 @@ import typer
 
 from dynarm_cli.cli.app import app
 from dynarm_cli.errors import DynarmError
-from dynarm_cli.interrupts import Interrupted, exception_notes, handle_signals
+from dynarm_cli.interrupts import (
+    Interrupted,
+    exception_notes,
+    handle_signals,
+    interrupt_in_chain,
+    received_signal,
+)
 from dynarm_cli.log.atomic import Committed, recorded_outputs
 
 #: Command modules, imported for their registration on ``app``, in the order of ``--help``.
@@ -54,10 +60,20 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point with the single error boundary; returns the exit code."""
     with handle_signals(), recorded_outputs() as written:
         try:
-            return _run(argv)
-        except Interrupted as exc:
-            print(interrupted_line(exc, written), file=sys.stderr)
-            return exc.exit_code
+            code = _run(argv)
+        except BaseException as exc:
+            interrupted = interrupt_in_chain(exc)
+            if interrupted is None:
+                raise
+            # an interrupt, or an error of a clean-up it caused: the interrupt is the outcome
+            print(interrupted_line(interrupted, written), file=sys.stderr)
+            return interrupted.exit_code
+        signum = received_signal()
+        if signum is not None:  # the Interrupted was swallowed below us: still not a success
+            swallowed = Interrupted(signum)
+            print(interrupted_line(swallowed, written), file=sys.stderr)
+            return swallowed.exit_code
+        return code
 
 
 def _run(argv: list[str] | None) -> int:
@@ -66,6 +82,8 @@ def _run(argv: list[str] | None) -> int:
         # without standalone mode click *returns* the code of a `typer.Exit(n)` (it does not raise)
         code = app(args=argv, standalone_mode=False)
     except DynarmError as exc:
+        if interrupt_in_chain(exc) is not None:  # raised by a clean-up after an interrupt
+            raise
         print(f"dynarm: error: {'; '.join([str(exc), *exception_notes(exc)])}", file=sys.stderr)
         return exc.exit_code
     except typer.Exit as exc:
