@@ -43,7 +43,9 @@ def plan(
     """Plan joint torque and thrust for a scenario's task.
 
     Writes plan.mcap and summary.json to out/<scenario name>/plan/ unless -o is given, so a
-    simulation of the same scenario (out/<scenario name>/sim/) does not replace them.
+    simulation of the same scenario (out/<scenario name>/sim/) does not replace them. Bad input
+    writes nothing; a plan stopped while it writes its steps (Ctrl-C, SIGTERM) keeps them as
+    plan.partial.mcap (complete = false) and writes no summary.json.
     """
     from dynarm_cli.pipeline.runs import plan_to_files
 
@@ -68,7 +70,10 @@ def simulate(
 ) -> None:
     """Simulate the closed loop in DART.
 
-    Writes sim.mcap and summary.json to out/<scenario name>/sim/ unless -o is given.
+    Writes sim.mcap and summary.json to out/<scenario name>/sim/ unless -o is given. Bad input
+    writes nothing; a run that diverges, fails or is interrupted (Ctrl-C: exit 130, SIGTERM:
+    143) after its first step keeps the steps so far as sim.partial.mcap (complete = false)
+    and writes no summary.json (dynarm analyze gives one).
     """
     from dynarm_cli.pipeline.runs import simulate_to_files
 

@@ -2,8 +2,8 @@
 
 A point writes into ``<out>/points/<id>/``:
 
-- ``plan.mcap`` or ``sim.mcap`` — the log (a failed simulation keeps its partial log, marked
-  incomplete);
+- ``plan.mcap`` or ``sim.mcap`` — the log (a failed simulation keeps its partial log as
+  ``sim.partial.mcap``, marked incomplete, and writes no summary);
 - ``summary.json`` — :func:`~dynarm_cli.metrics.summary.summarize` of the log (simulations add
   ``timing.real_time_factor`` and ``timing.wall_time`` [s], as ``dynarm simulate`` does);
 - ``point.json`` — written last, the marker of a finished point: id, index, varied values, mode,
