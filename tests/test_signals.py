@@ -248,3 +248,36 @@ def test_run_interrupted_in_its_simulation_names_what_it_kept(tmp_path: Path) ->
     assert files_in(out) == ["plan/plan.mcap", "plan/summary.json", "sim/sim.partial.mcap"]
     assert read_log(out / "plan" / "plan.mcap").complete
     check_partial(out / "sim" / "sim.partial.mcap", line)
+
+
+def test_soak_random_interrupts_into_one_directory(long_scenario: Path, tmp_path: Path) -> None:
+    """Consecutive runs into one directory, each stopped by SIGINT, SIGTERM or SIGKILL at a
+    random moment; then one finished run. Every file left reads back, none is temporary."""
+    import json
+    import random
+
+    rng = random.Random(12)
+    out = tmp_path / "out"
+    sigs = [signal.SIGINT, signal.SIGTERM, signal.SIGKILL]
+    for k in range(6):
+        sig = sigs[k % 3]
+        proc = start(["simulate", str(long_scenario), "-o", str(out)], tmp_path)
+        wait_until(proc, ready(proc), "the signal handlers")
+        time.sleep(rng.uniform(0.0, 2.0))
+        code, err, stop = interrupt(proc, sig)
+        if sig == signal.SIGKILL:
+            assert code == -signal.SIGKILL
+        else:
+            assert code == 128 + sig and stop < STOP, err
+            one_line(err)
+    assert main(["plan", "-o", str(out)]) == 0  # a finished run into the same directory
+    names = files_in(out)
+    assert [n for n in names if n.endswith(".tmp")] == [], names
+    assert {"plan.mcap", "summary.json"} <= set(names)
+    for name in names:
+        if name.endswith(".mcap"):
+            log = read_log(out / name)
+            assert log.complete == (".partial." not in name), name
+        else:
+            assert name == "summary.json"
+            json.loads((out / name).read_text())

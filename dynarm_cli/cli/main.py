@@ -15,6 +15,7 @@ partial log closed), and the boundary prints one line, ``dynarm: interrupted (SI
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 
 import typer
@@ -22,6 +23,7 @@ import typer
 from dynarm_cli.cli.app import app
 from dynarm_cli.errors import DynarmError
 from dynarm_cli.interrupts import (
+    HANDLED_SIGNALS,
     Interrupted,
     exception_notes,
     handle_signals,
@@ -135,5 +137,13 @@ def interrupted_line(exc: Interrupted, written: list[Committed], most: int = 3) 
 
 
 def entry() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point.
+
+    Once :func:`main` has returned, the outcome is decided and its files are in place: a SIGINT /
+    SIGTERM during the interpreter's shutdown is ignored, so the exit code is the command's (not
+    a silent -15 after a finished run).
+    """
+    code = main()
+    for s in HANDLED_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    sys.exit(code)
