@@ -4,17 +4,33 @@ The CLI owns output, logging and progress bars; library modules never print or e
 boundary (:func:`main`) turns every :class:`~dynarm_cli.errors.DynarmError` into a single line on
 stderr and a non-zero exit; any other exception is a bug and keeps its traceback. Heavy imports
 (pinocchio, qpsolvers, dartpy, matplotlib) happen inside the commands so ``dynarm --help`` is fast.
+
+SIGINT and SIGTERM take the same orderly path (:func:`dynarm_cli.interrupts.handle_signals`): an
+:class:`~dynarm_cli.interrupts.Interrupted` unwinds the command (temporary files removed, a run's
+partial log closed), and the boundary prints one line, ``dynarm: interrupted (SIGINT) at t =
+1.234 s; partial log kept: DIR/sim.partial.mcap (1235 steps)`` or ``dynarm: interrupted
+(SIGTERM); nothing written``, and returns 130 / 143.
 """
 
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 
 import typer
 
 from dynarm_cli.cli.app import app
 from dynarm_cli.errors import DynarmError
+from dynarm_cli.interrupts import (
+    HANDLED_SIGNALS,
+    Interrupted,
+    exception_notes,
+    handle_signals,
+    interrupt_in_chain,
+    received_signal,
+)
+from dynarm_cli.log.atomic import Committed, recorded_outputs
 
 #: Command modules, imported for their registration on ``app``, in the order of ``--help``.
 COMMAND_MODULES = ("run_cmds", "log_cmds", "sweep_cmds", "robot_cmds", "setup_cmds", "misc_cmds")
@@ -44,13 +60,37 @@ def _click_errors() -> tuple[type[Exception], ...]:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point with the single error boundary; returns the exit code."""
+    with handle_signals(), recorded_outputs() as written:
+        try:
+            code = _run(argv)
+        except BaseException as exc:
+            interrupted = interrupt_in_chain(exc)
+            if interrupted is None:
+                raise
+            # an interrupt, or an error of a clean-up it caused: the interrupt is the outcome
+            print(interrupted_line(interrupted, written), file=sys.stderr)
+            return interrupted.exit_code
+        signum = received_signal()
+        if signum is not None:  # the Interrupted was swallowed below us: still not a success
+            swallowed = Interrupted(signum)
+            print(interrupted_line(swallowed, written), file=sys.stderr)
+            return swallowed.exit_code
+        return code
+
+
+def _run(argv: list[str] | None) -> int:
+    """The command, with every expected outcome turned into an exit code (and one line)."""
     try:
         # without standalone mode click *returns* the code of a `typer.Exit(n)` (it does not raise)
         code = app(args=argv, standalone_mode=False)
     except DynarmError as exc:
-        print(f"dynarm: error: {exc}", file=sys.stderr)
+        if interrupt_in_chain(exc) is not None:  # raised by a clean-up after an interrupt
+            raise
+        print(f"dynarm: error: {'; '.join([str(exc), *exception_notes(exc)])}", file=sys.stderr)
         return exc.exit_code
     except typer.Exit as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt):  # typer's silent Exit(130) of a Ctrl-C
+            raise Interrupted(2) from exc.__cause__
         return int(exc.exit_code or 0)
     except typer.Abort:
         print("dynarm: aborted", file=sys.stderr)
@@ -81,6 +121,29 @@ def _usage_error_line(exc: Exception) -> str:
     return line
 
 
+def interrupted_line(exc: Interrupted, written: list[Committed], most: int = 3) -> str:
+    """The one line of an interrupted command: the signal, the time of the last step kept, the
+    partial log (the writer's note) and the complete files written before the interrupt."""
+    line = f"dynarm: interrupted ({exc.signal_name})"
+    if exc.at_time is not None:
+        line += f" at t = {exc.at_time:.3f} s"
+    parts = exception_notes(exc)
+    complete = [str(c.path) for c in written if not c.partial]
+    if complete:
+        shown = ", ".join(complete[:most])
+        more = f" and {len(complete) - most} more" if len(complete) > most else ""
+        parts.append(f"complete files written before it: {shown}{more}")
+    return f"{line}; {'; '.join(parts) or 'nothing written'}"
+
+
 def entry() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point.
+
+    Once :func:`main` has returned, the outcome is decided and its files are in place: a SIGINT /
+    SIGTERM during the interpreter's shutdown is ignored, so the exit code is the command's (not
+    a silent -15 after a finished run).
+    """
+    code = main()
+    for s in HANDLED_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    sys.exit(code)
