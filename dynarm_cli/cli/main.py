@@ -128,7 +128,7 @@ def interrupted_line(exc: Interrupted, written: list[Committed], most: int = 3) 
     if exc.at_time is not None:
         line += f" at t = {exc.at_time:.3f} s"
     parts = exception_notes(exc)
-    complete = [str(c.path) for c in written if not c.partial]
+    complete = list(dict.fromkeys(str(c.path) for c in written if not c.partial))  # once each
     if complete:
         shown = ", ".join(complete[:most])
         more = f" and {len(complete) - most} more" if len(complete) > most else ""

@@ -16,13 +16,16 @@ written atomically.
 
 from __future__ import annotations
 
+import os
+import socket
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.interrupts import Interrupted, add_note
+from dynarm_cli.log.atomic import atomic_write, process_running
 from dynarm_cli.sweep.engines import Engine, LocalEngine, PointFunction
 from dynarm_cli.sweep.points import SweepPoint, expand_points
 from dynarm_cli.sweep.runner import (
@@ -48,6 +51,7 @@ __all__ = [
     "SweepProgress",
     "SweepResult",
     "make_tasks",
+    "manifest_status",
     "run_sweep",
 ]
 
@@ -226,6 +230,8 @@ def _manifest(
         "sweep_hash": sweep.sweep_hash,
         "engine": engine.describe(),
         "status": status,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
         "started": started,
         "updated": utc_now(),
         "total": len(points),
@@ -235,6 +241,25 @@ def _manifest(
         "axes": list(sweep.spec.axes),
         "points": [{"index": p.index, "id": p.point_id, "values": p.values} for p in points],
     }
+
+
+def manifest_status(out_dir: Path) -> str | None:
+    """The status of the sweep run recorded in ``out_dir/sweep.json``, ``None`` when none.
+
+    ``running`` is believed only while the recorded process runs on this host: the manifest of
+    a killed run (``kill -9``, a crash, a lost node) still says ``running``, and is reported as
+    ``interrupted``. Otherwise the recorded status (``complete``, ``interrupted``, ``failed``).
+    """
+    record = read_json(Path(out_dir) / MANIFEST_FILE)
+    if record is None:
+        return None
+    status = str(record.get("status"))
+    if status == "running":
+        pid = record.get("pid")
+        same_host = record.get("host") in (None, socket.gethostname())
+        if not (isinstance(pid, int) and same_host and process_running(pid)):
+            return "interrupted"
+    return status
 
 
 def run_sweep(
@@ -258,8 +283,9 @@ def run_sweep(
             :class:`~dynarm_cli.sweep.engines.DaskEngine`.
         progress: called with a :class:`SweepProgress` once before the run and after every
             point (in the main process); it may raise (e.g. ``KeyboardInterrupt``) to stop the
-            sweep — the points still running finish, ``sweep.json`` says ``interrupted``, no
-            table is written, and a re-run resumes.
+            sweep like an interrupt: the running points are abandoned (their workers
+            terminated), ``sweep.json`` says ``interrupted``, no table is written, and a re-run
+            resumes.
         resume: reuse the outcomes of points finished by an earlier run into ``out_dir``.
         rerun_failed: with ``resume``, run failed points again instead of reusing the failure.
         report: write ``report.html`` and ``report.pdf``.
@@ -319,21 +345,31 @@ def run_sweep(
     if progress is not None:
         progress(counts(None))
     status = "interrupted"
+    html_path: Path | None = None
+    pdf_path: Path | None = None
+    csv_path, parquet_path = out_dir / TABLE_CSV, out_dir / TABLE_PARQUET
     try:
         engine.run(to_run, point_fn, on_result)
+        status = "failed"  # until the table and the report are written
+        table = build_table(points, out_dir, list(sweep.spec.axes))
+        write_table(table, csv_path, parquet_path)
+        if report:
+            from dynarm_cli.sweep.report import write_report
+
+            html_path, pdf_path = write_report(sweep, table, out_dir)
         status = "complete"
+    except (Interrupted, KeyboardInterrupt) as exc:
+        status = "interrupted"
+        done = counts(None)
+        add_note(
+            exc,
+            f"sweep {out_dir}: {done.done + done.failed} of {done.total} points done, kept; "
+            f"{MANIFEST_FILE} marked interrupted",
+        )
+        raise
     finally:
         write_json(_manifest(sweep, points, engine, status, results, started), manifest_path)
 
-    table = build_table(points, out_dir, list(sweep.spec.axes))
-    csv_path, parquet_path = out_dir / TABLE_CSV, out_dir / TABLE_PARQUET
-    write_table(table, csv_path, parquet_path)
-    html_path: Path | None = None
-    pdf_path: Path | None = None
-    if report:
-        from dynarm_cli.sweep.report import write_report
-
-        html_path, pdf_path = write_report(sweep, table, out_dir)
     return SweepResult(
         name=sweep.name,
         mode=sweep.mode,

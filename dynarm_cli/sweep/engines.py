@@ -25,14 +25,19 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
+import threading
+import time
 import uuid
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Protocol
 
+from dynarm_cli.log.atomic import process_running, remove_stale_temps
 from dynarm_cli.sweep.errors import SweepEngineError
 from dynarm_cli.sweep.runner import PointResult, PointTask, failed_result
 
@@ -98,6 +103,87 @@ def _context(method: str) -> multiprocessing.context.BaseContext:
         # Takes effect when this process starts its forkserver (once); harmless afterwards.
         context.set_forkserver_preload(list(PRELOAD_MODULES))
     return context
+
+
+#: Interval [s] at which a local worker checks that the process that started it still runs.
+ORPHAN_POLL_INTERVAL = 0.2
+#: Bound [s] on the wait for terminated workers to exit before they are killed.
+TERMINATE_TIMEOUT = 0.5
+
+
+def _exit_when_orphaned(sweep_pid: int) -> None:
+    """Poll (daemon thread of a worker) until the sweep's process is gone, then exit at once.
+
+    After a ``kill -9`` of the sweep the worker would otherwise run on for good (its task queue
+    never reaches EOF, and the forkserver that is its parent outlives the sweep), holding the
+    forkserver and the resource tracker alive with it. A process id is reused only after the
+    id space wraps, far longer than a poll interval.
+    """
+    while _alive(sweep_pid):
+        time.sleep(ORPHAN_POLL_INTERVAL)
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs and is not a zombie (a dead process its parent has not
+    reaped yet; Linux ``/proc`` tells, elsewhere a zombie counts as running)."""
+    if not process_running(pid):
+        return False
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rsplit(")", 1)[-1].split()[0] not in ("Z", "X")
+
+
+def _init_worker(sweep_pid: int) -> None:
+    """Initializer of every local worker: SIGINT is ignored (a Ctrl-C reaches the whole process
+    group, and the sweep's process decides: it terminates the workers), SIGTERM kills the
+    worker (the default), and the worker exits when the sweep's process ``sweep_pid`` is gone
+    (:func:`_exit_when_orphaned`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    threading.Thread(
+        target=_exit_when_orphaned, args=(sweep_pid,), name="dynarm-orphan-watch", daemon=True
+    ).start()
+
+
+def _stop_pool(pool: ProcessPoolExecutor, in_flight: Sequence[PointTask]) -> None:
+    """Terminate the pool's workers (SIGTERM, then SIGKILL after :data:`TERMINATE_TIMEOUT`),
+    drop the queued work without waiting, and remove the temporary files the killed workers
+    left in their points' directories. Bounded: never waits for a point to finish."""
+    # ProcessPoolExecutor has no public terminate before Python 3.14 (terminate_workers()).
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    deadline = time.monotonic() + TERMINATE_TIMEOUT
+    for proc in processes:
+        proc.join(max(0.0, deadline - time.monotonic()))
+    for proc in processes:
+        if proc.is_alive():
+            with contextlib.suppress(Exception):
+                proc.kill()
+            proc.join(TERMINATE_TIMEOUT)
+    pool.shutdown(wait=False, cancel_futures=True)
+    _stop_helpers()
+    for task in in_flight:
+        remove_stale_temps(task.point_dir)
+
+
+def _stop_helpers() -> None:
+    """Stop multiprocessing's forkserver and resource tracker of this process (they would exit
+    shortly after it anyway): an interrupted sweep leaves no child process behind."""
+    from multiprocessing import forkserver, resource_tracker
+
+    for helper in (
+        getattr(forkserver, "_forkserver", None),
+        getattr(resource_tracker, "_resource_tracker", None),
+    ):
+        stop = getattr(helper, "_stop", None)  # private API (Python 3.8+), hence the guard
+        if callable(stop):
+            with contextlib.suppress(Exception):
+                stop()
 
 
 class Engine(Protocol):
@@ -189,7 +275,12 @@ class LocalEngine:
         try:
             while normal or suspects or running:
                 if pool is None:
-                    pool = ProcessPoolExecutor(max_workers=size, mp_context=context)
+                    pool = ProcessPoolExecutor(
+                        max_workers=size,
+                        mp_context=context,
+                        initializer=_init_worker,
+                        initargs=(os.getpid(),),
+                    )
                 if suspects:
                     if not running:
                         submit(suspects.popleft(), solo=True)
@@ -203,6 +294,12 @@ class LocalEngine:
                     collect(rest)
                     pool.shutdown(wait=True)
                     pool = None
+        except BaseException:
+            # an interrupt (or a raising callback): stop now, never wait for running points
+            if pool is not None:
+                _stop_pool(pool, [task for task, _ in running.values()])
+                pool = None
+            raise
         finally:
             if pool is not None:
                 pool.shutdown(wait=True, cancel_futures=True)
