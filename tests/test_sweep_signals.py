@@ -11,17 +11,21 @@ the workers exit by themselves and the next run resumes, removing the dead proce
 from __future__ import annotations
 
 import json
+import os
 import re
 import signal
+import socket
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import psutil
 import pytest
 
-from dynarm_cli.sweep.api import manifest_status
+from dynarm_cli.sweep.api import manifest_status, run_sweep
 from tests.test_signals import STOP, WAIT, files_in, interrupt, one_line, start, temp_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -140,3 +144,44 @@ def test_sweep_killed_then_resumed(tmp_path: Path) -> None:
     assert status(out) == manifest_status(out) == "complete"
     assert temp_files(out) == []  # the killed processes' temporary files are gone
     assert len(finished_points(out)) == 8
+
+
+class SerialEngine:
+    """Runs the points in this process (no pool): the engine of the in-process tests."""
+
+    def run(self, tasks: Any, point_fn: Any, on_result: Any) -> None:
+        for task in tasks:
+            on_result(point_fn(task))
+
+    def describe(self) -> str:
+        return "serial"
+
+
+def test_a_sweep_whose_report_failed_is_not_complete(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dynarm_cli.sweep import report
+
+    def broken(*_: object) -> None:
+        raise RuntimeError("the report broke")
+
+    monkeypatch.setattr(report, "write_report", broken)
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError, match="the report broke"):
+        run_sweep(ROOT / "scenarios" / "sweeps" / "ci_sweep.yaml", out, engine=SerialEngine())
+    assert status(out) == manifest_status(out) == "failed"
+    assert len(finished_points(out)) == 8 and temp_files(out) == []
+
+
+def test_manifest_status_of_a_dead_run_is_interrupted(tmp_path: Path) -> None:
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], check=True,
+                          capture_output=True, text=True)  # fmt: skip
+    manifest = tmp_path / "sweep.json"
+    assert manifest_status(tmp_path) is None
+    record = {"status": "running", "host": socket.gethostname(), "pid": int(dead.stdout)}
+    manifest.write_text(json.dumps(record))
+    assert manifest_status(tmp_path) == "interrupted"
+    manifest.write_text(json.dumps({**record, "pid": os.getpid()}))  # this process runs
+    assert manifest_status(tmp_path) == "running"
+    manifest.write_text(json.dumps({**record, "status": "complete"}))
+    assert manifest_status(tmp_path) == "complete"
