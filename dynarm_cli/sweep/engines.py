@@ -172,19 +172,25 @@ def _stop_pool(pool: ProcessPoolExecutor, in_flight: Sequence[PointTask]) -> Non
 
 
 def _stop_helpers() -> None:
-    """Stop multiprocessing's forkserver of this process once its workers are gone (it would exit
-    shortly after this process anyway): an interrupted sweep leaves no child process behind.
+    """Stop multiprocessing's forkserver and resource tracker of this process once its workers
+    are gone (they would exit shortly after it anyway): an interrupted sweep leaves no child
+    process behind.
 
-    The resource tracker is left alone: it is shared with every other multiprocessing user of
-    the process (a Dask cluster's spawned workers hold it open), so stopping it could wait for
-    ever; it exits by itself when the last process holding it does.
+    The resource tracker is shared with every other multiprocessing user of the process (a Dask
+    cluster's spawned workers hold it open, and stopping it would then wait for ever), so it is
+    stopped only when this process has no other multiprocessing children left.
     """
-    from multiprocessing import forkserver
+    import multiprocessing
+    from multiprocessing import forkserver, resource_tracker
 
-    stop = getattr(getattr(forkserver, "_forkserver", None), "_stop", None)
-    if callable(stop):  # private API (Python 3.8+), hence the guard
-        with contextlib.suppress(Exception):
-            stop()
+    helpers = [getattr(forkserver, "_forkserver", None)]
+    if not multiprocessing.active_children():
+        helpers.append(getattr(resource_tracker, "_resource_tracker", None))
+    for helper in helpers:
+        stop = getattr(helper, "_stop", None)  # private API (Python 3.8+), hence the guard
+        if callable(stop):
+            with contextlib.suppress(Exception):
+                stop()
 
 
 class Engine(Protocol):
