@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from dynarm_cli.model.robot import RobotModel
+
+# Property tests: random examples locally (new inputs every run, so they keep finding bugs);
+# in CI (`.ci/run` sets HYPOTHESIS_PROFILE=ci) the same derandomised examples every run, so a
+# gate cannot fail on one run and pass on the next. A bug found locally is pinned with @example.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("explore", max_examples=3000, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT_FILES = {

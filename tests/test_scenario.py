@@ -12,7 +12,7 @@ from typing import Any
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
@@ -967,6 +967,9 @@ def mutated_scenarios(draw: st.DrawFn) -> dict[str, Any]:
 
 @PROPERTY_SETTINGS
 @given(data=mutated_scenarios())
+@example(  # found by hypothesis in CI: a negative int key in a mapping of joint names
+    data={**minimal(), "planner": {"initial_posture": {"0": 0, -2: None}}}
+)
 def test_mutated_scenarios_never_crash(module_base: Path, data: dict[str, Any]) -> None:
     check_loads_or_scenario_error(data, module_base)
 

@@ -208,8 +208,9 @@ class _Location:
                 node = _node(info.annotation, info) if info is not None else _LEAF
             elif node.items:
                 self.parent = None
-                position = element if isinstance(element, int) else 0
-                item = node.items[position] if position < len(node.items) else node.items[0]
+                # a list index, a tuple position, or a mapping key (any key, an int too: -2)
+                position = element if isinstance(element, int) else -1
+                item = node.items[position if 0 <= position < len(node.items) else 0]
                 self.hint = _description(item) or self.hint  # else the container's
                 node = _node(item)
             else:
