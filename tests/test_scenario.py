@@ -321,7 +321,7 @@ def test_unknown_builtin_name(tmp_path: Path) -> None:
 
 CIRCLE = {"type": "circle", "center": [1.5, 0, 0.15], "radius": 0.4, "speed": 2.5}
 WAYPOINTS = {"type": "waypoints", "points": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}
-TOP_KEYS = r"\(allowed: name, robot, rate_hz, task, planner, id, sim, limits\)"
+TOP_KEYS = r"\(allowed: name, robot, base, rate_hz, task, planner, id, sim, limits\)"
 
 ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
     # unknown keys at every level
@@ -652,10 +652,10 @@ def test_directory_instead_of_file(tmp_path: Path) -> None:
 
 def test_load_valid_file_hash_text_and_merge_keys(base: Path) -> None:
     text = (
-        "base: &b {type: min_jerk, start: [0, 0, 0], goal: [0, 0, 1], duration: 1}\n"
+        "common: &b {type: min_jerk, start: [0, 0, 0], goal: [0, 0, 1], duration: 1}\n"
         "robot: robot.yaml\n"
     )
-    with pytest.raises(ScenarioError, match=r"base: unknown key"):
+    with pytest.raises(ScenarioError, match=r"common: unknown key"):
         load_scenario(write(base, text))
     text = (
         "robot: robot.yaml\n"

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -80,6 +81,8 @@ class RobotSpec(_Strict):
     skeleton_joints: tuple[JointEntry, ...] = Field(min_length=1)
     locked_joints: tuple[str, ...] = ()  # welded at angle 0: not degrees of freedom
     rotors: tuple[RotorEntry, ...] = Field(min_length=1)
+    #: Root of the robot: welded to the world (the paper's arm) or a free-flyer (flight, issue #15).
+    base: Literal["fixed", "floating"] = "fixed"
 
     @field_validator("xacro_args", mode="before")
     @classmethod

@@ -69,9 +69,26 @@ def per_name_vector(
     return values
 
 
+def robot_base(s: Scenario, robot: RobotModel) -> str:
+    """The base of the run: the scenario's ``base`` if set, else the robot file's."""
+    return s.base if s.base is not None else robot.spec.base
+
+
 def load_robot(s: Scenario) -> RobotModel:
-    """The scenario's robot; robot-file problems are reported against the robot file."""
-    return RobotModel.from_file(s.robot_file)
+    """The scenario's robot; robot-file problems are reported against the robot file.
+
+    A floating base (``base: floating``) is rejected here: the floating model and the flight ID
+    (:mod:`dynarm_cli.model.floating`, :mod:`dynarm_cli.control.flight_qp`) are not wired into
+    ``plan``/``simulate`` yet.
+    """
+    robot = RobotModel.from_file(s.robot_file)
+    if robot_base(s, robot) == "floating":
+        where = f"{s.source}: base" if s.base is not None else f"{robot.spec_path}: base"
+        raise ScenarioError(
+            f"{where}: 'floating': plan and simulate do not fly yet (the floating-base model "
+            "and flight ID are library functions so far) (allowed here: fixed)"
+        )
+    return robot
 
 
 def build_trajectory(s: Scenario) -> Trajectory:

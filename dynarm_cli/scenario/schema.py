@@ -244,6 +244,10 @@ class ScenarioSpec(Frozen):
         min_length=1,
         description="a builtin robot name or a path to a robot YAML relative to the scenario",
     )
+    base: Literal["fixed", "floating"] | None = Field(
+        default=None,
+        description="fixed, floating or null (null: the robot file's base)",
+    )
     rate_hz: PositiveReal = Field(
         default=1000.0, ge=MIN_RATE_HZ, le=MAX_RATE_HZ, description="10 <= number <= 100000 [Hz]"
     )
