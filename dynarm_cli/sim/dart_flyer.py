@@ -1,0 +1,210 @@
+"""The robot in DART with a free root (``base: floating``); state and forces in Pinocchio's
+free-flyer coordinates.
+
+DART's ``FreeJoint`` and Pinocchio's free-flyer use different coordinates (measured with dartpy
+6.20, tested in ``tests/test_dart_flyer.py``):
+
+========== ===================================================== =====================================
+            DART FreeJoint                                         Pinocchio free-flyer
+========== ===================================================== =====================================
+position    [rotation vector log(R_WB) (3); p_W (3)]               [p_W (3); quaternion x, y, z, w (4)]
+velocity    [ω_W (3); ṗ_W (3)], both in the **world** frame          [v_B = R_WBᵀ ṗ_W; ω_B = R_WBᵀ ω_W]
+========== ===================================================== =====================================
+
+So ``v_D = T v_P`` with ``T = [[0, R_WB], [R_WB, 0]]`` on the base block (identity on the
+joints), and by power balance (τ_D · v_D = τ_P · v_P) generalised forces map as ``τ_P = Tᵀ τ_D``.
+The dynamics M_D v̇_D + h_D = τ_D become, with v̇_D = T v̇_P + Ṫ v_P,
+
+    M_P = Tᵀ M_D T,    h_P = Tᵀ (h_D + M_D Ṫ v_P),    Ṫ v_P = [0; R_WB (ω_B × v_B)].
+
+Rotor wrenches: a world-frame thrust vector f_i [N] acts at the origin of the rotor body with the
+counter-torque σ_i f_i [N·m] (``apply_vectors``); :meth:`DartFlyer.apply` puts thrust λ_i along
+the body's actual +z, as :class:`~dynarm_cli.sim.dart_sim.DartArm` does. ``World.step()`` clears
+them: apply before every step.
+"""
+
+from __future__ import annotations
+
+import dartpy as dart
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from dynarm_cli.errors import RobotModelError
+from dynarm_cli.model.robot import RobotModel
+
+FloatArray = NDArray[np.float64]
+
+
+def base_velocity_map(R_wb: FloatArray) -> FloatArray:
+    """T (6×6) with [ω_W; ṗ_W] (DART) = T [v_B; ω_B] (Pinocchio), R_WB the base orientation."""
+    T = np.zeros((6, 6))
+    T[:3, 3:] = R_wb
+    T[3:, :3] = R_wb
+    return T
+
+
+def pinocchio_to_dart_base(q_base: FloatArray, v_base: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Free-flyer (q [p; quat xyzw] (7,), v [v_B; ω_B] (6,)) → DART FreeJoint (positions, velocities)."""
+    quat = pin.Quaternion(np.asarray(q_base[3:7], dtype=float))
+    quat.normalize()
+    R = np.array(quat.toRotationMatrix())
+    pos = np.concatenate([pin.log3(R), q_base[:3]])
+    return pos, base_velocity_map(R) @ np.asarray(v_base, dtype=float)
+
+
+def dart_to_pinocchio_base(pos: FloatArray, vel: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """DART FreeJoint (positions (6,), velocities (6,)) → free-flyer (q (7,), v (6,))."""
+    R = np.array(pin.exp3(np.asarray(pos[:3], dtype=float)))
+    quat = pin.Quaternion(R).coeffs()  # x, y, z, w
+    q = np.concatenate([pos[3:6], quat])
+    return q, base_velocity_map(R).T @ np.asarray(vel, dtype=float)
+
+
+class DartFlyer:
+    """A DART world holding one free-flying robot; vectors in Pinocchio free-flyer order."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        step_hz: float,
+        mass_scale: float = 1.0,
+        inertia_scale: float = 1.0,
+    ) -> None:
+        loader = dart.utils.DartLoader()
+        options = dart.utils.DartLoaderOptions()
+        options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FLOATING
+        loader.setOptions(options)
+        base = dart.common.Uri.createFromPath(str(robot.urdf_path))
+        skel = loader.parseSkeletonString(robot.urdf_xml, base)
+        if skel is None:
+            raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
+        if not isinstance(skel.getRootJoint(), dart.dynamics.FreeJoint):
+            raise RobotModelError(f"{robot.urdf_path}: DART's root joint is not a FreeJoint")
+        self.robot = robot
+        self.skeleton = skel
+        self.world = dart.simulation.World()
+        self.world.setGravity(np.array(robot.gravity_world, dtype=float))
+        self.world.setTimeStep(1.0 / step_hz)
+        self.world.addSkeleton(skel)
+        self.dt = 1.0 / step_hz
+        self.n = robot.nq
+        self.nv = 6 + robot.nq
+        if skel.getNumDofs() != self.nv:
+            raise RobotModelError(f"{robot.urdf_path}: DART has {skel.getNumDofs()} DoFs")
+        root = skel.getRootJoint()
+        if [root.getIndexInSkeleton(i) for i in range(6)] != list(range(6)):
+            raise RobotModelError(f"{robot.urdf_path}: DART's free root DoFs are not first")
+        try:
+            joint_dofs = [skel.getDof(name).getIndexInSkeleton() for name in robot.joint_names]
+        except AttributeError as exc:  # getDof returned None
+            raise RobotModelError(f"{robot.urdf_path}: DART and Pinocchio joints differ") from exc
+        self._joint_dof = np.array(joint_dofs, dtype=np.intp)
+        #: Pinocchio velocity index k ↔ DART DoF ``_dof[k]`` (base block: the map T).
+        self._dof = np.concatenate([np.arange(6), self._joint_dof])
+        self._root_body = skel.getBodyNode(0)
+        model = robot.model
+        self._rotor_bodies = []
+        for rotor in robot.rotors:
+            frame = model.frames[rotor.frame_id]
+            body = skel.getBodyNode(frame.name)
+            if body is None or frame.type != pin.FrameType.BODY:
+                raise RobotModelError(
+                    f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
+                )
+            self._rotor_bodies.append(body)
+        self._sigma = [float(v) for v in robot.sigma]
+        if mass_scale != 1.0 or inertia_scale != 1.0:
+            for i in range(skel.getNumBodyNodes()):
+                body = skel.getBodyNode(i)
+                inertia = body.getInertia()
+                inertia.setMass(inertia.getMass() * mass_scale)
+                inertia.setMoment(inertia.getMoment() * inertia_scale)
+                body.setInertia(inertia)
+        self._zero3 = np.zeros(3)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.world.getTime())
+
+    def _rotation_world_base(self) -> FloatArray:
+        return np.array(self._root_body.getWorldTransform().rotation())
+
+    def _velocity_map(self) -> FloatArray:
+        """The full velocity map v_D = T v_P (nv×nv, in Pinocchio order on both sides)."""
+        T = np.eye(self.nv)
+        T[:6, :6] = base_velocity_map(self._rotation_world_base())
+        return T
+
+    def set_state(self, q: FloatArray, v: FloatArray) -> None:
+        """Free-flyer configuration (7 + n) and velocity (6 + n), Pinocchio order."""
+        pos_b, vel_b = pinocchio_to_dart_base(q[:7], v[:6])
+        pos = np.empty(self.nv)
+        vel = np.empty(self.nv)
+        pos[:6], vel[:6] = pos_b, vel_b
+        pos[self._joint_dof] = q[7:]
+        vel[self._joint_dof] = v[6:]
+        self.skeleton.setPositions(pos)
+        self.skeleton.setVelocities(vel)
+
+    def state(self) -> tuple[FloatArray, FloatArray]:
+        """(q (7 + n), v (6 + n)) in Pinocchio free-flyer coordinates."""
+        pos = np.asarray(self.skeleton.getPositions())
+        vel = np.asarray(self.skeleton.getVelocities())
+        q_b, v_b = dart_to_pinocchio_base(pos[:6], vel[:6])
+        return (
+            np.concatenate([q_b, pos[self._joint_dof]]),
+            np.concatenate([v_b, vel[self._joint_dof]]),
+        )
+
+    def _joint_forces(self, tau: FloatArray) -> None:
+        forces = np.zeros(self.nv)
+        forces[self._joint_dof] = tau
+        self.skeleton.setForces(forces)
+
+    def apply(self, tau: FloatArray, thrust: FloatArray) -> None:
+        """Joint torques (n,) [N·m] and thrusts (Nr,) [N] along each rotor's actual +z."""
+        self._joint_forces(tau)
+        f, m = np.zeros(3), np.zeros(3)
+        for i, body in enumerate(self._rotor_bodies):
+            lam = float(thrust[i])
+            f[2], m[2] = lam, self._sigma[i] * lam
+            body.setExtForce(f, self._zero3, True, True)
+            body.setExtTorque(m, True)
+
+    def apply_vectors(self, tau: FloatArray, thrust_world: FloatArray) -> None:
+        """Joint torques (n,) [N·m] and world-frame thrust vectors (Nr, 3) [N] at the rotor
+        origins, each with the counter-torque σ_i f_i."""
+        self._joint_forces(tau)
+        for i, body in enumerate(self._rotor_bodies):
+            f = np.asarray(thrust_world[i], dtype=float)
+            body.setExtForce(f, self._zero3, False, True)
+            body.setExtTorque(self._sigma[i] * f, False)
+
+    def step(self) -> None:
+        """Advance one physics step."""
+        self.world.step()
+
+    # -- quantities for engine cross-checks (Pinocchio coordinates) -------------------------------
+
+    def mass_matrix(self) -> FloatArray:
+        """M (nv×nv) in free-flyer coordinates: Tᵀ M_D T."""
+        M_d = np.asarray(self.skeleton.getMassMatrix())[np.ix_(self._dof, self._dof)]
+        T = self._velocity_map()
+        return T.T @ M_d @ T
+
+    def bias_forces(self) -> FloatArray:
+        """h = C v + g (nv,) in free-flyer coordinates: Tᵀ (h_D + M_D Ṫ v_P)."""
+        h_d = np.asarray(self.skeleton.getCoriolisAndGravityForces())[self._dof]
+        M_d = np.asarray(self.skeleton.getMassMatrix())[np.ix_(self._dof, self._dof)]
+        _, v = self.state()
+        R = self._rotation_world_base()
+        Tdot_v = np.zeros(self.nv)
+        Tdot_v[3:6] = R @ np.cross(v[3:6], v[:3])
+        return self._velocity_map().T @ (h_d + M_d @ Tdot_v)
+
+    def external_generalized_forces(self) -> FloatArray:
+        """Generalised force of the rotor wrenches set by ``apply*`` (nv,): Tᵀ τ_D."""
+        tau_d = np.asarray(self.skeleton.getExternalForces())[self._dof]
+        return self._velocity_map().T @ tau_d
