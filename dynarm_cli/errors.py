@@ -82,3 +82,13 @@ class OutputWriteError(DynarmError):
 
 class RunTooLargeError(ScenarioError):
     """A run's estimated memory exceeds the scenario's ``limits.max_memory_mib``; nothing was run."""
+
+
+class FlightInfeasibleError(InfeasibleIDError):
+    """No (q̈, τ, f) within the torque, thrust and gimbal limits meets the floating-base dynamics
+    and the hard tasks (whole-body flight ID)."""
+
+
+class FlightSolverError(DynarmError):
+    """The flight ID's QP backend stopped without a solution for another reason (iterations,
+    numerical trouble)."""
