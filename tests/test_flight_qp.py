@@ -252,3 +252,57 @@ def test_fixed_base_reproduces_the_paper_id(case: str, solver: str) -> None:
         saturated += "thrust.thrust2:max" in res.active_limits
     if case == "D":
         assert saturated > 0
+
+
+# -- task accelerations --------------------------------------------------------------------------
+
+
+def test_base_acceleration_target_is_the_free_flyer_acceleration(flyer: FlightModel) -> None:
+    """Zero pose error: q̈_base from the target gives the desired world-frame (p̈, ω̇) of the base."""
+    import pinocchio as pin
+
+    from dynarm_cli.control.flight_tasks import BaseTarget, PoseGains, base_acceleration_target
+
+    rng = np.random.default_rng(5)
+    q = flyer.configuration(rng.normal(size=12) * 0.3, rng.normal(size=3), rng.normal(size=4))
+    v = rng.normal(size=flyer.nv)
+    p, R = flyer.base_pose(q)
+    target = BaseTarget(
+        pos_world=p,
+        rot_world=R,
+        lin_vel_world=R @ v[:3],
+        ang_vel_world=R @ v[3:6],
+        lin_acc_world=rng.normal(size=3),
+        ang_acc_world=rng.normal(size=3),
+    )
+    a_base = base_acceleration_target(p, R, v[:6], target, PoseGains())
+    a = np.zeros(flyer.nv)
+    a[:6] = a_base
+    data = flyer.model.createData()
+    pin.forwardKinematics(flyer.model, data, q, v, a)
+    base_joint = 1
+    acc = pin.getClassicalAcceleration(flyer.model, data, base_joint, pin.LOCAL_WORLD_ALIGNED)
+    np.testing.assert_allclose(acc.linear, target.lin_acc_world, atol=1e-12)
+    np.testing.assert_allclose(acc.angular, target.ang_acc_world, atol=1e-12)
+
+
+def test_base_pd_pulls_towards_the_target() -> None:
+    import pinocchio as pin
+
+    from dynarm_cli.control.flight_tasks import (
+        BaseTarget,
+        PoseGains,
+        base_acceleration_target,
+        ee_acceleration_target,
+    )
+
+    gains = PoseGains(kp_pos=4.0, kd_pos=2.0, kp_rot=9.0, kd_rot=3.0)
+    yaw = pin.exp3(np.array([0.0, 0.0, 0.5]))
+    target = BaseTarget.hold(np.array([1.0, 0.0, 2.0]), pin.exp3(np.array([0.0, 0.0, 0.6])))
+    a = base_acceleration_target(np.array([0.0, 0.0, 2.0]), yaw, np.zeros(6), target, gains)
+    np.testing.assert_allclose(yaw @ a[:3], [4.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(yaw @ a[3:], [0.0, 0.0, 0.9], atol=1e-12)
+    a_ee = ee_acceleration_target(
+        np.zeros(3), np.ones(3), np.ones(3), np.zeros(3), np.zeros(3), 4.0, 2.0
+    )
+    np.testing.assert_allclose(a_ee, [2.0, 2.0, 2.0])
