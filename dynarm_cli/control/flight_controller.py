@@ -1,0 +1,175 @@
+"""Flight controller with gimbal lag: desired thrust vectors steer the gimbals, the wrench applied
+now uses the rotors' actual axes.
+
+Each control cycle, at the measured state (q, v):
+
+1. **Direction** — the flight ID over thrust *vectors* (:class:`~dynarm_cli.control.flight_qp.FlightID`,
+   ``thrust_model="vector"``) gives the thrust f_i* each rotor should exert. Its direction, in the
+   gimbal's zero frame, becomes the gimbal command (φ, θ) (:func:`gimbal_angles`, clipped to the
+   gimbal's joint limits); a rotor asked for less than ``min_thrust_for_direction`` keeps its
+   previous command (no direction to follow).
+2. **Wrench now** — the flight ID over thrust *along each rotor's actual +z*
+   (``thrust_model="axis"``, B(q) at the measured gimbal angles) gives the (τ, λ) applied this
+   cycle. Its joint task drives the skeleton joints towards their references and the gimbal joints
+   towards the new command (servo PD: q̈ = Kp (φ_cmd − φ) − Kd φ̇), so τ includes the gimbal torques
+   that steer them; the base task is soft (weight ``base_weight``) so a lagging gimbal degrades the
+   base tracking for a few cycles instead of making the step infeasible.
+
+The gimbals therefore never need to be where the ideal vector solution wants them: the applied
+wrench is always one the rotors can produce at their actual orientation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dynarm_cli.control.flight_polytope import gimbal_angles, perpendicular_basis
+from dynarm_cli.control.flight_qp import FlightID
+from dynarm_cli.control.flight_tasks import BaseTarget, PoseGains, base_acceleration_target
+from dynarm_cli.control.flight_types import (
+    ConeForm,
+    FlightIDResult,
+    FlightLimits,
+    FlightTargets,
+    FlightWeights,
+)
+from dynarm_cli.model.floating import FlightModel
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FlightControllerSettings:
+    """Gains and options of :class:`FlightController`.
+
+    Attributes:
+        joint_kp, joint_kd: skeleton-joint PD [1/s², 1/s] towards the posture reference.
+        gimbal_kp, gimbal_kd: gimbal servo PD [1/s², 1/s] towards the commanded angles.
+        base_gains: base-pose PD.
+        base_weight: weight of the soft base task in both stages.
+        min_thrust_for_direction: below this ‖f_i*‖ [N] the gimbal command is kept.
+        form, solver: cone form through Clarabel, or the polyhedral form with any backend.
+    """
+
+    joint_kp: float = 100.0
+    joint_kd: float = 20.0
+    gimbal_kp: float = 400.0
+    gimbal_kd: float = 40.0
+    base_gains: PoseGains = field(default_factory=PoseGains)
+    base_weight: float = 1e4
+    min_thrust_for_direction: float = 0.5
+    form: ConeForm = "cone"
+    solver: str = "clarabel"
+
+
+@dataclass(frozen=True)
+class FlightCommand:
+    """One cycle's output.
+
+    Attributes:
+        tau: joint torques (n,) [N·m]; thrust: λ along each rotor's actual +z (Nr,) [N].
+        thrust_vector_desired: the direction stage's f* (Nr, 3) [N], world frame.
+        thrust_vector_applied: λ_i z_i (Nr, 3) [N], world frame.
+        gimbal_command: commanded angles of every vectoring joint (robot joint order) [rad].
+        direction: stage-1 result; applied: stage-2 result.
+    """
+
+    tau: FloatArray
+    thrust: FloatArray
+    thrust_vector_desired: FloatArray
+    thrust_vector_applied: FloatArray
+    gimbal_command: FloatArray
+    direction: FlightIDResult
+    applied: FlightIDResult
+
+
+class FlightController:
+    """Two-stage flight controller of a floating ``model`` (see module docstring)."""
+
+    def __init__(
+        self,
+        model: FlightModel,
+        weights: FlightWeights,
+        limits: FlightLimits,
+        joint_reference: FloatArray,
+        base_target: BaseTarget,
+        settings: FlightControllerSettings | None = None,
+    ) -> None:
+        if model.base != "floating":
+            raise ValueError("the flight controller needs a floating-base model")
+        self.model = model
+        self.settings = settings or FlightControllerSettings()
+        s = self.settings
+        w = FlightWeights(
+            torque=weights.torque,
+            thrust=weights.thrust,
+            base=np.full(6, s.base_weight),
+            ee=np.zeros(3),
+            joints=weights.joints,
+            acceleration=weights.acceleration,
+        )
+        self.direction_id = FlightID(
+            model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",)
+        )
+        self.applied_id = FlightID(
+            model, w, limits, "axis", "polyhedral", s.solver, hard_tasks=("joints",)
+        )
+        robot = model.robot
+        self.joint_reference = np.asarray(joint_reference, dtype=float).copy()
+        self.base_target = base_target
+        self._gimbal = robot.vectoring_idx
+        self._skeleton = robot.skeleton_idx
+        self.gimbal_command = self.joint_reference[self._gimbal].copy()
+        self._lo, self._hi = robot.q_lower, robot.q_upper
+
+    def _joint_targets(self, qj: FloatArray, qdj: FloatArray) -> FloatArray:
+        s = self.settings
+        a = np.empty_like(qj)
+        sk, gi = self._skeleton, self._gimbal
+        a[sk] = s.joint_kp * (self.joint_reference[sk] - qj[sk]) - s.joint_kd * qdj[sk]
+        a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
+        return a
+
+    def step(self, q: FloatArray, v: FloatArray, t: float = 0.0) -> FlightCommand:
+        """Commands for the measured state (q, v) (free-flyer coordinates) at time ``t`` [s]."""
+        m = self.model
+        terms = m.compute(q, v)
+        pos, R = m.base_pose(q)
+        base_acc = base_acceleration_target(
+            pos, R, v[:6], self.base_target, self.settings.base_gains
+        )
+        qj, qdj = m.joints(q), np.asarray(v[6:], dtype=float)
+        direction = self.direction_id.solve(
+            terms, FlightTargets(base=base_acc, joints=self._joint_targets(qj, qdj)), t
+        )
+        self._steer(terms.nominal_axis_world, terms.roll_axis_world, direction.thrust)
+        applied = self.applied_id.solve(
+            terms, FlightTargets(base=base_acc, joints=self._joint_targets(qj, qdj)), t
+        )
+        return FlightCommand(
+            tau=applied.tau,
+            thrust=np.einsum("ij,ij->i", applied.thrust, terms.rotor_axis_world),
+            thrust_vector_desired=direction.thrust,
+            thrust_vector_applied=applied.thrust,
+            gimbal_command=self.gimbal_command.copy(),
+            direction=direction,
+            applied=applied,
+        )
+
+    def _steer(self, nominal: FloatArray, roll: FloatArray, thrust: FloatArray) -> None:
+        """New gimbal commands from the desired thrust directions."""
+        robot, k = self.model.robot, 0
+        for i, rotor in enumerate(self.model.rotors):
+            dofs = rotor.gimbal_dofs
+            if dofs == 0:
+                continue
+            f = thrust[i]
+            if np.linalg.norm(f) >= self.settings.min_thrust_for_direction:
+                basis = perpendicular_basis(nominal[i], roll[i])  # the gimbal's zero frame
+                idx = list(robot.rotors[i].vectoring_idx)
+                angles = gimbal_angles(basis.T @ f, dofs)
+                self.gimbal_command[k : k + dofs] = np.clip(angles, self._lo[idx], self._hi[idx])
+            k += dofs
