@@ -30,7 +30,7 @@ POLY_BACKENDS = [
 
 
 @pytest.fixture(scope="module")
-def flyer(request: pytest.FixtureRequest) -> FlightModel:
+def flyer() -> FlightModel:
     return FlightModel(RobotModel.from_file(ROBOT_FILES["dynarm3"]))
 
 
