@@ -6,7 +6,6 @@ import csv
 import io
 import json
 import math
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -477,15 +476,11 @@ def test_channel_table_is_consistent() -> None:
     assert len(CHANNELS_BY_TOPIC) == len(CHANNELS)
 
 
-def test_write_speed(tmp_path: Path) -> None:
-    """1001 steps × 16 channels (sim) write in well under a second."""
+def test_write_a_full_sim_log(tmp_path: Path) -> None:
+    """1001 steps × 16 channels (sim) all land (the write speed is in benchmarks/, not here)."""
     meta = make_meta(16, 8, kind="sim")
     records = make_records(meta, 1001, seed=5, sim=True, tweak=False)
-    write(tmp_path / "warm.mcap", meta, records[:2])  # loads the typestore once
-    start = time.perf_counter()
     write(tmp_path / "speed.mcap", meta, records)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 0.6, elapsed
     assert sum(c.count for c in log_channels(tmp_path / "speed.mcap")) == 1001 * len(CHANNELS)
 
 
