@@ -159,11 +159,11 @@ RunsArg = Annotated[
 
 #: Default output folder of each mode under ``out/<scenario name>/``: a plan and a simulation of
 #: one scenario keep their own ``summary.json``.
-MODE_OUT_DIRS = {"plan": "plan", "simulate": "sim", "tune": "tune"}
+MODE_OUT_DIRS = {"plan": "plan", "simulate": "sim", "tune": "tune", "size": "size"}
 
 
 def default_out_dir(scenario_name: str, mode: str) -> Path:
-    """``out/<scenario name>/<plan|sim|tune>``, relative to the working directory."""
+    """``out/<scenario name>/<plan|sim|tune|size>``, relative to the working directory."""
     return Path("out") / scenario_name / MODE_OUT_DIRS.get(mode, mode)
 
 
