@@ -348,7 +348,7 @@ ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
         "unknown-planner",
         lambda: minimal(planner={"gain": 1}),
         r"planner\.gain: unknown key \(allowed: initial_posture, acceleration, kp, kd, ik, "
-        r"vectoring\)",
+        r"vectoring, acceleration_step_threshold\)",
     ),
     (
         "unknown-ik",

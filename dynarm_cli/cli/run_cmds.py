@@ -196,8 +196,20 @@ def _print_plan_summary(summary: RunSummary, log_path: Path, summary_path: Path)
         f"{totals.steps} steps, max residual {_num(totals.max_residual, '.2e')} N·m, "
         f"{totals.flagged_steps} flagged, peak ee speed {_num(totals.peak_ee_speed, '.3f')} m/s, "
         f"ID solve median {_num(st.median, '.1f')} µs (p95 {_num(st.p95, '.1f')} µs)"
+        f"{_reference_steps_text(summary)}"
     )
     con.print(f"log: {log_path}\nsummary: {summary_path}")
+
+
+def _reference_steps_text(summary: RunSummary) -> str:
+    """``, reference acceleration steps > 1 m/s²: 1 (largest 31.25 m/s² at t = 1.256 s)``."""
+    steps = summary.reference_steps
+    if steps is None:
+        return ""
+    text = f", reference acceleration steps > {steps.threshold:g} m/s²: {steps.count}"
+    if steps.largest is not None and steps.t_largest is not None:
+        text += f" (largest {steps.largest:.2f} m/s² at t = {steps.t_largest:.3f} s)"
+    return text
 
 
 @app.command()

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
 from dynarm_cli.metrics.analysis_types import RunAnalysis
@@ -29,6 +31,10 @@ from dynarm_cli.metrics.result import JsonResult, ResultFormatError
 from dynarm_cli.metrics.solver import RunTotals, run_totals
 from dynarm_cli.metrics.tracking import Tracking, measured_tracking, tracking
 from dynarm_cli.runs.dataset import Dataset
+from dynarm_cli.trajectory.diagnostics import (
+    DEFAULT_ACCELERATION_STEP_THRESHOLD,
+    acceleration_steps,
+)
 
 if TYPE_CHECKING:
     from dynarm_cli.model.robot import RobotModel
@@ -48,6 +54,58 @@ class RunTiming(JsonResult):
 
     wall_time: float
     real_time_factor: float | None
+
+
+#: Most steps listed by :class:`ReferenceSteps` (the count is of all of them).
+MAX_LISTED_STEPS = 20
+
+
+@dataclass(frozen=True)
+class ReferenceSteps(JsonResult):
+    """Steps in the end-effector reference acceleration larger than a threshold
+    (:mod:`dynarm_cli.trajectory.diagnostics`; the paper's figure-eight has one at each crossing).
+
+    Attributes:
+        threshold: the scenario's ``planner.acceleration_step_threshold`` [m/s²].
+        count: steps above it.
+        largest: the largest step [m/s²] (``None``: none above the threshold).
+        t_largest: its instant, the control step after the jump [s].
+        times: the instants of the first :data:`MAX_LISTED_STEPS` steps [s].
+        sizes: their sizes [m/s²].
+    """
+
+    threshold: float
+    count: int
+    largest: float | None
+    t_largest: float | None
+    times: tuple[float, ...]
+    sizes: tuple[float, ...]
+
+
+def reference_steps(log: LogData, threshold: float) -> ReferenceSteps | None:
+    """The :class:`ReferenceSteps` of a log's ``ee_acc_target``; ``None`` without one."""
+    acc = np.asarray(log.ee_acc_target, dtype=float)
+    if acc.ndim != 2 or acc.shape[0] != log.n_steps or not np.isfinite(acc).any():
+        return None
+    steps = acceleration_steps(np.asarray(log.t, dtype=float), acc, threshold)
+    big = max(steps, key=lambda st: st.size) if steps else None
+    return ReferenceSteps(
+        threshold=float(threshold),
+        count=len(steps),
+        largest=big.size if big is not None else None,
+        t_largest=big.t_after if big is not None else None,
+        times=tuple(st.t_after for st in steps[:MAX_LISTED_STEPS]),
+        sizes=tuple(st.size for st in steps[:MAX_LISTED_STEPS]),
+    )
+
+
+def _threshold(settings: dict[str, str]) -> float:
+    """The logged ``acceleration_step_threshold`` (older logs: the default) [m/s²]."""
+    try:
+        value = float(settings.get("acceleration_step_threshold", ""))
+    except ValueError:
+        return DEFAULT_ACCELERATION_STEP_THRESHOLD
+    return value if value > 0 else DEFAULT_ACCELERATION_STEP_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -70,6 +128,8 @@ class RunSummary(JsonResult):
         saturation: saturated steps, command and applied.
         timing: wall time and real-time factor (simulations run by dynarm; else ``None``).
         analysis: the metrics of ``dynarm analyze`` (``None`` for plan and sim).
+        reference_steps: steps in the reference acceleration above the threshold (``None``:
+            the run has no reference acceleration, or the summary predates the field).
     """
 
     summary_version: int
@@ -88,6 +148,7 @@ class RunSummary(JsonResult):
     timing: RunTiming | None = None
     tracking_measured: Tracking | None = None
     analysis: RunAnalysis | None = field(default=None)
+    reference_steps: ReferenceSteps | None = None
 
     def skeleton_joints(self) -> dict[str, JointUsage]:
         """The skeleton joints' entries."""
@@ -164,6 +225,7 @@ def summarize(
         saturation=saturation(log),
         timing=timing,
         tracking_measured=measured_tracking(log),
+        reference_steps=reference_steps(log, _threshold(dict(meta.settings))),
     )
 
 

@@ -32,7 +32,14 @@ from dynarm_cli.scenario import (
     WaypointsTask,
     scenario_to_yaml,
 )
-from dynarm_cli.trajectory import Circle, FigureEight, MinimumJerk, Trajectory, Waypoints
+from dynarm_cli.trajectory import (
+    Circle,
+    FigureEight,
+    Lemniscate,
+    MinimumJerk,
+    Trajectory,
+    Waypoints,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -91,6 +98,15 @@ def build_trajectory(s: Scenario) -> Trajectory:
                 laps=task.laps,
                 ramp_time=task.ramp_time,
                 start_angle=task.start_angle,
+            )
+        if isinstance(task, FigureEightTask) and task.shape == "lemniscate":
+            return Lemniscate(
+                center=np.array(task.center),
+                radius=task.radius,
+                speed=task.speed,
+                plane=task.plane,
+                laps=task.laps,
+                ramp_time=task.ramp_time,
             )
         if isinstance(task, FigureEightTask):
             return FigureEight(
@@ -228,6 +244,7 @@ def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
             "on_infeasible": s.id.on_infeasible,
             "acceleration": s.planner.acceleration,
             "vectoring": s.planner.vectoring,
+            "acceleration_step_threshold": repr(float(s.planner.acceleration_step_threshold)),
             "robot_file": str(s.robot_file),
             "source": s.source,
             **(_sim_settings(s) if kind == "sim" else {}),

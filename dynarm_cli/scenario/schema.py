@@ -106,6 +106,11 @@ class PlannerConfig(Frozen):
     vectoring: Literal["vertical", "hold"] = Field(
         default="vertical", description="vertical (thrust axes along world +z) or hold"
     )
+    acceleration_step_threshold: PositiveReal = Field(
+        default=1.0,
+        description="reference-acceleration step between control steps that plan reports, "
+        "number > 0 [m/s^2]",
+    )
 
 
 class Weights(Frozen):

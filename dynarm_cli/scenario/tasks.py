@@ -8,7 +8,15 @@ from __future__ import annotations
 import math
 from typing import Annotated, ClassVar, Literal, Union
 
-from pydantic import BeforeValidator, Field, StrictBool, StrictInt, ValidationInfo, field_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    StrictBool,
+    StrictInt,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from dynarm_cli.config import describe_value as _got
 from dynarm_cli.config import fail as _fail
@@ -107,17 +115,48 @@ class CircleTask(_PlanarCircles):
     hold_after: NonNegativeReal = Field(default=0.0, description="number >= 0 [s]")
 
 
-class FigureEightTask(_PlanarCircles):
-    """Constant-speed figure eight made of two circles of ``radius`` touching at ``center``.
+#: Arc of one eight of the lemniscate of Gerono per metre of ``radius``,
+#: ∫₀^{2π} 2√(cos²φ + cos²2φ) dφ (the trajectory computes it; tests check both agree).
+LEMNISCATE_LAP_ARC_PER_RADIUS: float = 12.194446940209838
 
-    The circles lie side by side along the first axis of ``plane`` (paper Fig. 8: yz plane, circles
-    side by side in y); one lap traverses both circles, ``4 π radius`` of arc.
+
+class FigureEightTask(_PlanarCircles):
+    """Constant-speed figure eight spanning ``4 radius`` x ``2 radius`` around ``center``.
+
+    ``shape: circles`` (the paper, default): two circles of ``radius`` touching at ``center``,
+    side by side along the first axis of ``plane`` (paper Fig. 8: yz plane, circles side by side
+    in y); one lap traverses both circles, ``4 π radius`` of arc; the acceleration steps by
+    ``2 speed² / radius`` at each crossing. ``shape: lemniscate``: the lemniscate of Gerono of
+    the same size and speed, C² (docs/trajectories.md); one lap is
+    :data:`LEMNISCATE_LAP_ARC_PER_RADIUS` ``radius`` of arc.
     """
 
     LAP_ARC_PER_RADIUS: ClassVar[float] = 4.0 * math.pi
 
     type: Literal["figure_eight"] = Field(description="figure_eight")
     hold_after: NonNegativeReal = Field(default=0.0, description="number >= 0 [s]")
+    shape: Literal["circles", "lemniscate"] = Field(
+        default="circles",
+        description="circles (the paper: two tangent circles) or lemniscate (C2, same size)",
+    )
+
+    def path_length(self) -> float:
+        """Arc length over all laps [m] (of the circles or of the lemniscate)."""
+        per_radius = (
+            LEMNISCATE_LAP_ARC_PER_RADIUS if self.shape == "lemniscate" else self.LAP_ARC_PER_RADIUS
+        )
+        return self.laps * per_radius * self.radius
+
+    @model_validator(mode="after")
+    def _lemniscate_ramp_fits(self) -> FigureEightTask:
+        """The lemniscate is shorter than the circles: check ``ramp_time`` against its length."""
+        limit = self.path_length() / self.speed
+        if self.ramp_time > limit:
+            raise ValueError(
+                f"ramp_time: must be <= path length / speed = {limit:.6g} s for shape "
+                f"{self.shape} (the ramps would overlap), got {_got(self.ramp_time)}"
+            )
+        return self
 
 
 class WaypointsTask(Frozen):

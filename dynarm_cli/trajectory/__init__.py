@@ -7,6 +7,7 @@ of times as three ``(N, 3)`` arrays. Times are clamped to ``[0, duration]`` [s].
 * :class:`MinimumJerk` — straight-line rest-to-rest quintic.
 * :class:`Circle` — constant-speed circle with smooth start/stop speed ramps.
 * :class:`FigureEight` — two tangent circles (the paper's Fig. 8), same speed ramps.
+* :class:`Lemniscate` — the C² figure-eight of the same size (lemniscate of Gerono).
 * :class:`Waypoints` — timed waypoints, quintic spline or stop-and-go min-jerk.
 * :class:`SpeedProfile` / :class:`PathTrajectory` — arc-length machinery for new curves.
 """
@@ -22,7 +23,9 @@ from dynarm_cli.trajectory.circle import (
     arc_curve,
     plane_axes,
 )
+from dynarm_cli.trajectory.diagnostics import AccelerationStep, acceleration_steps
 from dynarm_cli.trajectory.figure_eight import FigureEight
+from dynarm_cli.trajectory.lemniscate import Lemniscate
 from dynarm_cli.trajectory.minjerk import (
     MinimumJerk,
     minjerk_basis,
@@ -34,10 +37,12 @@ from dynarm_cli.trajectory.waypoints import Waypoints
 
 __all__ = [
     "PLANES",
+    "AccelerationStep",
     "Circle",
     "EEReference",
     "FigureEight",
     "FloatArray",
+    "Lemniscate",
     "MinimumJerk",
     "PathTrajectory",
     "PlanarCirclePath",
@@ -45,6 +50,7 @@ __all__ = [
     "SpeedProfile",
     "Trajectory",
     "Waypoints",
+    "acceleration_steps",
     "arc_curve",
     "minjerk_basis",
     "minjerk_basis_integral",
