@@ -14,7 +14,13 @@ from dynarm_cli.design.fastest import NoFeasibleDurationError, fastest_duration
 from dynarm_cli.design.lp import InfeasibleDesignError, StepLP, solve_step_lps
 from dynarm_cli.design.motion import PlannedMotion, plan_motion, scaled_scenario
 from dynarm_cli.design.pareto import pareto_curve
-from dynarm_cli.design.sizing import DesignInputError, priority_order, size_joints, size_rotors
+from dynarm_cli.design.sizing import (
+    DesignInputError,
+    JointSizing,
+    priority_order,
+    size_joints,
+    size_rotors,
+)
 from dynarm_cli.model.dynamics import rnea_batch, thrust_map_at
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import load_robot
@@ -58,10 +64,10 @@ def one_link_scenario(tmp_path: Path, task: str, thrust_max: float = 30.0) -> Sc
     return load_scenario(path)
 
 
-def _sized(s: Scenario, reference: str = "absolute") -> tuple[RobotModel, PlannedMotion, object]:
+def _sized(s: Scenario) -> tuple[RobotModel, PlannedMotion, JointSizing]:
     robot = load_robot(s)
     motion = plan_motion(s, robot)
-    return robot, motion, size_joints(s, robot, motion, motion, reference)  # type: ignore[arg-type]
+    return robot, motion, size_joints(s, robot, motion, motion, "absolute")
 
 
 # --------------------------------------------------------------------------------------------
@@ -77,12 +83,12 @@ def test_one_link_hold_closed_form(tmp_path: Path) -> None:
     assert motion.rnea[:, P] == pytest.approx(-MGD, rel=1e-6)
     assert motion.thrust_map[:, P, 0] == pytest.approx(-ONE_LINK_L, rel=1e-12)
     assert np.abs(motion.thrust_map[:, 1 - P, 0]).max() < 1e-12  # the yaw joint: B = 0
-    assert js.without_thrust.needed["pitch"] == pytest.approx(MGD, rel=1e-6)  # type: ignore[attr-defined]
-    assert js.without_thrust.needed["yaw"] == pytest.approx(0.0, abs=1e-9)  # type: ignore[attr-defined]
-    assert js.with_thrust.needed["pitch"] == pytest.approx(MGD - 5.0 * ONE_LINK_L, rel=1e-6)  # type: ignore[attr-defined]
+    assert js.without_thrust.needed["pitch"] == pytest.approx(MGD, rel=1e-6)
+    assert js.without_thrust.needed["yaw"] == pytest.approx(0.0, abs=1e-9)
+    assert js.with_thrust.needed["pitch"] == pytest.approx(MGD - 5.0 * ONE_LINK_L, rel=1e-6)
     # hover: λ = w1 L MgD / (w1 L² + w2) = 6.31 N > 5 N, so it is clipped to 5 N
-    assert js.hover_only.needed["pitch"] == pytest.approx(MGD - 5.0 * ONE_LINK_L, rel=1e-6)  # type: ignore[attr-defined]
-    for answer in js.answers:  # type: ignore[attr-defined]
+    assert js.hover_only.needed["pitch"] == pytest.approx(MGD - 5.0 * ONE_LINK_L, rel=1e-6)
+    for answer in js.answers:
         assert answer.check.ok, answer.label
         assert answer.check.torque_ratio["pitch"] == pytest.approx(1.0, abs=1e-5)
 
@@ -93,10 +99,10 @@ def test_one_link_hover_and_rotor_closed_form(tmp_path: Path) -> None:
     s = one_link_scenario(tmp_path, HOLD)
     robot, motion, js = _sized(s)
     w1, w2 = 1.0, 0.1
-    assert js.hover_only.needed["pitch"] == pytest.approx(  # type: ignore[attr-defined]
+    assert js.hover_only.needed["pitch"] == pytest.approx(
         MGD * w2 / (w1 * ONE_LINK_L**2 + w2), rel=1e-6
     )
-    assert js.with_thrust.needed["pitch"] == pytest.approx(0.0, abs=1e-7)  # type: ignore[attr-defined]
+    assert js.with_thrust.needed["pitch"] == pytest.approx(0.0, abs=1e-7)
     rs = size_rotors(s, robot, motion, motion, np.array([5.0, 1.0]), "given")
     assert rs.common_scale.needed["rotor1"] == pytest.approx((MGD - 1.0) / ONE_LINK_L, rel=1e-6)
     assert rs.common_scale.scale == pytest.approx((MGD - 1.0) / ONE_LINK_L / 30.0, rel=1e-6)
@@ -106,6 +112,28 @@ def test_one_link_hover_and_rotor_closed_form(tmp_path: Path) -> None:
     assert strong.common_scale.needed["rotor1"] == pytest.approx(0.0, abs=1e-7)
 
 
+def _swing(robot: RobotModel) -> PlannedMotion:
+    """q(t) = 0.6 sin(πt) rad of the pitch joint over 1 s at 100 Hz, the turret still."""
+    times = np.linspace(0.0, 1.0, 101)
+    q = np.zeros((times.size, 2))
+    qd, qdd = np.zeros_like(q), np.zeros_like(q)
+    q[:, P] = 0.6 * np.sin(np.pi * times)
+    qd[:, P] = 0.6 * np.pi * np.cos(np.pi * times)
+    qdd[:, P] = -0.6 * np.pi**2 * np.sin(np.pi * times)
+    data = robot.model.createData()
+    zeros = np.zeros_like(q)
+    return PlannedMotion(
+        times=times,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        rnea=rnea_batch(robot, q, qd, qdd),
+        static=rnea_batch(robot, q, zeros, zeros),
+        thrust_map=np.array([thrust_map_at(robot, data, qk) for qk in q]),
+        duration=1.0,
+    )
+
+
 def test_one_link_swing_per_step_closed_form(tmp_path: Path) -> None:
     """A swing q(t) = 0.6 sin(πt) rad: Pinocchio's rnea is I q̈ − M g D cos q, and the LP's
     per-step optimum is the distance of 0 from [rnea, rnea + L λ_max] (τ = rnea + L λ,
@@ -113,25 +141,36 @@ def test_one_link_swing_per_step_closed_form(tmp_path: Path) -> None:
     lam_max = 9.0  # L λ_max = 4.5 N·m: enough to hold still, not for the swing's middle
     s = one_link_scenario(tmp_path, HOLD, thrust_max=lam_max)
     robot = load_robot(s)
-    times = np.linspace(0.0, 1.0, 101)
-    q = np.zeros((times.size, 2))
-    qd, qdd = np.zeros_like(q), np.zeros_like(q)
-    q[:, P] = 0.6 * np.sin(np.pi * times)
-    qd[:, P] = 0.6 * np.pi * np.cos(np.pi * times)
-    qdd[:, P] = -0.6 * np.pi**2 * np.sin(np.pi * times)
-    rnea = rnea_batch(robot, q, qd, qdd)
-    data = robot.model.createData()
-    B = np.array([thrust_map_at(robot, data, qk) for qk in q])
-    assert rnea[:, P] == pytest.approx(I_PIVOT * qdd[:, P] - MGD * np.cos(q[:, P]), rel=1e-6)
-    assert B[:, P, 0] == pytest.approx(-ONE_LINK_L, rel=1e-12)
+    motion = _swing(robot)
+    q, qdd = motion.q[:, P], motion.qdd[:, P]
+    assert motion.rnea[:, P] == pytest.approx(I_PIVOT * qdd - MGD * np.cos(q), rel=1e-6)
+    assert motion.thrust_map[:, P, 0] == pytest.approx(-ONE_LINK_L, rel=1e-12)
     scale = np.zeros(2)
     scale[P] = 1.0
     lp = StepLP(scale, np.zeros(2), np.zeros(1), np.zeros(1), np.array([lam_max]))
-    sol = solve_step_lps(rnea, B, lp, times)
-    lo, hi = rnea[:, P], rnea[:, P] + ONE_LINK_L * lam_max
+    sol = solve_step_lps(motion.rnea, motion.thrust_map, lp, motion.times)
+    lo, hi = motion.rnea[:, P], motion.rnea[:, P] + ONE_LINK_L * lam_max
     expected = np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
     assert sol.z == pytest.approx(expected, abs=1e-7)
     assert expected.max() > 0.01 and np.any(expected == 0.0)  # both regimes occur
+
+
+def test_rotor_sizing_reports_unmeetable_joint_limits(tmp_path: Path) -> None:
+    """A thrust pushing up (τ = rnea + Lλ, λ ≥ 0) cannot lower a positive rnea: with the pitch
+    joint bounded to 0.1 N·m the first step with rnea > 0.1 is named, with rnea / 0.1."""
+    s = one_link_scenario(tmp_path, HOLD)
+    robot = load_robot(s)
+    motion = _swing(robot)
+    motion = PlannedMotion(**{**motion.__dict__, "rnea": motion.rnea + np.array([0.0, 5.0])})
+    rs = size_rotors(s, robot, motion, motion, np.array([5.0, 0.1]), "given")
+    assert rs.common_scale is None and rs.by_priority is None and rs.unmeetable is not None
+    first = int(np.flatnonzero(motion.rnea[:, P] > 0.1)[0])
+    worst = int(np.argmax(motion.rnea[:, P]))
+    assert rs.unmeetable.first_time == pytest.approx(motion.times[first])
+    assert rs.unmeetable.time == pytest.approx(motion.times[worst])
+    assert rs.unmeetable.ratio == pytest.approx(motion.rnea[worst, P] / 0.1, rel=1e-6)
+    assert rs.unmeetable.joints == ("pitch",)
+    assert rs.to_json()["unmeetable"] == rs.unmeetable.to_json()
 
 
 # --------------------------------------------------------------------------------------------
@@ -399,3 +438,43 @@ def test_cli_size_output_is_checked_first(
     code = main(["size", s.source, "-o", str(blocker)])
     err = capsys.readouterr().err
     assert code == 2 and "is a file, not a directory" in err
+
+
+def test_cli_size_no_rotor_rating(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The paper's figure-eight: its root yaw joint needs twice its rated torque whatever the
+    thrust, so the rotor answer says so (and the rest is still computed)."""
+    text = (ROOT / "scenarios" / "fig8_figure_eight.yaml").read_text()
+    scenario = tmp_path / "fig8.yaml"
+    scenario.write_text(text.replace("rate_hz: 1000", "rate_hz: 100"))
+    out = tmp_path / "out"
+    code = main(["size", str(scenario), "-o", str(out), "--fastest", "none", "--format", "svg"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    line = " ".join(captured.out.split())
+    assert "no rotor rating suffices, whatever the thrust" in line
+    assert "joint1_yaw" in line.split("no rotor rating suffices")[1].split("trade-off")[0]
+    data = json.loads((out / "size.json").read_text())
+    assert data["rotors"]["common_scale"] is None
+    assert "joint1_yaw" in data["rotors"]["unmeetable"]["joints"]
+    assert data["rotors"]["unmeetable"]["ratio"] > 1.5
+    assert data["fastest"] == [] and (out / "pareto.svg").is_file()
+
+
+def test_cli_size_interrupted_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGINT while sizing: exit 130, the one line, no size.json and no figure."""
+    from dynarm_cli.design import report
+    from dynarm_cli.interrupts import Interrupted
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise Interrupted(2)
+
+    monkeypatch.setattr(report, "size_scenario", interrupted)
+    s = one_link_scenario(tmp_path, HOLD)
+    out = tmp_path / "out"
+    code = main(["size", s.source, "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 130
+    assert err.strip() == "dynarm: interrupted (SIGINT); nothing written"
+    assert not out.exists() or not any(out.iterdir())

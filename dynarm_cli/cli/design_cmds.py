@@ -202,28 +202,37 @@ def _print_report(report: SizeReport) -> None:
     for answer in js.answers:
         con.print("  " + _check_line(answer.check, f"re-plan check, {labels[answer.label]}"))
     rs = report.rotors
-    table = Table(
-        title=escape(
-            f"rotor ratings λ_max [N] for the {rs.joint_limit_kind} joint limits"
-            f" (common scale relative to {rs.reference_kind})"
-        )
+    title = (
+        f"rotor ratings λ_max [N] for the {rs.joint_limit_kind} joint limits"
+        f" (common scale relative to {rs.reference_kind})"
     )
-    for col in ("rotor", "today", "common scale", "priority"):
-        table.add_column(col, justify="left" if col == "rotor" else "right", no_wrap=True)
-    for name in rs.reference:
-        table.add_row(
-            name,
-            f"{rs.current[name]:g}",
-            f"{rs.common_scale.needed[name]:.3f}",
-            f"{rs.by_priority.needed[name]:.3f}",
+    if rs.common_scale is None or rs.by_priority is None:
+        why = rs.unmeetable
+        assert why is not None
+        con.print(
+            f"{title}: no rotor rating suffices, whatever the thrust: from t = "
+            f"{why.first_time:.3f} s; worst at t = {why.time:.3f} s, where "
+            f"{', '.join(why.joints) or 'the joints'} need {why.ratio:.3g} x their "
+            f"{rs.joint_limit_kind} limits"
         )
-    con.print(table)
-    con.print(
-        f"common scale t = {rs.common_scale.scale:.4g}, set at t = "
-        f"{rs.common_scale.worst_time:.3f} s; priority order: {', '.join(rs.priority)}"
-    )
-    con.print("  " + _check_line(rs.common_scale.check, "re-plan check, common scale"))
-    con.print("  " + _check_line(rs.by_priority.check, "re-plan check, priority"))
+    else:
+        table = Table(title=escape(title))
+        for col in ("rotor", "today", "common scale", "priority"):
+            table.add_column(col, justify="left" if col == "rotor" else "right", no_wrap=True)
+        for name in rs.reference:
+            table.add_row(
+                name,
+                f"{rs.current[name]:g}",
+                f"{rs.common_scale.needed[name]:.3f}",
+                f"{rs.by_priority.needed[name]:.3f}",
+            )
+        con.print(table)
+        con.print(
+            f"common scale t = {rs.common_scale.scale:.4g}, set at t = "
+            f"{rs.common_scale.worst_time:.3f} s; priority order: {', '.join(rs.priority)}"
+        )
+        con.print("  " + _check_line(rs.common_scale.check, "re-plan check, common scale"))
+        con.print("  " + _check_line(rs.by_priority.check, "re-plan check, priority"))
     pc = report.pareto
     first, last = pc.points[0], pc.points[-1]
     flagged = sum(p.check.flagged_steps for p in pc.points)

@@ -28,7 +28,13 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.id_qp import TorqueThrustID
 from dynarm_cli.control.id_result import IDLimits
-from dynarm_cli.design.lp import ACTIVE_TOL, StepLP, StepLPSolution, solve_step_lps
+from dynarm_cli.design.lp import (
+    ACTIVE_TOL,
+    InfeasibleDesignError,
+    StepLP,
+    StepLPSolution,
+    solve_step_lps,
+)
 from dynarm_cli.design.motion import PlannedMotion
 from dynarm_cli.design.verify import LimitCheck, check_fixed_thrust, check_limits
 from dynarm_cli.errors import DynarmError
@@ -384,6 +390,73 @@ class RotorRatings:
 
 
 @dataclass(frozen=True)
+class UnmeetableJointLimits:
+    """Why no rotor rating suffices for some joint bounds, whatever the thrust (λ ≥ λ_min,
+    unbounded above).
+
+    Attributes:
+        first_time: the first step where the bounds cannot be met [s].
+        time: the step where they are missed most [s]; ``ratio`` [-]: there the joints need
+            at least ``ratio`` x their bounds (all joints scaled together).
+        joints: the joints at ``ratio`` x their bound in every optimum there (each cannot do
+            better while the others keep ``ratio`` x theirs): the bottleneck.
+    """
+
+    first_time: float
+    time: float
+    ratio: float
+    joints: tuple[str, ...]
+
+    def to_json(self) -> dict[str, object]:
+        """JSON-ready mapping."""
+        return {
+            "first_time": self.first_time,
+            "time": self.time,
+            "ratio": self.ratio,
+            "joints": list(self.joints),
+        }
+
+
+def unmeetable_joint_limits(
+    robot: RobotModel, motion: PlannedMotion, joint_limits: FloatArray, first_step: int
+) -> UnmeetableJointLimits:
+    """Where and by how much the joints of ``motion`` miss ``joint_limits`` [N·m] with
+    unbounded thrust: min over λ ≥ λ_min of max_j |τ_j| / limit_j = z at every step, its worst
+    step, and there the joints that cannot go below z while the others stay within z x their
+    bounds (a zero limit counts as 1e-9 N·m)."""
+    limits = np.maximum(joint_limits, 1e-9)
+    free = np.full(robot.nr, np.inf)
+    no_scale = np.zeros(robot.nr)
+
+    def lp(scale: FloatArray, fixed: FloatArray) -> StepLP:
+        return StepLP(scale, fixed, robot.thrust_min, no_scale, free)
+
+    sol = solve_step_lps(
+        motion.rnea, motion.thrust_map, lp(limits, np.zeros(robot.nq)), motion.times
+    )
+    k = sol.worst_step
+    z = float(sol.z[k])
+    one = slice(k, k + 1)
+    binding: list[str] = []
+    for j, name in enumerate(robot.joint_names):
+        scale = np.zeros(robot.nq)
+        scale[j] = limits[j]
+        fixed = z * limits * (1.0 + PRIORITY_SLACK) + PRIORITY_SLACK_ABS
+        fixed[j] = 0.0
+        alone = solve_step_lps(
+            motion.rnea[one], motion.thrust_map[one], lp(scale, fixed), motion.times[one]
+        )
+        if alone.z[0] >= z * (1.0 - 1e-4):
+            binding.append(name)
+    return UnmeetableJointLimits(
+        first_time=float(motion.times[first_step]),
+        time=float(motion.times[k]),
+        ratio=z,
+        joints=tuple(binding),
+    )
+
+
+@dataclass(frozen=True)
 class RotorSizing:
     """Rotor ratings for given joint bounds (module docstring).
 
@@ -395,6 +468,8 @@ class RotorSizing:
         reference: m_i [N].
         thrust_min: λ_min [N] per rotor (kept).
         priority: the order of the lexicographic answer.
+        common_scale, by_priority: the answers; ``None`` when no rotor rating suffices, and
+        then ``unmeetable`` says where and why.
     """
 
     joint_limits: dict[str, float]
@@ -404,8 +479,9 @@ class RotorSizing:
     thrust_min: dict[str, float]
     current: dict[str, float]
     priority: tuple[str, ...]
-    common_scale: RotorRatings
-    by_priority: RotorRatings
+    common_scale: RotorRatings | None
+    by_priority: RotorRatings | None
+    unmeetable: UnmeetableJointLimits | None = None
 
     def to_json(self) -> dict[str, object]:
         """JSON-ready mapping."""
@@ -417,8 +493,9 @@ class RotorSizing:
             "thrust_min": self.thrust_min,
             "current": self.current,
             "priority": list(self.priority),
-            "common_scale": self.common_scale.to_json(),
-            "priority_answer": self.by_priority.to_json(),
+            "common_scale": None if self.common_scale is None else self.common_scale.to_json(),
+            "priority_answer": None if self.by_priority is None else self.by_priority.to_json(),
+            "unmeetable": None if self.unmeetable is None else self.unmeetable.to_json(),
         }
 
 
@@ -451,15 +528,34 @@ def size_rotors(
         absolute: m_i = 1 N (the smallest largest thrust) instead of the rotors' current λ_max.
         priority: rotors to minimise first, in order (the rest follow in robot order).
 
+    When the joint bounds cannot be met at some step with any thrust, both answers are
+    ``None`` and ``unmeetable`` names the step, the joints and by how much.
+
     Raises:
         DesignInputError: ``priority`` names an unknown rotor.
-        InfeasibleDesignError: the joint bounds cannot be met at some step with any thrust.
     """
     order = priority_order(priority, robot.rotor_names, "rotor")
     m = np.ones(robot.nr) if absolute else robot.thrust_max.copy()
-    sol = solve_step_lps(
-        motion.rnea, motion.thrust_map, rotor_lp(robot, joint_limits, m), motion.times
+    common_info = dict(
+        joint_limits=_names(robot.joint_names, joint_limits),
+        joint_limit_kind=joint_limit_kind,
+        reference_kind="absolute" if absolute else "current",
+        reference=_names(robot.rotor_names, m),
+        thrust_min=_names(robot.rotor_names, robot.thrust_min),
+        current=_names(robot.rotor_names, robot.thrust_max),
+        priority=order,
     )
+    try:
+        sol = solve_step_lps(
+            motion.rnea, motion.thrust_map, rotor_lp(robot, joint_limits, m), motion.times
+        )
+    except InfeasibleDesignError as exc:
+        return RotorSizing(
+            **common_info,  # type: ignore[arg-type]
+            common_scale=None,
+            by_priority=None,
+            unmeetable=unmeetable_joint_limits(robot, motion, joint_limits, exc.step),
+        )
     t = float(sol.z.max())
     k = sol.worst_step
     needed = t * m
@@ -513,13 +609,7 @@ def size_rotors(
         check=check_limits(s, robot, replan, joint_limits, robot.thrust_min, upper),
     )
     return RotorSizing(
-        joint_limits=_names(robot.joint_names, joint_limits),
-        joint_limit_kind=joint_limit_kind,
-        reference_kind="absolute" if absolute else "current",
-        reference=_names(robot.rotor_names, m),
-        thrust_min=_names(robot.rotor_names, robot.thrust_min),
-        current=_names(robot.rotor_names, robot.thrust_max),
-        priority=order,
+        **common_info,  # type: ignore[arg-type]
         common_scale=common,
         by_priority=by_priority,
     )

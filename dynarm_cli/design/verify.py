@@ -36,16 +36,20 @@ __all__ = ["VERIFY_MARGIN", "LimitCheck", "check_limits", "check_plan_records"]
 VERIFY_MARGIN = 1e-6
 
 
+#: A value within this of a zero limit counts as at it (the ID QP's tolerance) [N·m] or [N].
+ZERO_LIMIT_TOL = 1e-6
+
+
 def _ratio(value: FloatArray, limit: FloatArray) -> FloatArray:
     """max over steps of |value| / the widened ``limit`` per column; for a zero limit 0 when the
-    value stays within the widening, else inf; 0 for an unbounded (inf) limit."""
+    value stays within :data:`ZERO_LIMIT_TOL`, else inf; 0 for an unbounded (inf) limit."""
     peak = np.abs(value).max(axis=0) if value.size else np.zeros(limit.shape)
     bound = widened(limit)
     out = np.zeros(limit.shape)
     pos = np.isfinite(limit) & (limit > 0)
     out[pos] = peak[pos] / bound[pos]
     zero = np.isfinite(limit) & (limit <= 0)
-    out[zero] = np.where(peak[zero] <= bound[zero], 0.0, np.inf)
+    out[zero] = np.where(peak[zero] <= ZERO_LIMIT_TOL, 0.0, np.inf)
     return out
 
 
