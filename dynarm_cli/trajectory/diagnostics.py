@@ -7,10 +7,11 @@ t_k with accelerations a_k [m/s²], the *step* between t_k and t_{k+1} is
     e_k = ‖Δa_k − (Δa_{k−1} + Δa_{k+1}) / 2‖,      Δa_k = a_{k+1} − a_k,
 
 the change across the step beyond what its neighbours' changes predict (one neighbour at the
-ends). A smooth reference gives e_k of the order of its fourth time derivative times dt³ (the
-paper's Fig. 5 min-jerk at 1 kHz: below 1e-6 m/s²); a jump J gives e_k ≈ J at its step and
-about J/2 at the two neighbours, so each run of consecutive steps above the threshold is
-reported once, at its largest e_k.
+ends). A smooth reference gives e_k of the order of the third derivative of its acceleration
+times dt³, a step of the jerk J' gives about J'·dt/2 (the paper's Fig. 5 min-jerk at 1 kHz:
+5e-4 m/s² at its start and end, where the jerk steps); a step J of the acceleration gives
+e_k ≈ J at its step and about J/2 at the two neighbours, so each run of consecutive steps above
+the threshold is reported once, at its largest e_k.
 """
 
 from __future__ import annotations
