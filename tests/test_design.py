@@ -14,13 +14,8 @@ from dynarm_cli.design.fastest import NoFeasibleDurationError, fastest_duration
 from dynarm_cli.design.lp import InfeasibleDesignError, StepLP, solve_step_lps
 from dynarm_cli.design.motion import PlannedMotion, plan_motion, scaled_scenario
 from dynarm_cli.design.pareto import pareto_curve
-from dynarm_cli.design.sizing import (
-    DesignInputError,
-    JointSizing,
-    priority_order,
-    size_joints,
-    size_rotors,
-)
+from dynarm_cli.design.rotors import size_rotors
+from dynarm_cli.design.sizing import DesignInputError, JointSizing, priority_order, size_joints
 from dynarm_cli.model.dynamics import rnea_batch, thrust_map_at
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import load_robot

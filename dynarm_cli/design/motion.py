@@ -19,6 +19,7 @@ from dynarm_cli.log.records import StepRecord
 from dynarm_cli.model.dynamics import rnea_batch, thrust_map_at
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import load_robot
+from dynarm_cli.pipeline.limits import check_run_size
 from dynarm_cli.pipeline.plan import run_plan
 from dynarm_cli.scenario import CircleTask, FigureEightTask, MinJerkTask, Scenario, with_edits
 
@@ -59,8 +60,10 @@ def plan_motion(s: Scenario, robot: RobotModel | None = None) -> PlannedMotion:
     """Plan ``s`` (the real planner, :func:`run_plan`) and collect its states and dynamics terms.
 
     Raises:
-        the pipeline's errors (unreachable target, bad scenario, run too large).
+        the pipeline's errors (unreachable target, bad scenario, run too large: the run's size
+        is checked first, :func:`~dynarm_cli.pipeline.limits.check_run_size`).
     """
+    check_run_size(s)
     robot = robot if robot is not None else load_robot(s)
     records: list[StepRecord] = []
     lenient = with_edits(s, {"id.on_infeasible": "least_violation"}, label=" (size)")

@@ -17,7 +17,8 @@ import numpy as np
 
 from dynarm_cli.design.lp import StepLP, solve_step_lps
 from dynarm_cli.design.motion import PlannedMotion
-from dynarm_cli.design.sizing import PRIORITY_SLACK, PRIORITY_SLACK_ABS, Reference, rotor_lp
+from dynarm_cli.design.rotors import rotor_lp
+from dynarm_cli.design.sizing import PRIORITY_SLACK, PRIORITY_SLACK_ABS, Reference
 from dynarm_cli.design.verify import LimitCheck, check_limits
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.scenario import Scenario

@@ -19,7 +19,8 @@ from dynarm_cli import __version__
 from dynarm_cli.design.fastest import FastestDuration, fastest_duration
 from dynarm_cli.design.motion import plan_motion
 from dynarm_cli.design.pareto import ParetoCurve, pareto_curve
-from dynarm_cli.design.sizing import JointSizing, Reference, RotorSizing, size_joints, size_rotors
+from dynarm_cli.design.rotors import RotorSizing, size_rotors
+from dynarm_cli.design.sizing import JointSizing, Reference, size_joints
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.model.robot import LimitSet
 from dynarm_cli.pipeline.build import load_robot
