@@ -42,9 +42,17 @@ def _squeeze(text: str) -> str:
 
 
 def test_every_command_is_checked() -> None:
-    assert {"plan", "simulate", "run", "export", "info", "analyze", "report", "sweep"} <= set(
-        COMMANDS
-    )
+    assert {
+        "plan",
+        "simulate",
+        "run",
+        "export",
+        "info",
+        "analyze",
+        "report",
+        "sweep",
+        "size",
+    } <= set(COMMANDS)
 
 
 @pytest.mark.parametrize(
@@ -72,6 +80,7 @@ def test_help_renders_every_help_string_at_80_columns(
         ("plan", "[default: out/<scenario name>/plan]"),
         ("simulate", "[default: out/<scenario name>/sim]"),
         ("tune", "[default: out/<scenario name>/tune]"),
+        ("size", "[default: out/<scenario name>/size]"),
         ("run", "[default: reports/<name>]"),
         ("sweep", "[default: out/<name>]"),
     ],

@@ -54,7 +54,7 @@ def size(
         str | None,
         typer.Option(
             "--joint-priority",
-            metavar="j1,j2,...",
+            metavar="<j1,j2,...>",
             help="Skeleton joints whose peak torque is minimised first, in order (the rest "
             "follow in robot order).",
         ),
@@ -67,28 +67,39 @@ def size(
         str | None,
         typer.Option(
             "--rotor-priority",
-            metavar="r1,r2,...",
+            metavar="<r1,r2,...>",
             help="Rotors whose peak thrust is minimised first, in order.",
         ),
     ] = None,
     pareto_points: Annotated[
-        int, typer.Option("--pareto-points", min=2, max=200, help="Points of the trade-off curve.")
+        int,
+        typer.Option(
+            "--pareto-points", min=2, max=200, metavar="<n>", help="Points of the trade-off curve."
+        ),
     ] = 12,
     fastest: Annotated[
         str,
         typer.Option(
             "--fastest",
+            metavar="<sets>",
             help="Limit sets of the fastest-duration search: rated, peak, rated,peak or none.",
         ),
     ] = "rated,peak",
     tolerance: Annotated[
         float,
         typer.Option(
-            "--tolerance", min=1e-6, max=0.1, help="Relative bracket width of the bisection."
+            "--tolerance",
+            min=1e-6,
+            max=0.1,
+            metavar="<rel>",
+            help="Relative bracket width of the bisection.",
         ),
     ] = 1e-3,
     fmt: Annotated[
-        str, typer.Option("--format", help="Figure formats: png, pdf, svg, comma-separated.")
+        str,
+        typer.Option(
+            "--format", metavar="<formats>", help="Figure formats: png, pdf, svg, comma-separated."
+        ),
     ] = "png,pdf",
 ) -> None:
     """Size the joints and rotors for a scenario's task, and find its fastest duration.
