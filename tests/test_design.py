@@ -473,3 +473,11 @@ def test_cli_size_interrupted_writes_nothing(
     assert code == 130
     assert err.strip() == "dynarm: interrupted (SIGINT); nothing written"
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_write_size_outputs_rejects_unknown_formats(tmp_path: Path) -> None:
+    from dynarm_cli.design.report import write_size_outputs
+
+    with pytest.raises(ValueError, match="unknown figure format 'gif'"):
+        write_size_outputs(None, tmp_path, ("png", "gif"))  # type: ignore[arg-type]
+    assert list(tmp_path.iterdir()) == []
