@@ -25,6 +25,7 @@ The package, by responsibility:
 - :mod:`~dynarm_cli.scenario.values`: value types and validators (finite numbers, points, weights);
 - :mod:`~dynarm_cli.scenario.tasks`: the end-effector tasks;
 - :mod:`~dynarm_cli.scenario.schema`: planner, ID and simulation settings, :class:`Scenario`;
+- :mod:`~dynarm_cli.scenario.expect`: the ``expect:`` block (bounds on summary metrics);
 - :mod:`~dynarm_cli.scenario.robots`: resolution of the ``robot:`` value;
 - :mod:`~dynarm_cli.scenario.load`: reading (through :mod:`dynarm_cli.config`) and canonical YAML;
 - :mod:`~dynarm_cli.scenario.edit`: dotted-key edits and CLI overrides.
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 from dynarm_cli.config import describe_value, finite_float
 from dynarm_cli.scenario.edit import apply_edits, set_dotted, with_edits, with_overrides
+from dynarm_cli.scenario.expect import Bound
 from dynarm_cli.scenario.load import (
     build_scenario,
     default_scenario,
@@ -68,6 +70,7 @@ from dynarm_cli.scenario.values import GainSpec, Vec3, WeightSpec
 __all__ = [
     "DEFAULT_CASE",
     "TABLE_III_WEIGHTS",
+    "Bound",
     "CircleTask",
     "FigureEightTask",
     "GainSpec",

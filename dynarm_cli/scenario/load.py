@@ -23,7 +23,7 @@ from dynarm_cli.config import (
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.resources import default_scenario_file
 from dynarm_cli.scenario.robots import resolve_robot_file, robot_not_found_message
-from dynarm_cli.scenario.schema import DERIVED_KEYS, Scenario, ScenarioSpec
+from dynarm_cli.scenario.schema import DERIVED_KEYS, Scenario, ScenarioSpec, spec_keys
 
 __all__ = [
     "build_scenario",
@@ -43,7 +43,7 @@ def _error(source: str, message: str) -> ScenarioError:
 
 def _spec_yaml(spec: ScenarioSpec) -> str:
     """Canonical YAML of the user-facing keys of ``spec`` (all defaults written out)."""
-    return dump_yaml(spec.model_dump(mode="json", include=set(ScenarioSpec.model_fields)))
+    return dump_yaml(spec.model_dump(mode="json", include=spec_keys(spec)))
 
 
 def build_scenario(

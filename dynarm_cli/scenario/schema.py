@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import Field, StrictBool, StrictInt, StrictStr, field_validator
 
+from dynarm_cli.scenario.expect import Bound, check_expect_key
 from dynarm_cli.scenario.tasks import Task
 from dynarm_cli.scenario.values import (
     Frozen,
@@ -45,6 +46,7 @@ __all__ = [
     "SensorNoise",
     "SimConfig",
     "Weights",
+    "spec_keys",
 ]
 
 TABLE_III_WEIGHTS: dict[str, tuple[float, float]] = {
@@ -254,6 +256,19 @@ class ScenarioSpec(Frozen):
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
     limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
+    expect: dict[str, Bound] = Field(
+        default_factory=dict,
+        description='mapping summary metric -> {min, max} (docs/sweeps.md, "Gates in CI")',
+    )
+
+    @field_validator("expect", mode="before")
+    @classmethod
+    def _expect_keys(cls, value: object) -> object:
+        """Check the metric names' syntax (the names themselves: dynarm_cli.metrics.expect)."""
+        if isinstance(value, dict):
+            for key in value:
+                check_expect_key(key)
+        return value
 
     @field_validator("task")
     @classmethod
@@ -301,8 +316,18 @@ class Scenario(ScenarioSpec):
         return self.id.weights_resolved()
 
     def spec_dict(self) -> dict[str, Any]:
-        """The file-level keys as plain YAML/JSON data (lists, floats, strings)."""
-        return self.model_dump(mode="json", include=set(ScenarioSpec.model_fields))
+        """The file-level keys as plain YAML/JSON data (lists, floats, strings); an empty
+        ``expect`` is left out (see :func:`spec_keys`)."""
+        return self.model_dump(mode="json", include=spec_keys(self))
+
+
+def spec_keys(spec: ScenarioSpec) -> set[str]:
+    """The file-level keys written out for ``spec``: every key, ``expect`` only when it has
+    bounds (so a scenario without expectations has the canonical YAML and hash it always had)."""
+    keys = set(ScenarioSpec.model_fields)
+    if not spec.expect:
+        keys.discard("expect")
+    return keys
 
 
 DERIVED_KEYS = frozenset(Scenario.model_fields) - frozenset(ScenarioSpec.model_fields)

@@ -244,6 +244,7 @@ def expand_points(sweep: Sweep, *, deep_check: bool = True) -> list[SweepPoint]:
     except DynarmError as exc:
         raise SweepError(f"{sweep.source}: base: {exc}") from None
     base = base_scenario.spec_dict()
+    base.pop("expect", None)  # bounds do not change a run: not part of a point (its hash)
     base_dir = base_scenario.base_dir
     for key, value in sweep.spec.overrides.items():
         _apply(base, f"set.{key}", key, value, sweep)

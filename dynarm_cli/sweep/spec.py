@@ -9,6 +9,13 @@ point is planned (``dynarm plan``) or simulated (``dynarm simulate``)::
     combine: grid                     # grid (product of all axes) | zip (non-grid axes in step)
     seed: 0                           # integer >= 0, seeds the random axes
     set: {rate_hz: 200}               # dotted key -> value applied to every point (not varied)
+    expect:                           # bounds on summary metrics, checked on every point
+      tracking.ee_pos_error_max: {max: 0.01}
+      rotors.*.steps_at_max: {max: 0}
+    baseline:                         # tolerances of --baseline (default: exact)
+      rtol: 0.0
+      atol: 0.0
+      tolerances: {"tracking.*": {rtol: 1.0e-6}}
     axes:                             # REQUIRED: dotted scenario key -> one axis
       id.weights.thrust: {logspace: {start: 0.01, stop: 10, num: 13}}
       planner.acceleration: {grid: [pinv, consistent]}
@@ -27,6 +34,12 @@ Axis kinds:
 - ``random: {low, high, num, log: false}`` — ``num`` uniform samples in ``[low, high)`` (log-uniform
   with ``log: true``, then ``low > 0``), from a generator seeded by ``seed`` and the key, so adding
   an axis does not change the samples of another.
+
+``expect`` and ``baseline`` make the sweep a CI gate (``docs/sweeps.md``, "Gates in CI"): the
+``expect`` keys are metrics of the summary schema (:mod:`dynarm_cli.metrics.catalog`; wildcards
+in the joint or rotor name), merged over the base scenario's own ``expect`` (the sweep's entry
+wins for the same key); ``baseline.tolerances`` keys are metric patterns (globs anywhere) whose
+``rtol``/``atol`` replace the defaults for the metrics they match (the first matching entry wins).
 
 Generated numbers are rounded to 12 significant digits, so ``0.1`` prints as ``0.1``.
 
@@ -49,7 +62,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, StrictInt, StrictStr, field_validator, model_validator
+from pydantic import AfterValidator, Field, StrictInt, StrictStr, field_validator, model_validator
 
 from dynarm_cli.config import describe_value as _got
 from dynarm_cli.config import (
@@ -60,6 +73,14 @@ from dynarm_cli.config import (
     validate_model,
 )
 from dynarm_cli.config import fail as _fail
+from dynarm_cli.metrics.catalog import (
+    MetricPatternError,
+    check_template,
+    is_metric_pattern,
+    templates_text,
+)
+from dynarm_cli.scenario.expect import Bound, check_expect_key
+from dynarm_cli.scenario.values import NonNegativeReal
 from dynarm_cli.sweep.axes import (
     AXIS_KINDS,
     SIGNIFICANT_DIGITS,
@@ -76,10 +97,12 @@ __all__ = [
     "MAX_POINTS",
     "SIGNIFICANT_DIGITS",
     "AxisSpec",
+    "BaselineSpec",
     "RandomSpec",
     "RangeSpec",
     "Sweep",
     "SweepSpec",
+    "ToleranceSpec",
     "load_sweep",
     "parse_sweep",
 ]
@@ -98,7 +121,50 @@ def _check_key(key: object) -> str:
             f"axis key {_got(key)} is not a dotted scenario key (allowed: e.g. task.speed, "
             f"id.weights.thrust, task.start.2)"
         )
+    if key == "expect" or key.startswith("expect."):
+        raise _fail(
+            f"key {key} is not varied or set per sweep (allowed: the sweep's own expect: block)"
+        )
     return key
+
+
+def _metric_key(key: str) -> str:
+    """An ``expect`` key: a metric of the summary schema (joint and rotor names checked later)."""
+    check_expect_key(key)
+    try:
+        check_template(key)
+    except MetricPatternError as exc:
+        raise _fail(str(exc)) from None
+    return key
+
+
+def _tolerance_key(key: str) -> str:
+    """A ``baseline.tolerances`` key: a metric name or a glob matching some metric."""
+    check_expect_key(key)
+    if not is_metric_pattern(key):
+        raise _fail(f"matches no metric (allowed: a glob over {templates_text()})")
+    return key
+
+
+class ToleranceSpec(Strict):
+    """Tolerances of one metric pattern in a baseline comparison: ``|new - old| <= atol + rtol·|old|``."""
+
+    rtol: NonNegativeReal | None = Field(default=None, description="number >= 0")
+    atol: NonNegativeReal | None = Field(
+        default=None, description="number >= 0, in the unit of the metric"
+    )
+
+
+class BaselineSpec(Strict):
+    """The ``baseline:`` block: default tolerances and per-metric ones (``--rtol``/``--atol``
+    replace the defaults)."""
+
+    rtol: NonNegativeReal = Field(default=0.0, description="number >= 0")
+    atol: NonNegativeReal = Field(default=0.0, description="number >= 0")
+    tolerances: dict[
+        Annotated[str, AfterValidator(_tolerance_key)],
+        Annotated[ToleranceSpec, Field(description="mapping with rtol and/or atol")],
+    ] = Field(default_factory=dict, description="mapping metric pattern -> {rtol, atol}")
 
 
 class SweepSpec(Strict):
@@ -120,6 +186,16 @@ class SweepSpec(Strict):
         default_factory=dict,
         alias="set",
         description="mapping dotted scenario key -> value applied to every point",
+    )
+    expect: dict[
+        Annotated[str, AfterValidator(_metric_key)],
+        Annotated[Bound, Field(description="mapping with min and/or max")],
+    ] = Field(
+        default_factory=dict,
+        description="mapping summary metric -> {min, max} (docs/sweeps.md, Gates in CI)",
+    )
+    baseline: BaselineSpec = Field(
+        default_factory=BaselineSpec, description="mapping with keys rtol, atol, tolerances"
     )
 
     @field_validator("axes", mode="before")
