@@ -247,7 +247,7 @@ def test_set_dotted() -> None:
     [
         (
             "axs: {task.duration: [1.0]}\n",
-            r"sweep\.yaml: axs: unknown key \(allowed: name, base, mode, axes, combine, seed, set\)",
+            r"sweep\.yaml: axs: unknown key \(allowed: name, base, mode, axes, combine, seed, set, expect, baseline\)",
         ),
         (
             "axes: {task.duration: {valuez: [1.0]}}\n",

@@ -59,7 +59,7 @@ def check_expect_key(key: object) -> str:
     """An ``expect`` key: a dotted metric name, globs allowed (e.g. ``rotors.*.steps_at_max``)."""
     if not isinstance(key, str) or not EXPECT_KEY_RE.fullmatch(key):
         raise _fail(
-            f"metric name {_got(key)} is not a dotted summary metric (allowed: e.g. "
+            f"{_got(key)} is not a dotted summary metric name (allowed: e.g. "
             "tracking.ee_pos_error_max, rotors.*.steps_at_max, totals.max_residual)"
         )
     return key

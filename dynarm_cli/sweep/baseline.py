@@ -292,13 +292,27 @@ def write_baseline(table_parquet: Path, dest: Path, provenance: Mapping[str, Any
             "python": platform.python_version(),
             "platform": platform.platform(),
             "machine": platform.machine(),
-            "numpy": _version("numpy"),
-            "pinocchio": _version("pinocchio"),
-            "dartpy": _version("dartpy"),
+            "blas": _blas(),
+            "versions": {d: _version(d) for d in _RECORDED_DISTRIBUTIONS},
         }
         with atomic_write(target.parent / BASELINE_FILE) as tmp:
             tmp.write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return target
+
+
+#: Libraries whose builds may change a metric in its last digits (recorded in ``baseline.json``).
+_RECORDED_DISTRIBUTIONS = ("numpy", "scipy", "pin", "dartpy", "daqp", "qpsolvers", "numba")
+
+
+def _blas() -> str | None:
+    """numpy's BLAS: ``name version`` (``None`` when numpy does not say)."""
+    import numpy as np
+
+    try:
+        info = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+    except (TypeError, KeyError, AttributeError):
+        return None
+    return f"{info.get('name', '?')} {info.get('version', '?')}"
 
 
 def _version(distribution: str) -> str | None:
