@@ -375,3 +375,30 @@ def test_a_sweep_without_expectations_keeps_its_exit_codes(
     )
     assert code == 0 and "gate" not in out.split("\n")[-2]
     assert [(n, r) for _, n, r in _cases(tmp_path / "j.xml")] == [("run", []), ("run", [])]
+
+
+def test_plan_checks_the_expect_block_of_its_scenario(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def scenario(expect: str) -> Path:
+        path = tmp_path / "scen.yaml"
+        text = FIG5.read_text().replace("rate_hz: 1000", "rate_hz: 100")
+        path.write_text(text.replace("robot: dynarm3", f"robot: dynarm3\nexpect:\n{expect}"))
+        return path
+
+    held = scenario("  rotors.*.steps_at_max: {max: 0}\n  totals.max_residual: {max: 1.0e-6}\n")
+    code, out, _ = _run(["plan", str(held), "-o", str(tmp_path / "a")], capsys)
+    assert code == 0 and "expect: 2 expectations, 0 failed" in out
+    broken = scenario("  derived.max_thrust: {max: 1.0}\n")
+    code, out, _ = _run(["plan", str(broken), "-o", str(tmp_path / "b")], capsys)
+    assert code == 1
+    assert "FAIL derived.max_thrust = " in out and "(bound <= 1, exceeded by " in out
+    assert (tmp_path / "b" / "summary.json").is_file()  # the run is kept: it ran, it is worse
+    unknown = scenario("  tracking.ee_pos_error_max: {max: 1.0}\n")
+    code, _, err = _run(["plan", str(unknown), "-o", str(tmp_path / "c")], capsys)
+    assert code == 2 and not (tmp_path / "c").exists()
+    assert err == (
+        f"dynarm: error: {unknown}: expect.tracking.ee_pos_error_max: a plan has no tracking "
+        "metrics (allowed: in a simulation: dynarm simulate, sweep mode: simulate; else a metric "
+        "of joints, rotors, totals, saturation, derived)\n"
+    )

@@ -24,6 +24,7 @@ from dynarm_cli.cli.app import (
 )
 
 if TYPE_CHECKING:
+    from dynarm_cli.metrics.expect import Expectation
     from dynarm_cli.metrics.summary import RunSummary
     from dynarm_cli.pipeline.runs import Progress, RunFiles
     from dynarm_cli.scenario import Scenario
@@ -49,10 +50,11 @@ def plan(
     """
     from dynarm_cli.pipeline.runs import plan_to_files
 
-    files = _scenario_to_files(
+    files, expect = _scenario_to_files(
         "plan", plan_to_files, scenario, out, solver=solver, case=case, form=form
     )
     _print_plan_summary(files.summary, files.log, files.summary_path)
+    _check_expectations(expect, files.summary)
 
 
 @app.command()
@@ -77,7 +79,7 @@ def simulate(
     """
     from dynarm_cli.pipeline.runs import simulate_to_files
 
-    files = _scenario_to_files(
+    files, expect = _scenario_to_files(
         "simulate",
         simulate_to_files,
         scenario,
@@ -87,6 +89,23 @@ def simulate(
         controller=controller,
     )
     _print_sim_summary(files.summary, files.log, files.summary_path)
+    _check_expectations(expect, files.summary)
+
+
+def _check_expectations(expectations: tuple[Expectation, ...], summary: RunSummary) -> None:
+    """Check the scenario's ``expect:`` block on the run's summary; print one line per failed
+    expectation (the metric, the bound, the value) and exit 1 if any failed."""
+    if not expectations:
+        return
+    from dynarm_cli.metrics.expect import check_expectation
+
+    checks = [check_expectation(e, summary) for e in expectations]
+    failed = [c for c in checks if not c.ok]
+    for c in failed:
+        typer.echo(f"  FAIL {c.message()}")
+    typer.echo(f"expect: {len(checks)} expectations, {len(failed)} failed")
+    if failed:
+        raise typer.Exit(1)
 
 
 def _scenario_to_files(
@@ -95,16 +114,20 @@ def _scenario_to_files(
     scenario: Path | None,
     out: Path | None,
     **overrides: enum.Enum | str | None,
-) -> RunFiles:
-    """Load ``scenario`` with ``overrides`` and ``write`` its run to ``out`` (default: the mode's
-    folder under ``out/<scenario name>/``), with a progress bar."""
+) -> tuple[RunFiles, tuple[Expectation, ...]]:
+    """Load ``scenario`` with ``overrides``, resolve its ``expect:`` block (before anything
+    runs) and ``write`` its run to ``out`` (default: the mode's folder under
+    ``out/<scenario name>/``), with a progress bar."""
+    from dynarm_cli.metrics.expect import scenario_expectations
     from dynarm_cli.pipeline.outputs import check_output
 
     s = _load(scenario, **overrides)
+    expectations = scenario_expectations(s, "simulate" if mode == "simulate" else "plan")
     out_dir = check_output(out if out is not None else default_out_dir(s.name, mode), "dir")
     with _progress(mode) as bar:
         task = bar.add_task(s.name, total=None)
-        return write(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
+        files = write(s, out_dir, lambda k, n: bar.update(task, completed=k, total=n))
+    return files, expectations
 
 
 def _mm(value: float | None) -> str:

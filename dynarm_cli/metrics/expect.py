@@ -15,13 +15,17 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 from dynarm_cli.config import one_line
 from dynarm_cli.config.yaml_io import ErrorFactory
 from dynarm_cli.metrics.catalog import MetricPatternError, expand_pattern, metric_value
 from dynarm_cli.metrics.summary import RunSummary
 from dynarm_cli.scenario.expect import Bound
+
+if TYPE_CHECKING:
+    from dynarm_cli.scenario import Scenario
 
 __all__ = [
     "SIM_ONLY_SECTIONS",
@@ -31,6 +35,8 @@ __all__ = [
     "check_expectation",
     "margin",
     "resolve_expectations",
+    "robot_names",
+    "scenario_expectations",
 ]
 
 #: Summary sections a plan does not have (``null`` in a plan's ``summary.json``).
@@ -196,9 +202,44 @@ def resolve_expectations(
             raise error(
                 one_line(
                     f"{origin}.{pattern}: a plan has no {pattern.split('.')[0]} metrics "
-                    "(allowed: mode: simulate, or a metric of joints, rotors, totals, "
-                    "saturation, derived)"
+                    "(allowed: in a simulation: dynarm simulate, sweep mode: simulate; "
+                    "else a metric of joints, rotors, totals, saturation, derived)"
                 )
             )
         out.append(Expectation(pattern=pattern, bound=bound, metrics=metrics, origin=origin))
     return tuple(out)
+
+
+def robot_names(robot_file: Path) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The joint names (skeleton, then vectoring) and rotor names of a robot file, as a summary
+    lists them (the robot file only: no model is built)."""
+    from dynarm_cli.model.robot_spec import load_robot_spec
+
+    spec = load_robot_spec(robot_file)
+    joints = [j.name for j in spec.skeleton_joints]
+    joints += [j.name for r in spec.rotors for j in r.vectoring_joints]
+    return tuple(joints), tuple(r.name for r in spec.rotors)
+
+
+def scenario_expectations(
+    scenario: Scenario, mode: Literal["plan", "simulate"]
+) -> tuple[Expectation, ...]:
+    """The resolved ``expect:`` block of a scenario run in ``mode`` (``dynarm plan``/``simulate``).
+
+    Raises:
+        ScenarioError: an unknown metric, joint or rotor, or a simulation metric in a plan
+            (``<file>: expect.<key>: … (allowed: …)``).
+    """
+    from dynarm_cli.errors import ScenarioError
+
+    if not scenario.expect:
+        return ()
+    joints, rotors = robot_names(scenario.robot_file)
+    return resolve_expectations(
+        scenario.expect,
+        origin=f"{scenario.source}: expect",
+        joints=joints,
+        rotors=rotors,
+        mode=mode,
+        error=ScenarioError,
+    )

@@ -24,6 +24,7 @@ from dynarm_cli.metrics.expect import (
     ExpectationCheck,
     check_expectation,
     resolve_expectations,
+    robot_names,
 )
 from dynarm_cli.metrics.result import ResultFormatError
 from dynarm_cli.metrics.summary import read_summary
@@ -51,22 +52,10 @@ __all__ = [
     "PointGate",
     "evaluate_gate",
     "prepare_gate",
-    "robot_names",
 ]
 
 #: Exit codes of a gate (2, a usage or input error, is every DynarmError's).
 EXIT_OK, EXIT_FAILED, EXIT_CRASHED = 0, 1, 3
-
-
-def robot_names(robot_file: Path) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """The joint names (skeleton, then vectoring) and rotor names of a robot file, as the
-    summary lists them."""
-    from dynarm_cli.model.robot_spec import load_robot_spec
-
-    spec = load_robot_spec(robot_file)
-    joints = [j.name for j in spec.skeleton_joints]
-    joints += [j.name for r in spec.rotors for j in r.vectoring_joints]
-    return tuple(joints), tuple(r.name for r in spec.rotors)
 
 
 @dataclass(frozen=True)
