@@ -73,7 +73,7 @@ def test_the_shipped_gate_passes_against_its_baseline(passed: tuple[int, str, Pa
     assert {
         "tracking.ee_pos_error_max <= 0.0025",
         "rotors.*.steps_at_max <= 0",
-        "timing.real_time_factor >= 0.5",
+        "totals.solve_time_us.median <= 100",
         "baseline",
     } <= names
     assert len({classname for classname, _, _ in cases}) == POINTS  # one class per point

@@ -23,8 +23,9 @@ expect:
   # the inverse dynamics: exact, never relaxed (least-violation steps)
   totals.max_residual: {max: 1.0e-6}               # [N·m]
   totals.flagged_steps: {max: 0}
-  # speed: simulated seconds per wall-clock second (nominal: 10-20 on a busy 2-core machine)
-  timing.real_time_factor: {min: 0.5}
+  # speed: the median ID solve time (nominal: 2-3 µs). Its median, not timing.real_time_factor:
+  # a process without numba's compiled kernels cached compiles them during its first steps.
+  totals.solve_time_us.median: {max: 100.0}        # [µs]
 baseline:
   # a baseline is exact on one machine (the same sweep twice gives bit-identical metrics);
   # these absorb another machine's BLAS, compiler and solver builds (docs/sweeps.md)
