@@ -402,3 +402,23 @@ def test_plan_checks_the_expect_block_of_its_scenario(
         "metrics (allowed: in a simulation: dynarm simulate, sweep mode: simulate; else a metric "
         "of joints, rotors, totals, saturation, derived)\n"
     )
+
+
+def test_the_ci_examples_and_ci_run_run_the_gate_the_same_way() -> None:
+    github = yaml.safe_load((ROOT / "docs" / "ci" / "github-actions.yml").read_text())
+    (job,) = github["jobs"].values()
+    assert job["env"]["NUMBA_CACHE_DIR"].endswith("/.cache/numba")
+    steps = {s.get("name", s.get("uses")): s for s in job["steps"]}
+    assert steps["Cache numba's compiled kernels"]["with"]["path"] == ".cache/numba"
+    run = steps["Gate sweep"]["run"]
+    upload = steps["Keep the reports"]
+    assert upload["if"] == "always()" and "out/gate/report.html" in upload["with"]["path"]
+    gitlab = yaml.safe_load((ROOT / "docs" / "ci" / "gitlab-ci.yml").read_text())["dynarm-gate"]
+    assert ".cache/numba" in gitlab["cache"]["paths"]
+    assert gitlab["artifacts"]["reports"]["junit"] == "out/gate/junit.xml"
+    assert gitlab["artifacts"]["when"] == "always"
+    ci_run = (ROOT / ".ci" / "run").read_text()
+    for text in (run, gitlab["script"][-1], ci_run):
+        for flag in ("dynarm sweep", "--baseline", "--junit", "--summary-md", "--workers 2"):
+            assert flag in text, (flag, text)
+    assert "scenarios/sweeps/ci_gate.yaml" in ci_run and "NUMBA_CACHE_DIR" in ci_run
