@@ -360,3 +360,39 @@ def test_the_shipped_baseline_reads_back() -> None:
     b = read_baseline(DATA / "ci_gate_baseline")
     assert len(b.rows) == 4 and b.provenance["sweep"] == "ci_gate"
     assert "blas" in b.provenance and "numpy" in b.provenance["versions"]
+
+
+# --- properties ----------------------------------------------------------------------------
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
+
+
+@given(value=_finite, low=st.one_of(st.none(), _finite), high=st.one_of(st.none(), _finite))
+def test_a_check_holds_exactly_when_the_value_is_within_the_bounds(
+    value: float, low: float | None, high: float | None
+) -> None:
+    if low is None and high is None:
+        high = 0.0
+    if low is not None and high is not None and low > high:
+        low, high = high, low
+    bound = Bound(min=low, max=high)
+    distance, relative = margin(bound, value)
+    inside = (low is None or value >= low) and (high is None or value <= high)
+    assert (distance >= 0.0) == inside
+    edges = [e for e in (low, high) if e is not None]
+    assert abs(distance) <= max(abs(value - e) for e in edges) + 1e-9
+    if relative is not None:
+        assert math.copysign(1.0, relative) == math.copysign(1.0, distance) or distance == 0.0
+
+
+@given(old=_finite, new=_finite, rtol=st.floats(0, 1), atol=st.floats(0, 10))
+def test_a_comparison_passes_exactly_within_its_tolerance(
+    old: float, new: float, rtol: float, atol: float
+) -> None:
+    base = _baseline({"p": {"totals.max_thrust": old}})
+    result = compare_point("p", {"totals.max_thrust": new}, base, Tolerances(rtol=rtol, atol=atol))
+    assert result.ok == (abs(new - old) <= atol + rtol * abs(old))
+    assert compare_point("p", {"totals.max_thrust": old}, base, Tolerances()).ok

@@ -291,6 +291,8 @@ def test_scenario_expectations_hold_in_a_sweep_and_the_sweep_overrides_them(
             "Invalid value for '--rtol': Input should be greater than or equal to 0",
         ),
         (["--baseline", "MISSING"], "MISSING/table.parquet: baseline not found (allowed: "),
+        (["--junit", "/dev/null"], "/dev/null: is a character device, not a regular file"),
+        (["--summary-md", "/proc/x.md"], "/proc/x.md: "),
     ],
 )
 def test_usage_and_input_errors_exit_2_before_anything_runs(
