@@ -126,6 +126,7 @@ EXPECTED_FILES = {
     "scenarios/fig8_figure_eight.yaml",
     "scenarios/fig8_realism.yaml",
     "scenarios/dynarm4x2_swing.yaml",
+    "scenarios/sweeps/ci_gate.yaml",
     "scenarios/sweeps/ci_sweep.yaml",
     "scenarios/sweeps/paper_weight_sweep.yaml",
     "scenarios/sweeps/speed_sweep.yaml",
@@ -143,7 +144,7 @@ def starter_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     target = tmp_path / "mine"
     assert main(["init", str(target)]) == 0
     out = capsys.readouterr().out
-    assert f"15 files in {target}" in out
+    assert f"16 files in {target}" in out
     return target
 
 

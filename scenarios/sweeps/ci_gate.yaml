@@ -4,7 +4,7 @@
 # or speed get worse than the bounds below, or (with --baseline) when any metric moves:
 #   dynarm sweep scenarios/sweeps/ci_gate.yaml -o out/ci_gate --workers 2 \
 #     --junit out/ci_gate/junit.xml --summary-md out/ci_gate/summary.md \
-#     --baseline tests/data/gate/ci_gate_baseline
+#     --baseline tests/data/gate/ci_gate_baseline     # (the baseline: in the dynarm repository)
 name: ci_gate
 base: ../fig5_case_C.yaml
 mode: simulate
