@@ -36,13 +36,84 @@ POINT_STAMPED = "geometry_msgs/msg/PointStamped"
 VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
 FLOAT64 = "std_msgs/msg/Float64"
 DIAGNOSTIC_STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
-#: Every message type a dynarm log uses.
+#: Every message type of the per-step channels (:data:`CHANNELS`).
 MESSAGE_TYPES: tuple[str, ...] = (
     JOINT_STATE,
     POINT_STAMPED,
     VECTOR3_STAMPED,
     FLOAT64,
     DIAGNOSTIC_STATUS,
+)
+
+STRING = "std_msgs/msg/String"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
+#: Message types of the robot-drawing channels (:data:`SCENE_CHANNELS`).
+SCENE_MESSAGE_TYPES: tuple[str, ...] = (STRING, TF_MESSAGE, MARKER_ARRAY)
+
+#: Default rate of ``/tf`` and ``/dynarm/thrust_markers`` [Hz] (the scenario's
+#: ``log.tf_rate_hz`` default is the same).
+DEFAULT_TF_RATE_HZ = 100.0
+
+
+@dataclass(frozen=True)
+class SceneChannel:
+    """One robot-drawing channel (written when the writer is given a robot scene).
+
+    Attributes:
+        topic: topic name.
+        msgtype: ROS 2 message type.
+        once: written once, at log time 0, before the first step (else at ``log.tf_rate_hz``).
+        description: meaning, frames and units (used in docs).
+    """
+
+    topic: str
+    msgtype: str
+    once: bool
+    description: str
+
+
+ROBOT_DESCRIPTION_TOPIC = "/robot_description"
+TF_STATIC_TOPIC = "/tf_static"
+TF_TOPIC = "/tf"
+THRUST_MARKERS_TOPIC = "/dynarm/thrust_markers"
+LINK_MARKERS_TOPIC = "/dynarm/link_markers"
+
+#: The channels that let Foxglove draw the robot with no set-up (docs/log-format.md).
+SCENE_CHANNELS: tuple[SceneChannel, ...] = (
+    SceneChannel(
+        ROBOT_DESCRIPTION_TOPIC,
+        STRING,
+        True,
+        "the URDF text of the run's kinematic tree (locked joints welded, geometry kept)",
+    ),
+    SceneChannel(
+        TF_STATIC_TOPIC,
+        TF_MESSAGE,
+        True,
+        "fixed transforms: world → root link (identity) and every fixed URDF joint [m]",
+    ),
+    SceneChannel(
+        TF_TOPIC,
+        TF_MESSAGE,
+        False,
+        "parent link → child link of every movable joint [m], from the logged q "
+        "(simulator: the true joint state)",
+    ),
+    SceneChannel(
+        THRUST_MARKERS_TOPIC,
+        MARKER_ARRAY,
+        False,
+        "one ARROW per rotor (namespace thrust, id = rotor index) in the rotor's link frame, "
+        "along its thrust axis, length λ · 0.01 m/N (simulator: the applied thrust)",
+    ),
+    SceneChannel(
+        LINK_MARKERS_TOPIC,
+        MARKER_ARRAY,
+        True,
+        "one LINE_LIST per URDF joint with an offset (namespace links), from the parent "
+        "link's origin to the child's, frame-locked",
+    ),
 )
 
 

@@ -19,7 +19,6 @@ import contextlib
 import json
 import math
 from collections.abc import Callable, Iterable
-from functools import cache
 from pathlib import Path
 from types import TracebackType
 from typing import IO
@@ -40,6 +39,7 @@ from dynarm_cli.log.atomic import (
 )
 from dynarm_cli.log.channels import (
     CHANNELS,
+    DEFAULT_TF_RATE_HZ,
     DIAGNOSTIC_STATUS,
     ERROR_STATUSES,
     FLAGGED_KEY,
@@ -57,6 +57,7 @@ from dynarm_cli.log.channels import (
     Channel,
 )
 from dynarm_cli.log.integrity import scenario_sha256
+from dynarm_cli.log.msgdefs import ros2_msgdef
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
     OPTIONAL_FIELDS,
@@ -65,6 +66,8 @@ from dynarm_cli.log.records import (
     LogMeta,
     StepRecord,
 )
+from dynarm_cli.log.scene import RobotScene
+from dynarm_cli.log.scene_writer import SceneWriter
 
 _LIBRARY = "dynarm-log"
 _JOINT_STATE_ARRAYS = ("position", "velocity", "effort")
@@ -78,15 +81,6 @@ _COMPRESSION = {
 _Emit = Callable[[bytes, StepRecord], bytes]
 
 
-@cache
-def ros2_msgdef(msgtype: str) -> str:
-    """Concatenated ROS 2 ``.msg`` definition of ``msgtype`` (rosbags' ROS 2 Humble typestore)."""
-    from rosbags.typesys import Stores, get_typestore
-
-    text: str = get_typestore(Stores.ROS2_HUMBLE).generate_msgdef(msgtype, ros_version=2)[0]
-    return text
-
-
 def _json_floats(values: np.ndarray) -> str:
     """JSON list of floats; non-finite values as the strings ``"inf"``, ``"-inf"``, ``"nan"``."""
     out: list[float | str] = []
@@ -96,7 +90,13 @@ def _json_floats(values: np.ndarray) -> str:
 
 
 def meta_to_metadata(
-    meta: LogMeta, *, complete: bool, error: str, steps: int, optional: tuple[str, ...]
+    meta: LogMeta,
+    *,
+    complete: bool,
+    error: str,
+    steps: int,
+    optional: tuple[str, ...],
+    tf_rate_hz: float | None = None,
 ) -> dict[str, str]:
     """The ``dynarm`` MCAP metadata record (every value a string; lists/dicts as JSON).
 
@@ -106,6 +106,7 @@ def meta_to_metadata(
         error: error text of an incomplete log.
         steps: number of control steps written.
         optional: optional StepRecord fields the log carries.
+        tf_rate_hz: rate of ``/tf`` [Hz] when the log draws the robot (key ``tf_rate_hz``).
     """
     data: dict[str, str] = {
         "format_version": str(FORMAT_VERSION),
@@ -127,6 +128,8 @@ def meta_to_metadata(
         "settings": json.dumps(meta.settings, sort_keys=True),
         "sim_realism": json.dumps(meta.sim_realism, sort_keys=True, allow_nan=False),
     }
+    if tf_rate_hz is not None:
+        data["tf_rate_hz"] = repr(float(tf_rate_hz))
     for name in (*JOINT_LIMIT_FIELDS, *ROTOR_LIMIT_FIELDS):
         data[name] = _json_floats(getattr(meta, name))
     return data
@@ -187,9 +190,15 @@ class McapLogWriter:
         keep_partial: on an exception, keep the steps written so far as a closed partial log.
         compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
         chunk_size: MCAP chunk size [bytes].
+        scene: the robot's URDF and frame tree: when given, the log also carries
+            ``/robot_description``, ``/tf_static``, ``/tf``, ``/dynarm/thrust_markers`` and
+            ``/dynarm/link_markers`` (:data:`~dynarm_cli.log.channels.SCENE_CHANNELS`).
+        tf_rate_hz: rate of ``/tf`` and the thrust markers [Hz]: a step is drawn when at least
+            ``1 / tf_rate_hz`` has passed since the last drawn one (the first step always);
+            ``0`` writes the static channels only.
 
     Raises:
-        ValueError: unknown compression.
+        ValueError: unknown compression, or a negative or non-finite ``tf_rate_hz``.
     """
 
     def __init__(
@@ -200,9 +209,16 @@ class McapLogWriter:
         keep_partial: bool = False,
         compression: str = "zstd",
         chunk_size: int = 1024 * 1024,
+        scene: RobotScene | None = None,
+        tf_rate_hz: float = DEFAULT_TF_RATE_HZ,
     ) -> None:
         if compression not in _COMPRESSION:
             raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}")
+        if not (math.isfinite(tf_rate_hz) and tf_rate_hz >= 0.0):
+            raise ValueError(f"tf_rate_hz must be a finite number >= 0 [Hz], got {tf_rate_hz!r}")
+        self.scene = scene
+        self.tf_rate_hz = float(tf_rate_hz)
+        self._scene: SceneWriter | None = None
         self.path = Path(path)
         self.meta = meta
         self.keep_partial = keep_partial
@@ -231,6 +247,8 @@ class McapLogWriter:
         """Open the temporary file and write the header, schemas, attachment and channels."""
         meta = self.meta
         msgdefs = {t: ros2_msgdef(t).encode("utf-8") for t in MESSAGE_TYPES}  # may load rosbags
+        if self.scene is not None:
+            SceneWriter.prepare(self.scene)
         with deferred_signals():
             self._file = open(self._tmp, "wb")  # noqa: SIM115 - closed in _finalise/_discard
             self._writer = McapWriter(
@@ -258,6 +276,8 @@ class McapLogWriter:
             for channel in CHANNELS:
                 if not channel.optional:
                     self._add_channel(channel, frozenset())
+            if self.scene is not None:
+                self._scene = SceneWriter(self._writer, self.scene, self.tf_rate_hz)
 
     def _add_channel(self, channel: Channel, present: frozenset[str]) -> None:
         """Register ``channel`` and its precompiled encoder."""
@@ -403,6 +423,8 @@ class McapLogWriter:
             stamp = cdr.stamp_bytes(t_ns)
             # Encode every message before writing any, so a failure never leaves half a step.
             encoded = [(channel_id, emit(stamp, rec)) for channel_id, emit in self._emitters]
+            if self._scene is not None:
+                self._scene.encode_step(t_ns, rec, encoded)
             add = self._writer.add_message
             seq = self._steps
             try:
@@ -429,6 +451,7 @@ class McapLogWriter:
                         error=error,
                         steps=self._steps,
                         optional=self._optional or (),
+                        tf_rate_hz=self.tf_rate_hz if self._scene is not None else None,
                     ),
                 )
                 self._writer.finish()

@@ -168,13 +168,17 @@ def parse_urdf_tree(xml_text: str, source: str) -> UrdfTree:
     return UrdfTree(root.get("name", ""), links, joints, roots[0], m_f_rate)
 
 
-def dynamics_urdf(xml_text: str, locked_joints: Iterable[str], source: str) -> str:
+def dynamics_urdf(
+    xml_text: str, locked_joints: Iterable[str], source: str, *, keep_geometry: bool = False
+) -> str:
     """The URDF text both engines load: ``locked_joints`` welded, geometry dropped.
 
     Args:
         xml_text: URDF text.
         locked_joints: names of movable joints to weld at angle 0.
         source: file name used in error messages.
+        keep_geometry: keep the ``<visual>`` and ``<collision>`` elements (the URDF a log
+            carries on ``/robot_description``, for viewers).
 
     Raises:
         RobotModelError: not well-formed XML, or a locked joint that is missing or already fixed.
@@ -193,7 +197,7 @@ def dynamics_urdf(xml_text: str, locked_joints: Iterable[str], source: str) -> s
         for tag in ("axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
             for sub in el.findall(tag):
                 el.remove(sub)
-    for link in root.findall("link"):
+    for link in root.findall("link") if not keep_geometry else ():
         for tag in ("visual", "collision"):
             for sub in link.findall(tag):
                 link.remove(sub)

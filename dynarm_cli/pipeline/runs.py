@@ -31,7 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dynarm_cli.log import McapLogWriter, partial_log_path
+from dynarm_cli.log.records import LogMeta
+from dynarm_cli.log.scene import RobotScene
 from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
+from dynarm_cli.model.tf_tree import robot_scene
+from dynarm_cli.pipeline.build import load_robot
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
 from dynarm_cli.runs.sources.dynarm import load_log
@@ -58,6 +62,18 @@ def remove_superseded(out_dir: Path, log_path: Path) -> None:
     partial_log_path(log_path).unlink(missing_ok=True)
 
 
+def log_scene(s: Scenario) -> RobotScene:
+    """The robot the log draws (``/robot_description``, ``/tf``, thrust markers)."""
+    return robot_scene(load_robot(s))
+
+
+def _writer(s: Scenario, log_path: Path, meta: LogMeta) -> McapLogWriter:
+    """The run's log writer, drawing the robot at the scenario's ``log.tf_rate_hz``."""
+    return McapLogWriter(
+        log_path, meta, keep_partial=True, scene=log_scene(s), tf_rate_hz=s.log.tf_rate_hz
+    )
+
+
 def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) -> RunFiles:
     summary = summarize(load_log(log_path), timing)
     write_summary(summary, out_dir / SUMMARY)
@@ -69,7 +85,7 @@ def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) 
     meta = prepare_plan(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / PLAN_LOG
-    with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+    with _writer(s, log_path, meta) as writer:
         run_plan(s, writer.write_step, progress)
         remove_superseded(out_dir, log_path)
     return _summarize_to_file(log_path, out_dir, None)
@@ -81,7 +97,7 @@ def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = No
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / SIM_LOG
     outcome: SimOutcome
-    with McapLogWriter(log_path, meta, keep_partial=True) as writer:
+    with _writer(s, log_path, meta) as writer:
         outcome = run_simulation(s, writer.write_step, progress)
         remove_superseded(out_dir, log_path)
     rtf = outcome.real_time_factor

@@ -38,6 +38,7 @@ __all__ = [
     "IKConfig",
     "JointPD",
     "Limits",
+    "LogConfig",
     "ModelMismatch",
     "PlannerConfig",
     "Scenario",
@@ -231,6 +232,21 @@ class Limits(Frozen):
     )
 
 
+DEFAULT_TF_RATE_HZ: float = 100.0
+"""Default ``log.tf_rate_hz`` [Hz]: Foxglove draws smoothly at 100 Hz, and the robot-drawing
+channels then cost a few µs per 1 kHz control step (docs/log-format.md)."""
+
+
+class LogConfig(Frozen):
+    """What the run's log carries beyond the per-step channels (docs/log-format.md)."""
+
+    tf_rate_hz: NonNegativeReal = Field(
+        default=DEFAULT_TF_RATE_HZ,
+        le=MAX_RATE_HZ,
+        description="rate of /tf and the thrust markers, 0 = static channels only [Hz]",
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # Scenario
 # --------------------------------------------------------------------------------------------
@@ -254,6 +270,7 @@ class ScenarioSpec(Frozen):
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
     limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
+    log: LogConfig = Field(default_factory=LogConfig, description="mapping with key tf_rate_hz")
 
     @field_validator("task")
     @classmethod
