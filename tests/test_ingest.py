@@ -562,6 +562,8 @@ def test_is_transforming_and_dynarm_summary(result: RunSummary) -> None:
     assert summary.tracking.ee_pos_error_max == pytest.approx(result.analysis.ee.pos_error.norm.max)
     assert [s.to_json() for s in result.analysis.skipped] == [
         {"what": "topic /dynarm/ee/ground_truth", "reason": "not in the bag"},
+        {"what": "topic /tf", "reason": "not in the bag"},
+        {"what": "topic /tf_static", "reason": "not in the bag"},
         {"what": "id_check", "reason": "not requested"},
         {"what": "log field ee_acc_target", "reason": "no data in the bag: NaN in the report"},
     ]

@@ -87,6 +87,27 @@ class TopicUse:
     type_source: str = ""
 
 
+@dataclass(frozen=True)
+class LinkFrames:
+    """The run's TF frames on the dataset grid (quantities ``link_pos`` and ``link_quat``).
+
+    Attributes:
+        names: frame names (the TF root's descendants, parents before children).
+        position: ``(N, L, 3)`` frame origins in the TF root frame [m] (NaN before a frame's
+            first transform).
+        orientation: ``(N, L, 4)`` unit quaternions ``[x, y, z, w]`` (renormalised after
+            resampling).
+    """
+
+    names: tuple[str, ...]
+    position: np.ndarray
+    orientation: np.ndarray
+
+    def index(self, name: str) -> int:
+        """Column of frame ``name``."""
+        return self.names.index(name)
+
+
 @dataclass
 class Dataset:
     """A run on one time grid (see the module docstring).
@@ -201,6 +222,24 @@ class Dataset:
             if label in index:
                 out[:, j] = q.values[:, index[label]]
         return out
+
+    def link_frames(self) -> LinkFrames | None:
+        """The TF frames of the run (``None`` when it has no ``/tf``)."""
+        pos, quat = self.quantities.get("link_pos"), self.quantities.get("link_quat")
+        if pos is None or quat is None or not pos.labels:
+            return None
+        names: list[str] = []
+        for label in pos.labels:
+            frame = label.rsplit(".", 1)[0]
+            if frame not in names:
+                names.append(frame)
+        p = self.get("link_pos", [f"{n}.{a}" for n in names for a in "xyz"])
+        q = self.get("link_quat", [f"{n}.{a}" for n in names for a in ("qx", "qy", "qz", "qw")])
+        p = p.reshape(self.n_steps, len(names), 3)
+        q = q.reshape(self.n_steps, len(names), 4)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+        return LinkFrames(tuple(names), p, q)
 
     def dt(self) -> np.ndarray:
         """Time each grid row stands for [s]: the spacing to the next row (last: the median)."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-Shape = Literal["joints", "rotors", "xyz", "scalar"]
+Shape = Literal["joints", "rotors", "xyz", "scalar", "links"]
 Interp = Literal["linear", "hold"]
 
 #: Element labels of the fixed shapes (joints and rotors are labelled by name).
@@ -30,7 +30,8 @@ class QuantitySpec:
 
     Attributes:
         group: the shape: ``joints`` (one column per joint), ``rotors`` (per rotor), ``xyz``
-            (world x, y, z) or ``scalar`` (one column).
+            (world x, y, z), ``scalar`` (one column) or ``links`` (per TF frame and component,
+            labels ``<frame>.<component>``, from the run's TF messages).
         unit: SI unit text.
         interp: default resampling: ``hold`` (zero-order hold) for commands, per-cycle controller
             outputs and booleans; ``linear`` for continuous measured or target signals.
@@ -56,6 +57,7 @@ _J: Shape = "joints"
 _R: Shape = "rotors"
 _X: Shape = "xyz"
 _S: Shape = "scalar"
+_L: Shape = "links"
 _LIN: Interp = "linear"
 _HOLD: Interp = "hold"
 
@@ -89,6 +91,8 @@ _TABLE: tuple[tuple[str, Shape, str, Interp, str | None, str | None, str], ...] 
     ("ee_pos_meas", _X, "m", _LIN, "ee_pos_meas", "ee/pos_meas", "ee position of measured q"),
     ("ee_vel_meas", _X, "m/s", _LIN, "ee_vel_meas", "ee/vel_meas", "ee velocity of measured q"),
     ("is_transforming", _S, "bool", _HOLD, None, None, "the robot is deforming"),
+    ("link_pos", _L, "m", _LIN, None, None, "link frame origins in the TF root frame (/tf)"),
+    ("link_quat", _L, "1", _LIN, None, None, "link frame orientations (x, y, z, w) (/tf)"),
 )
 
 #: Every quantity of a recorded run, in the canonical (export) order.
@@ -101,8 +105,15 @@ QUANTITIES: dict[str, QuantitySpec] = {
 def labels_of(
     spec: QuantitySpec, joints: tuple[str, ...], rotors: tuple[str, ...]
 ) -> tuple[str, ...]:
-    """Element labels of a quantity for a robot with these joint and rotor names."""
-    return {"joints": joints, "rotors": rotors, "xyz": XYZ, "scalar": SCALAR}[spec.group]
+    """Element labels of a quantity for a robot with these joint and rotor names (``()`` for
+    ``links``: those labels come from the run's TF frames)."""
+    fixed: dict[str, tuple[str, ...]] = {
+        "joints": joints,
+        "rotors": rotors,
+        "xyz": XYZ,
+        "scalar": SCALAR,
+    }
+    return fixed.get(spec.group, ())
 
 
 def _log_vector_fields() -> dict[str, Shape]:

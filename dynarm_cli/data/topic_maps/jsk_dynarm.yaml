@@ -110,5 +110,14 @@ topics:
 
   - topic: /tf
     type: tf2_msgs/msg/TFMessage
-    use: false
-    note: not decoded; the end-effector pose comes from forward kinematics of joint_states
+    note: >-
+      link frames, composed from the TF root (link_pos, link_quat: for the animation); the
+      end-effector pose still comes from forward kinematics of joint_states
+    fields:
+      transforms: link_pos
+
+  - topic: /tf_static
+    type: tf2_msgs/msg/TFMessage
+    note: fixed transforms of the TF tree (held for the whole run)
+    fields:
+      transforms: link_pos

@@ -26,12 +26,15 @@ from dynarm_cli.runs.dataset import Dataset, Skipped, TopicUse
 from dynarm_cli.runs.quantities import QUANTITIES
 from dynarm_cli.runs.sources.collect import Collected, assemble
 from dynarm_cli.runs.sources.detect import FORMAT_ROS1, FORMAT_ROS2, _fail
+from dynarm_cli.runs.sources.tf import TfEdges, add_link_frames
 
 if TYPE_CHECKING:
     from rosbags.highlevel import AnyReader
     from rosbags.interfaces import Connection
 
 _NS = 1_000_000_000
+#: Message types whose ``transforms`` give the link frames (ROS 2 / ROS 1 tf2, ROS 1 tf).
+TF_TYPES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
 
 
 def _reader_hint(problem: str) -> str:
@@ -95,6 +98,11 @@ class _TopicPlan:
     header: bool | None = None
     zero_stamps: int = 0
     stamps: list[int] = field(default_factory=list)
+
+    @property
+    def is_tf(self) -> bool:
+        """A ``TFMessage`` topic whose ``transforms`` feed the link frames."""
+        return any(QUANTITIES[f.spec.quantity].group == "links" for f in self.fields)
 
 
 def _getter(path: str) -> Callable[[Any], Any]:
@@ -281,11 +289,21 @@ def _read_bags(
                     )
                 )
                 continue
-            plans[t.topic] = _TopicPlan(
+            plan = _TopicPlan(
                 spec=t,
                 msgtype=msgtype,
                 fields=[_FieldPlan(p, f, _getter(p)) for p, f in t.fields.items()],
             )
+            if plan.is_tf and msgtype not in TF_TYPES:
+                collected.skipped.append(
+                    Skipped(
+                        f"topic {t.topic}",
+                        f"has type {msgtype}; link_pos and link_quat come from "
+                        f"{' or '.join(TF_TYPES)} only",
+                    )
+                )
+                continue
+            plans[t.topic] = plan
         mapped = {t.topic for t in tmap.topics}
         unmapped = {t: m for t, m in bag_types.items() if t not in mapped}
         needed = [c for c in connections if c.topic in plans]
@@ -313,6 +331,7 @@ def _read_bags(
             types = resolve_types(ros_version, connections, needed, msg_dirs)
         store = types.store
         deserialize = store.deserialize_ros1 if ros_version == 1 else store.deserialize_cdr
+        tf = TfEdges()
         index = 0
         try:
             for conn, receive_ns, rawdata in reader.messages(connections=needed):
@@ -326,7 +345,11 @@ def _read_bags(
                         f"is corrupt: message {plan.count} of {conn.topic} ({conn.msgtype}) at "
                         f"{receive_ns / _NS:.6f} s does not decode ({type(exc).__name__}: {exc})",
                     ) from exc
-                _collect(plan, msg, receive_ns)
+                if plan.is_tf:
+                    plan.count += 1
+                    tf.add_message(conn.topic, msg, receive_ns, static=_is_static(plan))
+                else:
+                    _collect(plan, msg, receive_ns)
                 index += 1
         except LogFormatError:
             raise
@@ -338,8 +361,31 @@ def _read_bags(
                 f"({type(exc).__name__}: {problem}){_reader_hint(problem)}",
             ) from exc
     for topic, plan in plans.items():
+        if plan.is_tf:
+            if plan.count == 0:
+                collected.skipped.append(Skipped(f"topic {topic}", "has no messages"))
+            collected.uses[topic] = TopicUse(
+                topic,
+                plan.msgtype,
+                plan.count,
+                "header",
+                None,
+                (),
+                types.sources.get(plan.msgtype, ""),
+            )
+            continue
         _finish_topic(collected, topic, plan, types.sources.get(plan.msgtype, ""))
+    tf_topics = [t for t, p in plans.items() if p.is_tf and not _is_static(p)]
+    add_link_frames(collected, tf, tf_topics[0] if tf_topics else "/tf")
+    for topic, plan in plans.items():
+        if plan.is_tf and not collected.uses[topic].quantities:
+            del collected.uses[topic]  # no frame came of it: the skip says why
     return collected, unmapped
+
+
+def _is_static(plan: _TopicPlan) -> bool:
+    """``/tf_static``-like topic (latched transforms that hold for the whole run)."""
+    return plan.spec.topic.rstrip("/").endswith("tf_static")
 
 
 def _finish_topic(collected: Collected, topic: str, plan: _TopicPlan, type_source: str) -> None:

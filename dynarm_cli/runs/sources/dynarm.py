@@ -17,6 +17,7 @@ from dynarm_cli.runs.dataset import Dataset, Quantity, Skipped, TopicUse
 from dynarm_cli.runs.quantities import QUANTITIES, labels_of
 from dynarm_cli.runs.sources.collect import Collected, assemble
 from dynarm_cli.runs.sources.detect import FORMAT_DYNARM
+from dynarm_cli.runs.sources.tf import TfEdges, add_link_frames
 
 _NS = 1_000_000_000
 
@@ -98,19 +99,25 @@ def _empty_dataset(log: LogData, name: str) -> Dataset:
     )
 
 
-def dataset_from_log(log: LogData, rate_hz: float | None = None) -> Dataset:
+def dataset_from_log(
+    log: LogData, rate_hz: float | None = None, tf: TfEdges | None = None
+) -> Dataset:
     """A :class:`Dataset` of a dynarm log (on its own steps unless ``rate_hz`` is given).
 
     On its own steps the dataset keeps the log (:attr:`Dataset.log`): the report and the summary
     of the run are then those of the log itself. A log without steps gives a dataset without
-    rows.
+    rows. ``tf``: the log's ``/tf`` and ``/tf_static`` transforms (:func:`read_log_tf`), which
+    become the ``link_pos`` / ``link_quat`` quantities.
     """
     name = Path(log.path).stem if log.path else log.meta.scenario_name
     if log.n_steps == 0:
         ds = _empty_dataset(log, name)
     else:
+        collected = collect_log(log)
+        if tf is not None:
+            add_link_frames(collected, tf)
         ds = assemble(
-            collect_log(log),
+            collected,
             name=name,
             files=[log.path] if log.path else [],
             source_format=FORMAT_DYNARM,
@@ -133,4 +140,38 @@ def load_log(path: Path, rate_hz: float | None = None) -> Dataset:
     """
     from dynarm_cli.log.mcap_reader import read_log
 
-    return dataset_from_log(read_log(Path(path)), rate_hz)
+    log = read_log(Path(path))
+    return dataset_from_log(log, rate_hz, read_log_tf(Path(path)))
+
+
+def read_log_tf(path: Path) -> TfEdges:
+    """The ``/tf`` and ``/tf_static`` transforms of a dynarm log (none in logs written before
+    dynarm drew the robot).
+
+    Raises:
+        LogFormatError: a TF message that does not decode.
+    """
+    from mcap.reader import make_reader
+
+    from dynarm_cli.log.channels import TF_MESSAGE, TF_STATIC_TOPIC, TF_TOPIC
+    from dynarm_cli.log.mcap_decode import format_error, typestore
+
+    store = typestore()
+    tf = TfEdges()
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        for _schema, channel, message in reader.iter_messages(
+            topics=[TF_TOPIC, TF_STATIC_TOPIC], log_time_order=False
+        ):
+            try:
+                msg = store.deserialize_cdr(message.data, TF_MESSAGE)
+            except Exception as exc:
+                raise format_error(
+                    path,
+                    f"is corrupt: a {channel.topic} message at {message.log_time / _NS:.6f} s "
+                    f"does not decode ({type(exc).__name__}: {exc})",
+                ) from exc
+            tf.add_message(
+                channel.topic, msg, message.log_time, static=channel.topic == TF_STATIC_TOPIC
+            )
+    return tf
