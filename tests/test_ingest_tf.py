@@ -18,6 +18,7 @@ import pytest
 from dynarm_cli.cli.main import main
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.model.tf_tree import robot_scene
+from dynarm_cli.model.urdf_tree import parse_urdf_tree
 from dynarm_cli.runs.dataset import Dataset
 from dynarm_cli.runs.load import load_dataset
 from dynarm_cli.runs.sources.collect import Collected
@@ -110,6 +111,9 @@ def _check_frames_are_fk(ds: Dataset, robot: RobotModel, times_s: list[float]) -
     model, data = robot.model, robot.model.createData()
     links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
     assert sorted(frames.names) == sorted(links)
+    tree = parse_urdf_tree(robot.urdf_xml, "urdf")
+    expected = {j.child: j.parent for j in tree.joints} | {tree.root: "world"}
+    assert dict(zip(frames.names, frames.parents, strict=True)) == expected
     rows = [int(np.argmin(np.abs(ds.t - t))) for t in times_s]
     for t, row in zip(times_s, rows, strict=True):
         assert abs(ds.t[row] - t) < 1e-9

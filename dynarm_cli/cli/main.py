@@ -33,7 +33,15 @@ from dynarm_cli.interrupts import (
 from dynarm_cli.log.atomic import Committed, recorded_outputs
 
 #: Command modules, imported for their registration on ``app``, in the order of ``--help``.
-COMMAND_MODULES = ("run_cmds", "log_cmds", "sweep_cmds", "robot_cmds", "setup_cmds", "misc_cmds")
+COMMAND_MODULES = (
+    "run_cmds",
+    "log_cmds",
+    "animate_cmds",
+    "sweep_cmds",
+    "robot_cmds",
+    "setup_cmds",
+    "misc_cmds",
+)
 for _module in COMMAND_MODULES:
     importlib.import_module(f"dynarm_cli.cli.{_module}")
 

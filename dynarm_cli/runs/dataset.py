@@ -93,6 +93,7 @@ class LinkFrames:
 
     Attributes:
         names: frame names (the TF root's descendants, parents before children).
+        parents: the parent frame of each (the TF root for its children).
         position: ``(N, L, 3)`` frame origins in the TF root frame [m] (NaN before a frame's
             first transform).
         orientation: ``(N, L, 4)`` unit quaternions ``[x, y, z, w]`` (renormalised after
@@ -100,6 +101,7 @@ class LinkFrames:
     """
 
     names: tuple[str, ...]
+    parents: tuple[str, ...]
     position: np.ndarray
     orientation: np.ndarray
 
@@ -132,6 +134,7 @@ class Dataset:
         log: the original log when the input was a dynarm MCAP log.
         scenario_yaml: the scenario text a dynarm log embeds (``""`` for bags).
         t_ns: absolute grid times [ns] (int64).
+        tf_parents: TF frame → parent frame of the frames of ``link_pos`` (empty without TF).
     """
 
     name: str
@@ -152,6 +155,7 @@ class Dataset:
     log: LogData | None = None
     t_ns: np.ndarray | None = None
     scenario_yaml: str = ""
+    tf_parents: dict[str, str] = field(default_factory=dict)
 
     @property
     def grid_ns(self) -> np.ndarray:
@@ -239,7 +243,8 @@ class Dataset:
         q = q.reshape(self.n_steps, len(names), 4)
         with np.errstate(invalid="ignore", divide="ignore"):
             q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-        return LinkFrames(tuple(names), p, q)
+        parents = tuple(self.tf_parents.get(n, "") for n in names)
+        return LinkFrames(tuple(names), parents, p, q)
 
     def dt(self) -> np.ndarray:
         """Time each grid row stands for [s]: the spacing to the next row (last: the median)."""

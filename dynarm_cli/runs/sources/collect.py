@@ -40,6 +40,7 @@ class Collected:
         uses: topic → :class:`TopicUse`.
         demuxed: topics with one element per message.
         skipped: what was left out so far.
+        tf_parents: TF frame → its parent frame, for the frames of ``link_pos``.
     """
 
     columns: dict[str, dict[str, list[_Column]]] = field(default_factory=dict)
@@ -48,6 +49,7 @@ class Collected:
     uses: dict[str, TopicUse] = field(default_factory=dict)
     demuxed: set[str] = field(default_factory=set)
     skipped: list[Skipped] = field(default_factory=list)
+    tf_parents: dict[str, str] = field(default_factory=dict)
 
     def add(self, quantity: str, label: str, topic: str, series: Series, method: str) -> None:
         """Add one raw column."""
@@ -184,4 +186,5 @@ def assemble(
         alignment=alignment,
         skipped=skipped,
         t_ns=grid,
+        tf_parents=dict(collected.tf_parents),
     )

@@ -196,6 +196,7 @@ def add_link_frames(collected: Collected, tf: TfEdges, topic: str = "/tf") -> No
             )
         )
     for j, name in enumerate(frames.names):
+        collected.tf_parents[name] = tf.edges[name].parent
         for k, axis in enumerate(POS_LABELS):
             collected.add(
                 "link_pos",
