@@ -316,13 +316,16 @@ def _ee_trace(
 
 
 def choose_view(motion: ArmMotion) -> str:
-    """The view of the plane the arm moves in: ``xz``, ``yz`` or ``xy`` looks along the world
-    axis the links move least along; ``3d`` when the motion spans all three (the smallest
+    """The view of the plane the arm lies and moves in: ``xz``, ``yz`` or ``xy`` looks along
+    the world axis its links spread least along (over every frame), so a planar arm is seen
+    face-on and never down its length; ``3d`` when it spreads along all three (the smallest
     spread above a quarter of the largest)."""
-    pts = motion.segments.reshape(motion.n_frames, -1, 3)
-    moving = pts - np.nanmean(pts, axis=0, keepdims=True)
-    spread = np.sqrt(np.nanmean(moving**2, axis=(0, 1)))
-    if not np.isfinite(spread).all() or spread.max() <= 0.0:
+    pts = motion.segments.reshape(-1, 3)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    if pts.shape[0] < 2:
+        return "xz"
+    spread = pts.std(axis=0)
+    if spread.max() <= 0.0:
         return "xz"
     normal = int(np.argmin(spread))
     if spread[normal] > 0.25 * spread.max():
