@@ -230,3 +230,44 @@ def test_an_interrupt_leaves_no_file(
         with pytest.raises(Interrupted):
             write_animation(motion, tmp_path / f"a{suffix}", fps=5.0)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_report_embeds_the_animation(
+    plan_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import base64
+    import re
+
+    out = tmp_path / "rep"
+    assert main(["report", str(plan_log), "--animate", "--format", "html", "-o", str(out)]) == 0
+    assert f"animation: {out / 'arm.gif'}" in capsys.readouterr().out
+    html = (out / "report.html").read_text()
+    assert '<section id="animation">' in html
+    match = re.search(r'src="data:image/gif;base64,([A-Za-z0-9+/=]+)"', html)
+    assert match is not None
+    assert base64.b64decode(match.group(1)) == (out / "arm.gif").read_bytes()
+    assert 'style="max-width:100%' in html  # never wider than the page
+    # without --animate: no animation, no GIF
+    plain = tmp_path / "plain"
+    assert main(["report", str(plan_log), "--format", "html", "-o", str(plain)]) == 0
+    assert not (plain / "arm.gif").exists()
+    assert 'id="animation"' not in (plain / "report.html").read_text()
+
+
+def test_report_of_a_run_that_cannot_be_animated_says_why(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "rep"
+    assert main(["report", str(SAMPLE_BAG), "--animate", "--format", "html", "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "animation not drawn: run robot_run has no /tf" in err
+    assert (out / "report.html").is_file() and not (out / "arm.gif").exists()
+
+
+def test_animation_html_errors(tmp_path: Path) -> None:
+    from dynarm_cli.report.animation import animation_html
+
+    with pytest.raises(AnimationError, match="no animation to embed"):
+        animation_html(tmp_path / "missing.gif")
+    with pytest.raises(AnimationError, match="unknown suffix"):
+        animation_html(tmp_path / "x.webm")

@@ -147,6 +147,13 @@ MsgDirOpt = Annotated[
     list[Path] | None,
     typer.Option("--msg-dir", metavar="<dir>", help="Extra .msg definitions (repeatable)."),
 ]
+#: ``--animate`` of the commands that draw a report.
+AnimateOpt = Annotated[
+    bool,
+    typer.Option(
+        "--animate", help="Embed the first run's arm in motion (OUT/arm.gif) in the HTML."
+    ),
+]
 #: ``logs`` of a command that reads recorded runs.
 RunsArg = Annotated[
     list[Path],
@@ -211,11 +218,26 @@ def _write_report(
     out: Path,
     formats: tuple[str, ...],
     robot: RobotModel | None = None,
+    animate: bool = False,
 ) -> None:
-    """Draw the report of ``runs`` into ``out``; say which figures were skipped and why."""
+    """Draw the report of ``runs`` into ``out``; say which figures were skipped and why.
+    ``animate``: the HTML also embeds ``out/arm.gif``, the first run's arm in motion."""
     from dynarm_cli.report import build_report
 
-    result = build_report(runs, out, formats, robot=robot)
+    animation = None
+    if animate and "html" in formats:
+        from dynarm_cli.cli.animate_cmds import animate_run, run_robot
+        from dynarm_cli.report.animation import AnimationError
+
+        first = runs[0]
+        shown = robot if robot is not None and first.log is None else run_robot(first, None)
+        try:
+            animation = animate_run(first, out / "arm.gif", shown, fps=12.0, dpi=72.0).path
+        except AnimationError as exc:
+            typer.echo(f"animation not drawn: {exc}", err=True)
+        else:
+            typer.echo(f"animation: {animation}")
+    result = build_report(runs, out, formats, robot=robot, animation=animation)
     for skipped in result.skipped:
         typer.echo(f"figure {skipped.figure} not drawn: {skipped.reason}", err=True)
     for path in result.files:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from dynarm_cli.cli.app import (
+    AnimateOpt,
     BagCompression,
     Case,
     ExportFormat,
@@ -224,6 +225,7 @@ def analyze(
         Case | None, typer.Option("--id-case", help="Weights for the ID consistency check.")
     ] = None,
     report: Annotated[bool, typer.Option(help="Also draw the report.")] = True,
+    animate: AnimateOpt = False,
 ) -> None:
     """Metrics and report of recorded runs.
 
@@ -256,7 +258,7 @@ def analyze(
         for item in result.analysis.skipped if result.analysis is not None else ():
             typer.echo(f"skipped {item.what}: {item.reason}", err=True)
     if report:
-        _write_report(datasets, out, ("pdf", "html"), model)
+        _write_report(datasets, out, ("pdf", "html"), model, animate)
     typer.echo(f"summary: {out / 'summary.json'}")
 
 
@@ -293,6 +295,7 @@ def report(
     urdf: UrdfOpt = None,
     msg_dir: MsgDirOpt = None,
     namespace: NamespaceOpt = None,
+    animate: AnimateOpt = False,
 ) -> None:
     """Draw the paper's figures from recorded runs: dynarm logs and robot bags.
 
@@ -305,4 +308,4 @@ def report(
     formats = _formats(fmt)
     check_output(out, "dir")
     model = _robot_for(robot, urdf)
-    _write_report(_load_runs(logs, topics, msg_dir, namespace), out, formats, model)
+    _write_report(_load_runs(logs, topics, msg_dir, namespace), out, formats, model, animate)

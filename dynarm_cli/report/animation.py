@@ -37,6 +37,7 @@ __all__ = [
     "AnimationError",
     "AnimationResult",
     "ArmMotion",
+    "animation_html",
     "arm_motion",
     "choose_view",
     "write_animation",
@@ -541,3 +542,35 @@ def _write_mp4(scene: _Scene, tmp: Path, fps: float) -> None:
             writer.send(np.ascontiguousarray(scene.frame(k)))
     finally:
         writer.close()
+
+
+def animation_html(path: Path) -> str:
+    """An HTML ``<section id="animation">`` embedding the GIF or MP4 at ``path`` (base64), for
+    the self-contained report.
+
+    Raises:
+        AnimationError: ``path`` is not a ``.gif`` / ``.mp4`` file.
+    """
+    import base64
+    import html
+
+    path = Path(path)
+    fmt = _output_format(path)
+    if not path.is_file():
+        raise AnimationError(f"{path}: no animation to embed (file not found)")
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    alt = "the arm in motion: links, rotors, thrust arrows scaled by the thrust, target path"
+    style = 'style="max-width:100%;height:auto;display:block"'
+    if fmt == "gif":
+        media = f'<img src="data:image/gif;base64,{data}" alt="{html.escape(alt)}" {style}>'
+    else:
+        media = (
+            f"<video controls loop muted playsinline {style} "
+            f'src="data:video/mp4;base64,{data}" aria-label="{html.escape(alt)}"></video>'
+        )
+    return (
+        '<section id="animation"><h2>The arm in motion</h2>\n<figure>'
+        f"{media}<figcaption>{html.escape(path.name)}: the first run's arm from its /tf "
+        "(or forward kinematics), thrust arrows λ·scale long, the end-effector target path "
+        "dashed (dynarm animate).</figcaption></figure></section>\n"
+    )

@@ -348,8 +348,10 @@ def _write_html(
     prov: Provenance,
     figures: Sequence[DrawnFigure],
     skipped: Sequence[Skipped],
+    animation: Path | None = None,
 ) -> None:
-    """One self-contained HTML file: inline SVG figures, metrics, skipped list, provenance."""
+    """One self-contained HTML file: inline SVG figures, metrics, skipped list, provenance;
+    ``animation``: a GIF / MP4 embedded after the figures (:func:`animation_html`)."""
     parts = [
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n',
         '<meta name="viewport" content="width=device-width, initial-scale=1">\n',
@@ -379,6 +381,10 @@ def _write_html(
             f"{_esc(spec.caption)}</figcaption>\n</figure>\n"
         )
     parts.append("</section>\n")
+    if animation is not None:
+        from dynarm_cli.report.animation import animation_html
+
+        parts.append(animation_html(animation))
     if skipped:
         parts.append('<section id="skipped" class="skipped"><h2>Skipped</h2><ul>\n')
         parts.extend(
@@ -407,6 +413,7 @@ def build_report(
     title: str | None = None,
     *,
     robot: RobotModel | None = None,
+    animation: Path | None = None,
 ) -> ReportResult:
     """Draw every figure the runs allow and write ``report.pdf`` and/or ``report.html``.
 
@@ -418,6 +425,7 @@ def build_report(
         formats: any of ``"pdf"``, ``"html"``.
         title: report title (default :data:`DEFAULT_TITLE`).
         robot: robot model of the bags among ``runs`` (see :func:`report_logs`).
+        animation: a GIF or MP4 (``dynarm animate``) the HTML embeds after the figures.
 
     Returns:
         The files written, the keys of the drawn figures and what was skipped and why.
@@ -451,7 +459,7 @@ def build_report(
             _write_pdf(files["pdf"], title, date, cover, drawn)
         if "html" in fmts:
             files["html"] = out_dir / FORMATS["html"]
-            _write_html(files["html"], title, rows, prov, drawn, ctx.skipped)
+            _write_html(files["html"], title, rows, prov, drawn, ctx.skipped, animation)
     return ReportResult(
         files=tuple(files[f] for f in fmts),
         figures=tuple(d.planned.spec.key for d in drawn),
