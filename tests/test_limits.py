@@ -163,3 +163,22 @@ def test_a_55_mb_yaml_file_is_answered_quickly(
         ), err
     with pytest.raises(ScenarioError, match=r"larger than the 4 MiB limit"):
         load_scenario(path)
+
+
+def test_the_log_estimate_counts_the_tf_channels(tmp_path: Path) -> None:
+    """/tf and the thrust markers at log.tf_rate_hz: none at 0, 101 drawn steps at 100 Hz (the
+    default), every step at rate_hz or above; the difference is the written files' too."""
+    sizes = {}
+    written = {}
+    for rate in (0.0, 100.0, 1000.0, 5000.0):
+        path = scenario_file(tmp_path, log__tf_rate_hz=rate)
+        sizes[rate] = run_size(load_scenario(path)).log_bytes
+        if rate in (0.0, 1000.0):
+            out = tmp_path / f"plan{rate:g}"
+            assert main(["plan", str(path), "-o", str(out)]) == 0
+            written[rate] = (out / "plan.mcap").stat().st_size
+    per_tf_step = (sizes[1000.0] - sizes[0.0]) / 1001
+    assert sizes[100.0] - sizes[0.0] == pytest.approx(101 * per_tf_step)
+    assert sizes[5000.0] == sizes[1000.0]
+    assert 1000 < per_tf_step < 3000  # dynarm3: 12 movable joints, 3 rotors [bytes]
+    assert written[0.0] < sizes[0.0] and written[1000.0] < sizes[1000.0]

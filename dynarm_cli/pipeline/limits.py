@@ -36,6 +36,11 @@ _MESSAGE_OVERHEAD = 51
 
 _MIB = 1024.0 * 1024.0
 
+#: ``/tf`` bytes per movable joint besides its two frame names (stamp, the string lengths and
+#: padding, the 7 floats) and ``/dynarm/thrust_markers`` bytes per rotor (one ARROW marker) [bytes].
+_TF_BYTES_PER_JOINT = 80
+_MARKER_BYTES_PER_ROTOR = 290
+
 
 @dataclass(frozen=True)
 class RunSize:
@@ -45,7 +50,7 @@ class RunSize:
         steps: control steps (``ceil(duration * rate_hz) + 1``).
         values_per_step: numbers (and status fields) logged per step.
         memory_bytes: estimated peak memory of the run's arrays and objects [bytes].
-        log_bytes: estimated log size before compression [bytes] (the zstd-compressed file is about 6 x smaller).
+        log_bytes: estimated log size before compression [bytes] (the zstd-compressed file is about 6 x smaller), ``/tf`` and the thrust markers at ``log.tf_rate_hz`` included.
     """
 
     steps: int
@@ -76,11 +81,17 @@ def run_size(s: Scenario) -> RunSize:
             names = joint_names if channel.names == "joints" else rotor_names
             message_bytes += sum(4 * math.ceil((len(n) + 5) / 4) for n in names)
     steps = math.ceil(s.duration * s.rate_hz - 1e-9) + 1
+    # /tf and the thrust markers at log.tf_rate_hz (frame names estimated by the joint names)
+    tf_rate = min(s.log.tf_rate_hz, s.rate_hz)
+    tf_steps = math.ceil(s.duration * tf_rate - 1e-9) + 1 if tf_rate > 0 else 0
+    tf_bytes = 2 * _MESSAGE_OVERHEAD
+    tf_bytes += sum(_TF_BYTES_PER_JOINT + 2 * len(n) for n in joint_names)
+    tf_bytes += _MARKER_BYTES_PER_ROTOR * len(rotor_names)
     return RunSize(
         steps=steps,
         values_per_step=values,
         memory_bytes=float(steps) * values * BYTES_PER_VALUE_IN_MEMORY,
-        log_bytes=float(steps) * (8 * values + message_bytes),
+        log_bytes=float(steps) * (8 * values + message_bytes) + float(tf_steps) * tf_bytes,
     )
 
 
