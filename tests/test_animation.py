@@ -271,3 +271,32 @@ def test_animation_html_errors(tmp_path: Path) -> None:
         animation_html(tmp_path / "missing.gif")
     with pytest.raises(AnimationError, match="unknown suffix"):
         animation_html(tmp_path / "x.webm")
+
+
+@pytest.mark.parametrize("width", [390, 1280])
+def test_the_embedded_animation_fits_the_page_in_chromium(
+    plan_log: Path, tmp_path: Path, width: int
+) -> None:
+    """The GIF scales to the page: its right edge within the viewport at 390 and 1280 px."""
+    from tests.test_report import CHROMIUM, _chromium, _require
+
+    _require(CHROMIUM, "chromium")
+    out = tmp_path / "rep"
+    assert main(["report", str(plan_log), "--animate", "--format", "html", "-o", str(out)]) == 0
+    html = (out / "report.html").read_text()
+    probe = (
+        "<script>const r = document.querySelector('#animation img').getBoundingClientRect();"
+        "document.body.setAttribute('data-probe', `${r.right},${r.width},"
+        "${document.documentElement.clientWidth},${document.documentElement.scrollWidth}`);"
+        "</script></body>"
+    )
+    page = tmp_path / "probe.html"
+    page.write_text(html.replace("</body>", probe))
+    proc = _chromium([f"--window-size={width},900", "--dump-dom", page.as_uri()], tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    import re
+
+    found = re.search(r'data-probe="([0-9.]+),([0-9.]+),([0-9]+),([0-9]+)"', proc.stdout)
+    assert found is not None, proc.stdout[-500:]
+    right, img_width, client = (float(found.group(i)) for i in (1, 2, 3))
+    assert img_width > 100 and right <= client + 0.5
