@@ -3,14 +3,13 @@ robot-drawing channels (``/tf``, thrust markers) at several ``log.tf_rate_hz``.
 
 Run: ``python benchmarks/bench_log.py [--steps N] [--repeat R]``. Writes ``N`` steps of a
 simulation-shaped record of dynarm3 (every optional channel) at 1 kHz to a temporary file and
-prints the median over ``R`` runs of the wall time per step, and the extra cost of the scene
-channels over the log without them.
+prints the fastest of ``R`` interleaved runs of each case (wall time per step), and the extra
+cost of the scene channels over the log without them.
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import tempfile
 import time
@@ -126,11 +125,16 @@ def main(argv: list[str] | None = None) -> int:
         ("scene, tf 1000 Hz (every step)", robot, 1000.0),
     ]
     _per_step_us(meta, records[:200], robot, 1000.0)  # warm-up
-    base = None
-    for label, rob, rate in cases:
-        us = statistics.median(_per_step_us(meta, records, rob, rate) for _ in range(args.repeat))
-        base = us if base is None else base
-        print(f"{label:34s} {us:7.2f} µs/step  (+{us - base:5.2f} µs)")
+    # the cases interleaved, the fastest of R runs each: load spikes of a shared machine hit
+    # every case alike and the minimum is the least disturbed run
+    best = {label: float("inf") for label, _, _ in cases}
+    for _ in range(args.repeat):
+        for label, rob, rate in cases:
+            best[label] = min(best[label], _per_step_us(meta, records, rob, rate))
+    base = best[cases[0][0]]
+    for label, _, _ in cases:
+        us = best[label]
+        print(f"{label:34s} {us:7.2f} µs/step  ({us - base:+6.2f} µs)")
     return 0
 
 
