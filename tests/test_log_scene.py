@@ -503,3 +503,29 @@ def test_plan_command_writes_the_scene(tmp_path: Path) -> None:
     log = read_log(tmp_path / "out" / "plan.mcap")
     assert len(msgs["/tf"]) == len(range(0, log.n_steps, 2))
     assert all(len(m.markers) == 3 for _, m in msgs["/dynarm/thrust_markers"])
+
+
+def test_a_rotor_frame_that_is_not_a_link_is_drawn_from_its_link(tmp_path: Path) -> None:
+    """A rotor on a fixed joint's frame (not a URDF link): its arrow sits in the link that carries
+    it, at the frame's pose there."""
+    from tests.conftest import ONE_LINK_URDF, ONE_LINK_YAML
+
+    (tmp_path / "onelink.urdf").write_text(ONE_LINK_URDF)
+    (tmp_path / "robot.yaml").write_text(
+        ONE_LINK_YAML.replace("frame: rotor,", "frame: rotor_mount,")
+    )
+    robot = RobotModel.from_file(tmp_path / "robot.yaml")
+    assert robot.model.frames[robot.rotors[0].frame_id].type == pin.FrameType.FIXED_JOINT
+    scene = robot_scene(robot)
+    (frame,) = scene.rotor_frames
+    assert frame in parse_urdf_tree(scene.urdf_xml, "x").links
+    model, data = robot.model, robot.model.createData()
+    q = np.array([0.7])
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    rotor_in_world = data.oMf[model.getFrameId(frame, pin.FrameType.BODY)] * _se3(
+        scene.rotor_poses[0]
+    )
+    theirs = data.oMf[robot.rotors[0].frame_id]
+    np.testing.assert_allclose(rotor_in_world.translation, theirs.translation, atol=1e-12)
+    np.testing.assert_allclose(rotor_in_world.rotation, theirs.rotation, atol=1e-12)
