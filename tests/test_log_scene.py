@@ -529,3 +529,28 @@ def test_a_rotor_frame_that_is_not_a_link_is_drawn_from_its_link(tmp_path: Path)
     theirs = data.oMf[robot.rotors[0].frame_id]
     np.testing.assert_allclose(rotor_in_world.translation, theirs.translation, atol=1e-12)
     np.testing.assert_allclose(rotor_in_world.rotation, theirs.rotation, atol=1e-12)
+
+
+def test_moving_edges_with_a_child_offset_match_se3_products() -> None:
+    """T(q) = A · Rot(axis, q) · B for a child frame off its joint frame (B not the identity)."""
+    from dynarm_cli.model.tf_tree import _MovingEdges, se3_row
+
+    rng = np.random.default_rng(5)
+    a = [pin.SE3.Random() for _ in range(3)]
+    b = [pin.SE3.Random() for _ in range(3)]
+    axes = rng.standard_normal((3, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    edges = _MovingEdges(
+        np.array([2, 0, 1]),
+        np.array([se3_row(m) for m in a]),
+        axes,
+        np.array([se3_row(m) for m in b]),
+    )
+    assert not edges.b_identity
+    q = rng.uniform(-3, 3, (4, 3))
+    got = edges(q)
+    for n in range(4):
+        for e, j in enumerate((2, 0, 1)):
+            want = a[e] * pin.SE3(pin.exp3(axes[e] * q[n, j]), np.zeros(3)) * b[e]
+            np.testing.assert_allclose(_se3(got[n, e]).translation, want.translation, atol=1e-12)
+            np.testing.assert_allclose(_se3(got[n, e]).rotation, want.rotation, atol=1e-12)
