@@ -3,7 +3,7 @@
 As in :mod:`dynarm_cli.log.cdr`, each message of constant layout (frame names, array lengths)
 is a byte template built once; a message then only writes its variable bytes (stamps, floats)
 into a preallocated buffer in one fancy-indexed numpy assignment. The output is byte-identical
-to ``mcap_ros2``'s generic encoder (``tests/test_log_scene.py``).
+to ``mcap_ros2``'s generic encoder (``tests/test_log_scene_cdr.py``).
 """
 
 from __future__ import annotations
