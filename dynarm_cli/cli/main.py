@@ -36,6 +36,7 @@ from dynarm_cli.log.atomic import Committed, recorded_outputs
 COMMAND_MODULES = (
     "run_cmds",
     "log_cmds",
+    "animate_cmds",
     "sweep_cmds",
     "design_cmds",
     "robot_cmds",
