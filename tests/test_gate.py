@@ -66,10 +66,11 @@ def test_every_numeric_leaf_of_a_summary_is_a_metric_and_nothing_else_is() -> No
     }
     names = set(metric_names(JOINTS, ROTORS))
     assert numeric <= names
-    # the rest are the undefined (null) leaves of this run and the derived columns
-    assert {n for n in names - numeric if not n.startswith("derived.")} <= {
-        k for k, v in flat.items() if v is None
-    }
+    # the rest are the undefined (null) leaves of this run, or under a null section (an optional
+    # section this run has not: reference_steps of a plan without a reference), and the derived
+    nulls = {k for k, v in flat.items() if v is None}
+    rest = {n for n in names - numeric if not n.startswith("derived.")}
+    assert {n for n in rest if not any(n == k or n.startswith(k + ".") for k in nulls)} == set()
     for text in ("kind", "settings.solver", "complete", "summary_version", "tracking.state"):
         assert not is_metric_name(text)
     assert "totals.status_counts.unconstrained" not in names
