@@ -134,6 +134,10 @@ class RobotParams:
     thrust_max: float  # [N]
     sigma: float  # [m] counter-torque coefficient magnitude, sign alternates per rotor
     prop_radius: float  # [m]
+    #: False: link1 is the root link itself (no root module, no joint1): a free-flying chain
+    #: whose root link carries a rotor (DRAGON); root_module_mass and root_limits are unused.
+    root_joints: bool = True
+    base: str = "fixed"  # the robot file's base: fixed | floating
 
 
 def build(p: RobotParams) -> tuple[str, str]:
@@ -141,7 +145,8 @@ def build(p: RobotParams) -> tuple[str, str]:
     u = Urdf(p.name)
     seg = p.module_length + p.link_length
     root_stator = p.root_module_mass * p.root_stator_fraction
-    u.link("root_module", sphere(root_stator, 0.05))
+    if p.root_joints:
+        u.link("root_module", sphere(root_stator, 0.05))
     skeleton: list[tuple[str, JointLimits]] = []
     rotors: list[tuple[str, list[tuple[str, JointLimits]], float]] = []
     rotor_share = p.rotor_mass / len(p.rotor_positions)
@@ -149,22 +154,27 @@ def build(p: RobotParams) -> tuple[str, str]:
     rotor_index = 0
     parent, origin = "root_module", (0.0, 0.0, 0.0)
     for i in range(1, p.n_links + 1):
-        if i == 1:
-            moving = p.root_module_mass - root_stator
-            yaw_lim, pitch_lim = p.root_limits
-        else:
-            moving = p.link_module_mass * p.link_module_moving_fraction
-            stator = p.link_module_mass - moving
-            u.link(f"module{i}_stator", sphere(stator, 0.04))
-            u.fixed(f"module{i}_stator_mount", parent, f"module{i}_stator", origin)
-            yaw_lim, pitch_lim = p.link_limits
-        u.link(f"module{i}_yaw", sphere(moving, 0.04))
-        u.revolute(f"joint{i}_yaw", parent, f"module{i}_yaw", origin, (0, 0, 1), yaw_lim)
         # The link structure (less its rotors) spans module + link length.
         structure = p.link_mass - p.rotor_mass
-        u.link(f"link{i}", rod_x(structure, p.link_length, p.module_length))
-        u.revolute(f"joint{i}_pitch", f"module{i}_yaw", f"link{i}", (0, 0, 0), (0, 1, 0), pitch_lim)
-        skeleton += [(f"joint{i}_yaw", yaw_lim), (f"joint{i}_pitch", pitch_lim)]
+        if i == 1 and not p.root_joints:
+            u.link("link1", rod_x(structure, p.link_length, p.module_length))
+        else:
+            if i == 1:
+                moving = p.root_module_mass - root_stator
+                yaw_lim, pitch_lim = p.root_limits
+            else:
+                moving = p.link_module_mass * p.link_module_moving_fraction
+                stator = p.link_module_mass - moving
+                u.link(f"module{i}_stator", sphere(stator, 0.04))
+                u.fixed(f"module{i}_stator_mount", parent, f"module{i}_stator", origin)
+                yaw_lim, pitch_lim = p.link_limits
+            u.link(f"module{i}_yaw", sphere(moving, 0.04))
+            u.revolute(f"joint{i}_yaw", parent, f"module{i}_yaw", origin, (0, 0, 1), yaw_lim)
+            u.link(f"link{i}", rod_x(structure, p.link_length, p.module_length))
+            u.revolute(
+                f"joint{i}_pitch", f"module{i}_yaw", f"link{i}", (0, 0, 0), (0, 1, 0), pitch_lim
+            )
+            skeleton += [(f"joint{i}_yaw", yaw_lim), (f"joint{i}_pitch", pitch_lim)]
         for frac in p.rotor_positions:
             rotor_index += 1
             r = rotor_index
@@ -202,6 +212,7 @@ def build(p: RobotParams) -> tuple[str, str]:
         f"name: {p.name}",
         f"urdf: {p.name}.urdf",
         "end_effector_frame: ee",
+        *([f"base: {p.base}"] if p.base != "fixed" else []),
         "# Skeleton joints move the end effector; order as written here is the order used in reports.",
         "skeleton_joints:",
         *[jl(n, lim, "  ") for n, lim in skeleton],
@@ -281,7 +292,40 @@ DYNARM4X2 = RobotParams(
     prop_radius=0.0889,
 )
 
-ROBOTS = (DYNARM3, DYNARM4X2)
+#: DRAGON-like flying chain (after Zhao et al., ref. [11] of the paper): four links in a row, the
+#: first is the free-flying root, each joined to the next by a yaw + pitch module, one rotor per
+#: link centre on a 2-DoF (roll, pitch) gimbal; 4 x 30 N on 6.3 kg: thrust-to-weight 1.94.
+DRAGON4 = RobotParams(
+    name="dragon4",
+    n_links=4,
+    link_length=0.4,
+    module_length=0.08,
+    root_module_mass=0.0,
+    root_stator_fraction=0.5,
+    link_module_mass=0.5,
+    link_module_moving_fraction=0.8,
+    link_mass=1.0,
+    rotor_mass=0.15,
+    gimbal_mass=0.2,
+    rotor_positions=(0.5,),
+    gimbal_axes=("x", "y"),
+    root_limits=(
+        JointLimits(-math.pi, math.pi, 20.0, 60.0, 18.8),
+        JointLimits(-HALF_PI, HALF_PI, 20.0, 60.0, 18.8),
+    ),
+    link_limits=(
+        JointLimits(-HALF_PI, HALF_PI, 15.0, 30.0, 6.9),
+        JointLimits(-HALF_PI, HALF_PI, 15.0, 30.0, 6.9),
+    ),
+    gimbal_limits=XL430,
+    thrust_max=30.0,
+    sigma=0.0156,
+    prop_radius=0.1143,
+    root_joints=False,
+    base="floating",
+)
+
+ROBOTS = (DYNARM3, DYNARM4X2, DRAGON4)
 
 
 def main() -> None:

@@ -113,10 +113,15 @@ def _print_robots(summaries: list[RobotSummary], title: str) -> None:
     con.print(overview)
     for s in summaries:
         ratio = "-" if s.thrust_to_weight is None else f"{s.thrust_to_weight:.2f}"
+        root = (
+            "floating base"
+            if s.fixed_base_mass == 0.0
+            else f"+ {s.fixed_base_mass:.3f} kg fixed root"
+        )
         con.print(
             f"\n[bold]{escape(s.name)}[/] ({escape(s.robot_file)})\n"
             f"end effector: frame {escape(s.end_effector_frame)}; mass {s.moving_mass:.3f} kg "
-            f"moving (+ {s.fixed_base_mass:.3f} kg fixed root); Σ thrust max "
+            f"moving ({root}); Σ thrust max "
             f"{_fmt(s.thrust_max_total)} N = {ratio} × weight (g = {s.gravity:.4g} m/s²)"
         )
         joints = table(

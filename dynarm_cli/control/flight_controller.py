@@ -119,17 +119,33 @@ class FlightController:
         )
         robot = model.robot
         self.joint_reference = np.asarray(joint_reference, dtype=float).copy()
+        self.joint_velocity_reference = np.zeros_like(self.joint_reference)
+        self.joint_acceleration_reference = np.zeros_like(self.joint_reference)
         self.base_target = base_target
         self._gimbal = robot.vectoring_idx
         self._skeleton = robot.skeleton_idx
         self.gimbal_command = self.joint_reference[self._gimbal].copy()
         self._lo, self._hi = robot.q_lower, robot.q_upper
 
+    def set_joint_reference(
+        self, q_ref: FloatArray, qd_ref: FloatArray, qdd_ref: FloatArray
+    ) -> None:
+        """Skeleton-joint references of this cycle: angle [rad], rate [rad/s] and feed-forward
+        acceleration [rad/s²] (robot joint order; the gimbal entries are ignored)."""
+        sk = self._skeleton
+        self.joint_reference[sk] = np.asarray(q_ref, dtype=float)[sk]
+        self.joint_velocity_reference[sk] = np.asarray(qd_ref, dtype=float)[sk]
+        self.joint_acceleration_reference[sk] = np.asarray(qdd_ref, dtype=float)[sk]
+
     def _joint_targets(self, qj: FloatArray, qdj: FloatArray) -> FloatArray:
         s = self.settings
         a = np.empty_like(qj)
         sk, gi = self._skeleton, self._gimbal
-        a[sk] = s.joint_kp * (self.joint_reference[sk] - qj[sk]) - s.joint_kd * qdj[sk]
+        a[sk] = (
+            self.joint_acceleration_reference[sk]
+            + s.joint_kp * (self.joint_reference[sk] - qj[sk])
+            + s.joint_kd * (self.joint_velocity_reference[sk] - qdj[sk])
+        )
         a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
         return a
 

@@ -4,7 +4,8 @@
 the URDF through Pinocchio (:func:`pinocchio.computeTotalMass`): the mass of every link moved by a
 joint. The fixed root link (attached to the world, so it never has to be carried by thrust) is
 given apart as ``fixed_base_mass``. The thrust-to-weight ratio is Σ thrust_max / (m · g) with m the
-moving mass and g the magnitude of the model's gravity.
+moving mass and g the magnitude of the model's gravity. A robot whose file says ``base: floating``
+carries its root link too: its moving mass is the total mass and ``fixed_base_mass`` is 0.
 """
 
 from __future__ import annotations
@@ -134,6 +135,9 @@ def summarize_robot(robot: RobotModel) -> RobotSummary:
         for r in spec.rotors
     )
     moving_mass = float(pin.computeTotalMass(robot.model))
+    root_mass = float(robot.model.inertias[0].mass)
+    if spec.base == "floating":  # the free-flying root is carried by the thrust too
+        moving_mass, root_mass = moving_mass + root_mass, 0.0
     gravity = float(np.linalg.norm(robot.gravity_world))
     thrust_total = float(sum(r.thrust_max for r in rotors))
     weight = moving_mass * gravity
@@ -145,7 +149,7 @@ def summarize_robot(robot: RobotModel) -> RobotSummary:
         joints=tuple(joints),
         rotors=rotors,
         moving_mass=moving_mass,
-        fixed_base_mass=float(robot.model.inertias[0].mass),
+        fixed_base_mass=root_mass,
         gravity=gravity,
         thrust_max_total=thrust_total,
         thrust_to_weight=thrust_total / weight if weight > 0 else None,

@@ -32,6 +32,8 @@ from pathlib import Path
 
 from dynarm_cli.log import McapLogWriter, partial_log_path
 from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
+from dynarm_cli.pipeline.flight_runs import flight_to_files
+from dynarm_cli.pipeline.flight_setup import is_flight
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
 from dynarm_cli.runs.sources.dynarm import load_log
@@ -66,6 +68,8 @@ def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) 
 
 def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
     """Plan ``s`` into ``out_dir/plan.mcap`` and ``out_dir/summary.json`` (module docstring)."""
+    if is_flight(s):  # base: floating (docs/flight.md)
+        return flight_to_files(s, out_dir, "plan", progress)
     meta = prepare_plan(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / PLAN_LOG
@@ -77,6 +81,8 @@ def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) 
 
 def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
     """Simulate ``s`` into ``out_dir/sim.mcap`` and ``out_dir/summary.json`` (module docstring)."""
+    if is_flight(s):  # base: floating (docs/flight.md)
+        return flight_to_files(s, out_dir, "sim", progress)
     meta = prepare_simulation(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / SIM_LOG

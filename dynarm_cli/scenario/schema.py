@@ -21,6 +21,7 @@ from dynarm_cli.scenario.values import (
     NonNegativeReal,
     OptionKey,
     OptionValue,
+    Point,
     PositiveReal,
     Real,
     WeightField,
@@ -34,6 +35,7 @@ __all__ = [
     "MAX_RATE_HZ",
     "MIN_RATE_HZ",
     "TABLE_III_WEIGHTS",
+    "FlightConfig",
     "IDConfig",
     "IKConfig",
     "JointPD",
@@ -221,6 +223,27 @@ class SimConfig(Frozen):
     )
 
 
+class FlightConfig(Frozen):
+    """Flight settings of a ``base: floating`` run (docs/flight.md); ignored with a fixed base."""
+
+    controller: Literal["whole_body", "multirotor"] = Field(
+        default="whole_body",
+        description=(
+            "whole_body (flight ID over the whole body) or multirotor (the baseline: rigid "
+            "multirotor allocation from the current shape, joints by PD)"
+        ),
+    )
+    base_position: Point = Field(
+        default=(0.0, 0.0, 1.5), description="[x, y, z] the base holds, world frame [m]"
+    )
+    base_kp: PositiveReal = Field(default=25.0, description="base pose PD, number > 0 [1/s²]")
+    base_kd: PositiveReal = Field(default=10.0, description="base pose PD, number > 0 [1/s]")
+    ee_weight: NonNegativeReal = Field(
+        default=100.0,
+        description="weight of the end-effector task in the flight ID, number >= 0",
+    )
+
+
 class Limits(Frozen):
     """Bounds on the size of a run, checked before anything is allocated (docs/scenario.md)."""
 
@@ -258,6 +281,7 @@ class ScenarioSpec(Frozen):
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
     limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
+    flight: FlightConfig = Field(default_factory=FlightConfig, description="mapping")
 
     @field_validator("task")
     @classmethod

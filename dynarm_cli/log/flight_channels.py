@@ -1,0 +1,203 @@
+"""Flight channels of a dynarm log (``base: floating`` runs; docs/log-format.md, "Flight").
+
+Self-contained extra channels next to :data:`~dynarm_cli.log.channels.CHANNELS`, written by
+:class:`FlightLogWriter` from a :class:`FlightStepRecord` (a StepRecord with the base state and
+the thrust vectors):
+
+* ``/dynarm/flight/base_pose{,_target,_meas}`` — ``geometry_msgs/msg/PoseStamped``, frame
+  ``world``: base position [m] and orientation (quaternion x, y, z, w);
+* ``/dynarm/flight/base_twist{,_target,_meas}`` — ``geometry_msgs/msg/TwistStamped``, frame
+  ``base``: Pinocchio's free-flyer velocity [v_B (m/s); ω_B (rad/s)], both in the base frame;
+* ``/dynarm/flight/thrust_vec/<rotor>`` — ``geometry_msgs/msg/Vector3Stamped``, frame ``world``:
+  the thrust vector each rotor exerts [N].
+
+``base_pose`` / ``base_twist`` are the state the flight ID used (plan: the planned state; sim: the
+measured one), ``_target`` the held base pose, ``_meas`` (simulator only) the DART state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dynarm_cli.log import cdr
+from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
+from dynarm_cli.log.records import StepRecord
+
+POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
+TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
+VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
+BASE_FRAME = "base"
+WORLD_FRAME = "world"
+PREFIX = "/dynarm/flight"
+
+
+@dataclass(frozen=True)
+class FlightChannel:
+    """One flight topic: its type, frame, the FlightStepRecord field and element count."""
+
+    topic: str
+    msgtype: str
+    frame_id: str
+    record_field: str
+    size: int
+    optional: bool = False
+    rotor: int | None = None  # thrust_vec: the rotor's index
+
+
+def flight_channels(rotor_names: tuple[str, ...], sim: bool) -> tuple[FlightChannel, ...]:
+    """The flight channels of a log with these rotors (``sim``: with the measured twins)."""
+    out: list[FlightChannel] = []
+    for suffix in ("", "_target", "_meas"):
+        if suffix == "_meas" and not sim:
+            continue
+        out.append(
+            FlightChannel(
+                f"{PREFIX}/base_pose{suffix}", POSE_STAMPED, WORLD_FRAME, f"base_pose{suffix}", 7
+            )
+        )
+        out.append(
+            FlightChannel(
+                f"{PREFIX}/base_twist{suffix}",
+                TWIST_STAMPED,
+                BASE_FRAME,
+                f"base_twist{suffix}",
+                6,
+            )
+        )
+    for i, name in enumerate(rotor_names):
+        out.append(
+            FlightChannel(
+                f"{PREFIX}/thrust_vec/{name}",
+                VECTOR3_STAMPED,
+                WORLD_FRAME,
+                "thrust_vec",
+                3,
+                rotor=i,
+            )
+        )
+    return tuple(out)
+
+
+@dataclass(kw_only=True)
+class FlightStepRecord(StepRecord):
+    """A StepRecord with the floating base and the thrust vectors.
+
+    Attributes:
+        base_pose, base_pose_target, base_pose_meas: [p_W (3) [m]; quat x, y, z, w (4)] (7,).
+        base_twist, base_twist_target, base_twist_meas: [v_B (3) [m/s]; ω_B (3) [rad/s]] (6,),
+            base frame (free-flyer convention).
+        thrust_vec: world-frame thrust vector of every rotor (Nr, 3) [N].
+        ``_meas`` fields are the simulator's (``None`` in a plan).
+    """
+
+    base_pose: np.ndarray
+    base_pose_target: np.ndarray
+    base_twist: np.ndarray
+    base_twist_target: np.ndarray
+    thrust_vec: np.ndarray
+    base_pose_meas: np.ndarray | None = None
+    base_twist_meas: np.ndarray | None = None
+
+
+def _stamped_f64_encoder(frame_id: str, count: int) -> Callable[[bytes, bytes], bytes]:
+    """Encoder of a Header + ``count`` float64 message (PoseStamped 7, TwistStamped 6, Vector3
+    Stamped 3: their bodies are plain float64 runs)."""
+    layout = cdr._Layout()
+    layout.slot(8, 4)  # header.stamp
+    layout.string(frame_id)
+    layout.slot(8 * count, 8)
+    body = layout.build()
+
+    def encode(stamp: bytes, values: bytes) -> bytes:
+        return body((stamp, values))
+
+    return encode
+
+
+class FlightLogWriter(McapLogWriter):
+    """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`)."""
+
+    def __init__(self, path: Path, meta: Any, *, sim: bool, **kwargs: Any) -> None:
+        self._flight = flight_channels(meta.rotor_names, sim)
+        super().__init__(path, meta, **kwargs)
+
+    def _start(self, chunk_size: int, compression: str) -> None:
+        super()._start(chunk_size, compression)
+        schemas = {
+            t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
+            for t in (POSE_STAMPED, TWIST_STAMPED)
+        }
+        schemas[VECTOR3_STAMPED] = self._schemas[VECTOR3_STAMPED]
+        f64 = cdr.f64_bytes
+        for ch in self._flight:
+            channel_id = self._writer.register_channel(
+                topic=ch.topic, message_encoding="cdr", schema_id=schemas[ch.msgtype]
+            )
+            encode = _stamped_f64_encoder(ch.frame_id, ch.size)
+            field, rotor = ch.record_field, ch.rotor
+
+            def emit(
+                stamp: bytes,
+                rec: StepRecord,
+                encode: Callable[[bytes, bytes], bytes] = encode,
+                field: str = field,
+                rotor: int | None = rotor,
+            ) -> bytes:
+                value = np.asarray(getattr(rec, field), dtype=float)
+                return encode(stamp, f64(value if rotor is None else value[rotor]))
+
+            self._emitters.append((channel_id, emit))
+
+
+@dataclass(frozen=True)
+class FlightSeries:
+    """The flight channels of a log as arrays (N steps).
+
+    Attributes:
+        t: stamps [s]; base_pose*: (N, 7); base_twist*: (N, 6); thrust_vec: (N, Nr, 3).
+    """
+
+    t: np.ndarray
+    fields: dict[str, np.ndarray]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+
+def read_flight_series(path: Path, rotor_names: tuple[str, ...]) -> FlightSeries:
+    """Decode the flight channels of the log at ``path`` (rosbags' ROS 2 type store)."""
+    from mcap.reader import make_reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    rows: dict[str, list[np.ndarray]] = {}
+    stamps: list[float] = []
+    thrust: dict[str, list[np.ndarray]] = {n: [] for n in rotor_names}
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            topic = channel.topic
+            if not topic.startswith(PREFIX) or schema is None:
+                continue
+            msg: Any = store.deserialize_cdr(message.data, schema.name)
+            name = topic[len(PREFIX) + 1 :]
+            if schema.name == POSE_STAMPED:
+                p, o = msg.pose.position, msg.pose.orientation
+                rows.setdefault(name, []).append(np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w]))
+                if name == "base_pose":
+                    stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            elif schema.name == TWIST_STAMPED:
+                lin, ang = msg.twist.linear, msg.twist.angular
+                rows.setdefault(name, []).append(
+                    np.array([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z])
+                )
+            else:
+                vec = msg.vector
+                thrust[name.split("/", 1)[1]].append(np.array([vec.x, vec.y, vec.z]))
+    fields = {k: np.array(v) for k, v in rows.items()}
+    fields["thrust_vec"] = np.stack([np.array(thrust[n]) for n in rotor_names], axis=1)
+    return FlightSeries(np.array(stamps), fields)

@@ -1,0 +1,58 @@
+"""Run a ``base: floating`` scenario into files (the flight branch of :mod:`~dynarm_cli.pipeline.runs`).
+
+The same rules as fixed-base runs (``plan.mcap`` / ``sim.mcap`` + ``summary.json``, partial logs,
+atomic writes), with the flight channels (:mod:`dynarm_cli.log.flight_channels`) in the log and
+the flight numbers in ``flight.json``: the worst base position [m] and attitude [rad] errors, the
+worst end-effector error [m], the worst dynamics residual over all rows [N, N·m] (plan) and the
+largest thrust and joint-torque ratios to their limits (simulation).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from dynarm_cli.log.atomic import atomic_write
+from dynarm_cli.log.flight_channels import FlightLogWriter
+from dynarm_cli.metrics.summary import RunTiming, summarize, write_summary
+from dynarm_cli.runs.sources.dynarm import load_log
+from dynarm_cli.scenario import Scenario
+
+if TYPE_CHECKING:
+    from dynarm_cli.pipeline.runs import RunFiles
+
+Progress = Callable[[int, int], None]
+FLIGHT_JSON = "flight.json"
+
+
+def flight_to_files(
+    s: Scenario, out_dir: Path, kind: str, progress: Progress | None = None
+) -> RunFiles:
+    """Plan (``kind="plan"``) or simulate (``"sim"``) the flight scenario ``s`` into ``out_dir``."""
+    from dynarm_cli.pipeline.flight_plan import prepare_flight_plan, run_flight_plan
+    from dynarm_cli.pipeline.flight_sim import prepare_flight_simulation, run_flight_simulation
+    from dynarm_cli.pipeline.runs import PLAN_LOG, SIM_LOG, SUMMARY, RunFiles, remove_superseded
+
+    meta = prepare_flight_plan(s) if kind == "plan" else prepare_flight_simulation(s)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log_path = out_dir / (PLAN_LOG if kind == "plan" else SIM_LOG)
+    with FlightLogWriter(log_path, meta, sim=kind == "sim", keep_partial=True) as writer:
+        if kind == "plan":
+            outcome: object = run_flight_plan(s, writer.write_step, progress)
+        else:
+            outcome = run_flight_simulation(s, writer.write_step, progress)
+        remove_superseded(out_dir, log_path)
+        (out_dir / FLIGHT_JSON).unlink(missing_ok=True)
+    numbers = {k: v for k, v in asdict(outcome).items() if k != "meta"}  # type: ignore[call-overload]
+    timing = None
+    if kind == "sim":
+        rtf = numbers["sim_time"] / numbers["wall_time"] if numbers["wall_time"] > 0 else None
+        timing = RunTiming(numbers["wall_time"], rtf)
+    summary = summarize(load_log(log_path), timing)
+    write_summary(summary, out_dir / SUMMARY)
+    with atomic_write(out_dir / FLIGHT_JSON) as tmp:
+        tmp.write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")
+    return RunFiles(log_path, out_dir / SUMMARY, summary)

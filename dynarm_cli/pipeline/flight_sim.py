@@ -1,0 +1,260 @@
+"""`dynarm simulate` with a floating base: DART with a free root, the flight controller or the
+multirotor baseline (docs/flight.md).
+
+Every control cycle, at the measured DART state (free-flyer coordinates,
+:class:`~dynarm_cli.sim.dart_flyer.DartFlyer`): the joint references of the end-effector target
+with the base at its target (:mod:`dynarm_cli.pipeline.flight_setup`), then
+
+* ``flight.controller: whole_body`` — :class:`~dynarm_cli.control.flight_controller.FlightController`:
+  desired thrust vectors steer the gimbals; the applied (τ, λ) come from the flight ID at the
+  rotors' *actual* axes (gimbal lag handled);
+* ``flight.controller: multirotor`` — the baseline the paper's introduction criticises: the body
+  frozen in its current shape is a rigid multirotor; the thrust vectors that give the base-pose
+  PD's wrench on that rigid body (least squares, magnitude clipped to λ_max) steer the gimbals
+  and are applied along the actual axes; the joints are PD-controlled separately
+  (``sim.joint_pd``), the gimbals by their servo PD towards the commanded angles.
+
+One DART step per cycle (``sim.step_hz`` = ``rate_hz``). A base more than 1 m from its target or
+a non-finite state raises :class:`SimulationDivergedError`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
+from dynarm_cli.control.flight_tasks import base_acceleration_target
+from dynarm_cli.errors import ScenarioError, SimulationDivergedError
+from dynarm_cli.log.flight_channels import FlightStepRecord
+from dynarm_cli.log.records import LogMeta
+from dynarm_cli.model.floating import FlightTerms
+from dynarm_cli.pipeline.build import per_name_vector
+from dynarm_cli.pipeline.flight_plan import gimbal_commands
+from dynarm_cli.pipeline.flight_setup import FlightSetup, flight_setup
+from dynarm_cli.pipeline.plan import Progress, StepSink
+from dynarm_cli.scenario import Scenario
+from dynarm_cli.trajectory import EEReference
+
+FloatArray = NDArray[np.float64]
+#: Gimbal servo PD of the baseline [N·m/rad, N·m·s/rad] (XL430-class servos).
+BASELINE_GIMBAL_KP, BASELINE_GIMBAL_KD = 5.0, 0.1
+MAX_BASE_ERROR = 1.0  # [m]
+
+
+@dataclass(frozen=True)
+class FlightSimOutcome:
+    """What a flight simulation did (worst errors over the run)."""
+
+    meta: LogMeta
+    steps: int
+    wall_time: float  # [s]
+    sim_time: float  # [s]
+    max_base_position_error: float  # [m]
+    max_base_attitude_error: float  # [rad]
+    max_ee_error: float  # [m]
+    max_thrust_ratio: float  # max λ / λ_max
+    max_torque_ratio: float  # max |τ| / τ_peak over the joints
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+def prepare_flight_simulation(s: Scenario) -> LogMeta:
+    """Build and check everything a flight simulation needs; its log metadata."""
+    if abs(s.sim.step_hz - s.rate_hz) > 1e-9 * s.rate_hz:
+        raise ScenarioError(
+            f"{s.source}: sim.step_hz: {s.sim.step_hz:g} Hz (allowed with base: floating: "
+            f"rate_hz, {s.rate_hz:g} Hz — one DART step per control cycle)"
+        )
+    return flight_setup(s, "sim").meta
+
+
+class MultirotorBaseline:
+    """Rigid-multirotor thrust allocation from the current shape + separate joint PD."""
+
+    def __init__(self, setup: FlightSetup, kp: FloatArray, kd: FloatArray) -> None:
+        self.setup = setup
+        self.kp, self.kd = kp, kd
+        robot = setup.robot
+        self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
+
+    def step(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        terms: FlightTerms,
+        q_ref: FloatArray,
+        qd_ref: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(τ (n,) [N·m], λ along the actual axes (Nr,) [N], desired vectors (Nr, 3) [N])."""
+        fm, robot = self.setup.model, self.setup.robot
+        pos, R = fm.base_pose(q)
+        a = base_acceleration_target(pos, R, v[:6], self.setup.base_target, self.setup.base_gains)
+        # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
+        # joint motion and its coupling terms are ignored (the conventional assumption).
+        M_bb = terms.mass_matrix[:6, :6]
+        v_rigid = np.zeros_like(v)
+        v_rigid[:6] = v[:6]
+        wrench = M_bb @ a + fm.rnea(q, v_rigid, np.zeros_like(v))[:6]
+        B_base = terms.thrust_map_vector[:6]
+        f = np.linalg.lstsq(B_base, wrench, rcond=None)[0].reshape(-1, 3)
+        mag = np.linalg.norm(f, axis=1)
+        lam_max = robot.thrust_max
+        scale = np.minimum(1.0, lam_max / np.maximum(mag, 1e-12))
+        f = f * scale[:, None]
+        self.gimbal_cmd = gimbal_commands(fm, terms, f, self.gimbal_cmd)
+        lam = np.clip(np.einsum("ij,ij->i", f, terms.rotor_axis_world), robot.thrust_min, lam_max)
+        qj, qdj = fm.joints(q), v[6:]
+        ref = q_ref.copy()
+        ref[list(robot.vectoring_idx)] = self.gimbal_cmd
+        tau = self.kp * (ref - qj) + self.kd * (qd_ref - qdj)
+        lo, hi = robot.torque_limits("peak")
+        return np.clip(tau, lo, hi), lam, f
+
+
+def run_flight_simulation(
+    s: Scenario, sink: StepSink, progress: Progress | None = None
+) -> FlightSimOutcome:
+    """Simulate the flight scenario in DART; one :class:`FlightStepRecord` per cycle."""
+    from dynarm_cli.sim.dart_flyer import DartFlyer
+
+    prepare_flight_simulation(s)
+    setup = flight_setup(s, "sim")
+    fm, robot = setup.model, setup.robot
+    times = setup.times
+    pos_t, vel_t, acc_t = setup.trajectory.sample_many(times)
+    base_pos = setup.base_position
+    gi, sk = list(robot.vectoring_idx), list(robot.skeleton_idx)
+    jr0 = setup.planner.step(EEReference(pos_t[0] - base_pos, vel_t[0], acc_t[0]), 0.0)
+    q = fm.configuration(jr0.q_des, base_pos)
+    v = np.zeros(fm.nv)
+    ctrl = FlightController(
+        fm,
+        setup.weights,
+        setup.limits,
+        jr0.q_des,
+        setup.base_target,
+        FlightControllerSettings(base_gains=setup.base_gains, form=setup.form, solver=setup.solver),
+    )
+    ctrl.step(q, v)  # hover directions → gimbal commands at the start
+    qj = jr0.q_des.copy()
+    qj[gi] = ctrl.gimbal_command
+    q = fm.configuration(qj, base_pos)
+    baseline = None
+    if s.flight.controller == "multirotor":
+        names = robot.joint_names
+        kp = per_name_vector(s, "sim.joint_pd.kp", s.sim.joint_pd.kp, names, 0.0)
+        kd = per_name_vector(s, "sim.joint_pd.kd", s.sim.joint_pd.kd, names, 0.0)
+        kp[gi], kd[gi] = BASELINE_GIMBAL_KP, BASELINE_GIMBAL_KD
+        baseline = MultirotorBaseline(setup, kp, kd)
+        baseline.gimbal_cmd = ctrl.gimbal_command.copy()
+    sim = DartFlyer(robot, s.rate_hz)
+    sim.set_state(q, v)
+    _, tau_peak = robot.torque_limits("peak")
+    worst = {"pos": 0.0, "rot": 0.0, "ee": 0.0, "thrust": 0.0, "tau": 0.0}
+    pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
+    n = len(times)
+    start = time.perf_counter()
+    for k, t in enumerate(times):
+        q, v = sim.state()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
+        bpos, R = fm.base_pose(q)
+        err = float(np.linalg.norm(bpos - base_pos))
+        if err > MAX_BASE_ERROR:
+            raise SimulationDivergedError(
+                f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
+                f"(allowed: {MAX_BASE_ERROR:g} m)"
+            )
+        jr = setup.planner.step(EEReference(pos_t[k] - base_pos, vel_t[k], acc_t[k]), float(t))
+        terms = fm.compute(q, v)
+        if baseline is None:
+            ctrl.set_joint_reference(jr.q_des, jr.qd_des, jr.qdd_ff)
+            cmd = ctrl.step(q, v, float(t))
+            tau, lam = cmd.tau, cmd.thrust
+            applied = cmd.applied
+            status, residual, solve_time = applied.status, applied.residual, applied.solve_time
+            active, qdd = applied.active_limits, applied.qdd[6:]
+            gimbal_cmd = cmd.gimbal_command
+        else:
+            tick = time.perf_counter()
+            tau, lam, _ = baseline.step(q, v, terms, jr.q_des, jr.qd_des)
+            status, residual, solve_time = "baseline", float("nan"), time.perf_counter() - tick
+            active, qdd = (), np.zeros(robot.nq)
+            gimbal_cmd = baseline.gimbal_cmd
+        f_applied = lam[:, None] * terms.rotor_axis_world
+        gen = terms.thrust_map_axis @ lam
+        ee_vel = terms.ee_jacobian_world @ v
+        qj = fm.joints(q)
+        q_des = jr.q_des.copy()
+        q_des[gi] = gimbal_cmd
+        pose = np.array(q[:7])
+        twist = np.array(v[:6])
+        rec = FlightStepRecord(
+            t=float(t),
+            q=qj,
+            qd=np.array(v[6:]),
+            qdd=np.asarray(qdd, dtype=float),
+            q_des=q_des,
+            qd_des=jr.qd_des,
+            tau=tau,
+            tau_by_thrust=gen[6:],
+            rnea=tau + gen[6:],
+            thrust=lam,
+            ee_pos=terms.ee_pos_world,
+            ee_vel=ee_vel,
+            ee_pos_target=pos_t[k],
+            ee_vel_target=vel_t[k],
+            ee_acc_target=acc_t[k],
+            q_meas=qj,
+            qd_meas=np.array(v[6:]),
+            q_true=qj,
+            qd_true=np.array(v[6:]),
+            ee_pos_meas=terms.ee_pos_world,
+            ee_vel_meas=ee_vel,
+            tau_cmd=tau,
+            thrust_cmd=lam,
+            tau_applied=tau,
+            thrust_applied=lam,
+            status=status,
+            solve_time=solve_time,
+            residual=residual if np.isfinite(residual) else 0.0,
+            active_limits=active,
+            flagged=False,
+            base_pose=pose,
+            base_pose_target=pose_target,
+            base_pose_meas=pose,
+            base_twist=twist,
+            base_twist_target=np.zeros(6),
+            base_twist_meas=twist,
+            thrust_vec=f_applied,
+        )
+        sink(rec)
+        worst["pos"] = max(worst["pos"], err)
+        worst["rot"] = max(worst["rot"], float(np.linalg.norm(pin.log3(R))))
+        worst["ee"] = max(worst["ee"], float(np.linalg.norm(terms.ee_pos_world - pos_t[k])))
+        worst["thrust"] = max(worst["thrust"], float(np.max(lam / robot.thrust_max)))
+        worst["tau"] = max(worst["tau"], float(np.max(np.abs(tau)[sk] / tau_peak[sk])))
+        sim.apply(tau, lam)
+        sim.step()
+        if progress is not None:
+            progress(k + 1, n)
+    wall = time.perf_counter() - start
+    return FlightSimOutcome(
+        meta=setup.meta,
+        steps=n,
+        wall_time=wall,
+        sim_time=float(times[-1]),
+        max_base_position_error=worst["pos"],
+        max_base_attitude_error=worst["rot"],
+        max_ee_error=worst["ee"],
+        max_thrust_ratio=worst["thrust"],
+        max_torque_ratio=worst["tau"],
+    )
