@@ -1,0 +1,126 @@
+"""Flight as a job (issue #15 slice 5): dragon4, `plan`/`simulate` with base: floating, the flight
+log channels and the multirotor baseline. DART runs stay ≤ 1.5 s; the 10 s hover is in
+scripts/flight_hover.py and docs/flight.md."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynarm_cli.errors import ScenarioError, SimulationDivergedError
+from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.model.summary import summarize_robot
+from dynarm_cli.resources import builtin_robot_file
+from dynarm_cli.scenario import Scenario, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+G = 9.81
+
+
+def _scenario(name: str, **flight: object) -> Scenario:
+    s = load_scenario(SCENARIOS / f"{name}.yaml")
+    if flight:
+        s = s.model_copy(update={"flight": s.flight.model_copy(update=flight)})
+    return s
+
+
+def test_dragon4_is_a_flying_chain_with_stated_limits() -> None:
+    path = builtin_robot_file("dragon4")
+    assert path is not None
+    robot = RobotModel.from_file(path)
+    s = summarize_robot(robot)
+    assert robot.spec.base == "floating"
+    assert (len(s.skeleton_joints), len(s.vectoring_joints), len(s.rotors)) == (6, 8, 4)
+    assert all(len(r.vectoring_joints) == 2 for r in s.rotors)
+    # the floating root carries a rotor and is carried by the thrust: all 6.3 kg move
+    assert s.fixed_base_mass == 0.0
+    assert s.moving_mass == pytest.approx(4 * 1.2 + 3 * 0.5, abs=1e-5)  # + the 1 mg ee frame
+    assert s.thrust_to_weight == pytest.approx(120.0 / (s.moving_mass * G), rel=1e-12)
+    assert round(s.thrust_to_weight, 2) == 1.94
+    assert robot.model.frames[robot.rotors[0].parent_frame_id].name.startswith("link1")
+
+
+def test_flight_plan_residual_on_all_rows_and_limits(tmp_path: Path) -> None:
+    from dynarm_cli.log.flight_channels import read_flight_series
+    from dynarm_cli.pipeline.runs import plan_to_files
+    from dynarm_cli.runs.sources.dynarm import load_log
+
+    s = _scenario("flight_swing").model_copy(update={"rate_hz": 200.0})
+    files = plan_to_files(s, tmp_path)
+    numbers = json.loads((tmp_path / "flight.json").read_text())
+    assert numbers["max_residual"] <= 1e-6  # base rows included
+    assert numbers["max_base_position_error"] <= 1e-3
+    assert numbers["max_ee_error"] <= 5e-3
+    log = load_log(files.log).log
+    meta = log.meta
+    assert np.all(log.tau <= meta.torque_max + 1e-6) and np.all(log.tau >= meta.torque_min - 1e-6)
+    assert np.all(log.thrust <= meta.thrust_max + 1e-6)
+    series = read_flight_series(files.log, meta.rotor_names)
+    n = log.n_steps
+    assert series["base_pose"].shape == (n, 7) and series["base_twist_target"].shape == (n, 6)
+    assert "base_pose_meas" not in series.fields  # plans have no measurement
+    np.testing.assert_allclose(np.linalg.norm(series["thrust_vec"], axis=2), log.thrust, atol=1e-9)
+    np.testing.assert_allclose(series["base_pose_target"][:, :3], [[0.0, 0.0, 1.5]] * n)
+    np.testing.assert_allclose(series.t, log.t, atol=1e-9)
+
+
+def test_flight_plan_refuses_the_closed_loop_baseline() -> None:
+    from dynarm_cli.pipeline.flight_plan import prepare_flight_plan
+
+    with pytest.raises(ScenarioError, match=r"flight\.controller: 'multirotor' is a closed-loop"):
+        prepare_flight_plan(_scenario("flight_swing", controller="multirotor"))
+
+
+def test_flight_sim_needs_one_dart_step_per_cycle() -> None:
+    from dynarm_cli.pipeline.flight_sim import prepare_flight_simulation
+
+    s = _scenario("flight_hover")
+    s = s.model_copy(update={"sim": s.sim.model_copy(update={"step_hz": 2000.0})})
+    with pytest.raises(ScenarioError, match=r"sim\.step_hz: 2000 Hz \(allowed with base: floating"):
+        prepare_flight_simulation(s)
+
+
+def test_flight_swing_in_dart_meets_the_issue_numbers(tmp_path: Path) -> None:
+    """EE ≤ 1 cm, base within 2 cm and 2°, thrust and torque within limits (issue #15)."""
+    from dynarm_cli.log.flight_channels import read_flight_series
+    from dynarm_cli.pipeline.runs import simulate_to_files
+
+    files = simulate_to_files(_scenario("flight_swing"), tmp_path)
+    numbers = json.loads((tmp_path / "flight.json").read_text())
+    assert numbers["max_ee_error"] <= 0.01
+    assert numbers["max_base_position_error"] <= 0.02
+    assert np.degrees(numbers["max_base_attitude_error"]) <= 2.0
+    assert numbers["max_thrust_ratio"] <= 1.0 and numbers["max_torque_ratio"] <= 1.0
+    series = read_flight_series(files.log, _rotors())
+    np.testing.assert_allclose(series["base_pose"], series["base_pose_meas"])
+    travel = np.linalg.norm(np.subtract([0.60, 0.82, 1.5], [0.94103581, 1.18585401, 1.5]))
+    assert travel >= 0.5
+
+
+def _rotors() -> tuple[str, ...]:
+    path = builtin_robot_file("dragon4")
+    assert path is not None
+    return RobotModel.from_file(path).rotor_names
+
+
+def test_multirotor_baseline_loses_the_base_on_the_same_task() -> None:
+    """The rigid-multirotor allocation with separate joint PD cannot hold the base."""
+    from dynarm_cli.pipeline.flight_sim import run_flight_simulation
+
+    records: list[object] = []
+    with pytest.raises(SimulationDivergedError, match=r"the base left its target"):
+        run_flight_simulation(_scenario("flight_swing", controller="multirotor"), records.append)
+    assert 0 < len(records) < 1501
+
+
+def test_flight_hover_short_in_dart() -> None:
+    from dynarm_cli.pipeline.flight_sim import run_flight_simulation
+
+    s = _scenario("flight_hover")
+    s = s.model_copy(update={"task": s.task.model_copy(update={"hold_after": 0.4})})
+    out = run_flight_simulation(s, lambda rec: None)
+    assert out.max_base_position_error <= 1e-3
+    assert np.degrees(out.max_base_attitude_error) <= 0.1
