@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dynarm_cli.errors import ScenarioError, SimulationDivergedError
+from dynarm_cli.errors import ScenarioError
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.model.summary import summarize_robot
 from dynarm_cli.resources import builtin_robot_file
@@ -106,14 +106,16 @@ def _rotors() -> tuple[str, ...]:
     return RobotModel.from_file(path).rotor_names
 
 
-def test_multirotor_baseline_loses_the_base_on_the_same_task() -> None:
-    """The rigid-multirotor allocation with separate joint PD cannot hold the base."""
+def test_multirotor_baseline_misses_the_end_effector_on_the_same_task() -> None:
+    """The rigid-multirotor allocation with separate joint servos: the base holds, the end
+    effector does not (measured: 8.4 cm against 0.7 cm, docs/flight.md)."""
     from dynarm_cli.pipeline.flight_sim import run_flight_simulation
 
-    records: list[object] = []
-    with pytest.raises(SimulationDivergedError, match=r"the base left its target"):
-        run_flight_simulation(_scenario("flight_swing", controller="multirotor"), records.append)
-    assert 0 < len(records) < 1501
+    s = _scenario("flight_swing", controller="multirotor")
+    s = s.model_copy(update={"task": s.task.model_copy(update={"hold_after": 0.0})})
+    out = run_flight_simulation(s, lambda rec: None)
+    assert out.max_base_position_error <= 0.02
+    assert out.max_ee_error >= 0.05  # the whole-body controller: <= 0.01 on the same task
 
 
 def test_flight_hover_short_in_dart() -> None:

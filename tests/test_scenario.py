@@ -321,7 +321,7 @@ def test_unknown_builtin_name(tmp_path: Path) -> None:
 
 CIRCLE = {"type": "circle", "center": [1.5, 0, 0.15], "radius": 0.4, "speed": 2.5}
 WAYPOINTS = {"type": "waypoints", "points": [[0, 0, 0], [1, 0, 0]], "times": [0, 1]}
-TOP_KEYS = r"\(allowed: name, robot, base, rate_hz, task, planner, id, sim, limits\)"
+TOP_KEYS = r"\(allowed: name, robot, base, rate_hz, task, planner, id, sim, limits, flight\)"
 
 ERROR_CASES: list[tuple[str, Callable[[], object], str]] = [
     # unknown keys at every level

@@ -78,9 +78,9 @@ def test_dynarm3_is_the_papers_robot() -> None:
 def test_robots_json_lists_every_builtin(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["robots", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert [r["name"] for r in doc["robots"]] == builtin_robot_names() == ["dynarm3", "dynarm4x2"]
+    assert [r["name"] for r in doc["robots"]] == builtin_robot_names() == ["dragon4", "dynarm3", "dynarm4x2"]
     assert doc["units"]["moving_mass"] == "kg" and doc["units"]["thrust_max"] == "N"
-    d3 = doc["robots"][0]
+    d3 = doc["robots"][1]
     ref = summarize_robot(RobotModel.from_file(ROBOT_FILES["dynarm3"]))
     assert d3["thrust_to_weight"] == pytest.approx(ref.thrust_to_weight)
     assert d3["skeleton_joints"] == list(ref.skeleton_joints)
@@ -108,7 +108,7 @@ def test_robots_of_a_file_and_an_unknown_name(capsys: pytest.CaptureFixture[str]
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert err[0].startswith("dynarm: error: nosuch: no such robot file or built-in robot")
-    assert "dynarm3, dynarm4x2" in err[0]
+    assert "dragon4, dynarm3, dynarm4x2" in err[0]
 
 
 # -- dynarm init ---------------------------------------------------------------------------------
@@ -126,6 +126,8 @@ EXPECTED_FILES = {
     "scenarios/fig8_figure_eight.yaml",
     "scenarios/fig8_realism.yaml",
     "scenarios/dynarm4x2_swing.yaml",
+    "scenarios/flight_hover.yaml",
+    "scenarios/flight_swing.yaml",
     "scenarios/sweeps/ci_sweep.yaml",
     "scenarios/sweeps/paper_weight_sweep.yaml",
     "scenarios/sweeps/speed_sweep.yaml",
@@ -143,7 +145,7 @@ def starter_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     target = tmp_path / "mine"
     assert main(["init", str(target)]) == 0
     out = capsys.readouterr().out
-    assert f"15 files in {target}" in out
+    assert f"17 files in {target}" in out
     return target
 
 

@@ -11,8 +11,11 @@ with the base at its target (:mod:`dynarm_cli.pipeline.flight_setup`), then
 * ``flight.controller: multirotor`` — the baseline the paper's introduction criticises: the body
   frozen in its current shape is a rigid multirotor; the thrust vectors that give the base-pose
   PD's wrench on that rigid body (least squares, magnitude clipped to λ_max) steer the gimbals
-  and are applied along the actual axes; the joints are PD-controlled separately
-  (``sim.joint_pd``), the gimbals by their servo PD towards the commanded angles.
+  and are applied along the actual axes; the joints are position servos (``sim.joint_pd``; the
+  gimbals at the ``sim.gimbal_pd`` gains towards the commanded angles), run inside DART as
+  implicit joint springs and dampers (:meth:`~dynarm_cli.sim.dart_flyer.DartFlyer.set_joint_servos`),
+  as a servo's own high-rate loop is — an explicit PD at 1 kHz on the base link's small roll
+  inertia is unstable by itself, which would say nothing about the method.
 
 One DART step per cycle (``sim.step_hz`` = ``rate_hz``). A base more than 1 m from its target or
 a non-finite state raises :class:`SimulationDivergedError`.
@@ -41,8 +44,6 @@ from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
 
 FloatArray = NDArray[np.float64]
-#: Gimbal servo PD of the baseline [N·m/rad, N·m·s/rad] (XL430-class servos).
-BASELINE_GIMBAL_KP, BASELINE_GIMBAL_KD = 5.0, 0.1
 MAX_BASE_ERROR = 1.0  # [m]
 
 
@@ -111,12 +112,15 @@ class MultirotorBaseline:
         f = f * scale[:, None]
         self.gimbal_cmd = gimbal_commands(fm, terms, f, self.gimbal_cmd)
         lam = np.clip(np.einsum("ij,ij->i", f, terms.rotor_axis_world), robot.thrust_min, lam_max)
-        qj, qdj = fm.joints(q), v[6:]
-        ref = q_ref.copy()
+        ref = np.array(q_ref, dtype=float)
         ref[list(robot.vectoring_idx)] = self.gimbal_cmd
-        tau = self.kp * (ref - qj) + self.kd * (qd_ref - qdj)
-        lo, hi = robot.torque_limits("peak")
-        return np.clip(tau, lo, hi), lam, f
+        return ref, lam, f
+
+    def servo_torque(
+        self, q_joints: FloatArray, qd_joints: FloatArray, ref: FloatArray
+    ) -> FloatArray:
+        """kp (ref − q) − kd q̇ [N·m]: the servo torque at the start of the step (logged)."""
+        return self.kp * (ref - q_joints) - self.kd * qd_joints
 
 
 def run_flight_simulation(
@@ -152,7 +156,9 @@ def run_flight_simulation(
         names = robot.joint_names
         kp = per_name_vector(s, "sim.joint_pd.kp", s.sim.joint_pd.kp, names, 0.0)
         kd = per_name_vector(s, "sim.joint_pd.kd", s.sim.joint_pd.kd, names, 0.0)
-        kp[gi], kd[gi] = BASELINE_GIMBAL_KP, BASELINE_GIMBAL_KD
+        gkp = per_name_vector(s, "sim.gimbal_pd.kp", s.sim.gimbal_pd.kp, names, 0.0)
+        gkd = per_name_vector(s, "sim.gimbal_pd.kd", s.sim.gimbal_pd.kd, names, 0.0)
+        kp[gi], kd[gi] = gkp[gi], gkd[gi]
         baseline = MultirotorBaseline(setup, kp, kd)
         baseline.gimbal_cmd = ctrl.gimbal_command.copy()
     sim = DartFlyer(robot, s.rate_hz)
@@ -185,7 +191,9 @@ def run_flight_simulation(
             gimbal_cmd = cmd.gimbal_command
         else:
             tick = time.perf_counter()
-            tau, lam, _ = baseline.step(q, v, terms, jr.q_des, jr.qd_des)
+            ref, lam, _ = baseline.step(q, v, terms, jr.q_des, jr.qd_des)
+            sim.set_joint_servos(baseline.kp, baseline.kd, ref)
+            tau = baseline.servo_torque(fm.joints(q), v[6:], ref)
             status, residual, solve_time = "baseline", float("nan"), time.perf_counter() - tick
             active, qdd = (), np.zeros(robot.nq)
             gimbal_cmd = baseline.gimbal_cmd
@@ -242,7 +250,7 @@ def run_flight_simulation(
         worst["ee"] = max(worst["ee"], float(np.linalg.norm(terms.ee_pos_world - pos_t[k])))
         worst["thrust"] = max(worst["thrust"], float(np.max(lam / robot.thrust_max)))
         worst["tau"] = max(worst["tau"], float(np.max(np.abs(tau)[sk] / tau_peak[sk])))
-        sim.apply(tau, lam)
+        sim.apply(tau if baseline is None else np.zeros(robot.nq), lam)
         sim.step()
         if progress is not None:
             progress(k + 1, n)

@@ -173,6 +173,17 @@ class DartFlyer:
             body.setExtForce(f, self._zero3, True, True)
             body.setExtTorque(m, True)
 
+    def set_joint_servos(self, kp: FloatArray, kd: FloatArray, q_ref: FloatArray) -> None:
+        """Position servos in the joints: DART's joint spring (stiffness ``kp`` [N·m/rad], rest
+        angle ``q_ref`` [rad]) and damper (``kd`` [N·m·s/rad]), integrated implicitly by DART —
+        a servo's own high-rate PD, stable whatever the inertia it drives. Zero gains remove it.
+        """
+        for k, dof_index in enumerate(self._joint_dof):
+            dof = self.skeleton.getDof(int(dof_index))
+            dof.setSpringStiffness(float(kp[k]))
+            dof.setRestPosition(float(q_ref[k]))
+            dof.setDampingCoefficient(float(kd[k]))
+
     def apply_vectors(self, tau: FloatArray, thrust_world: FloatArray) -> None:
         """Joint torques (n,) [N·m] and world-frame thrust vectors (Nr, 3) [N] at the rotor
         origins, each with the counter-torque σ_i f_i."""
