@@ -4,6 +4,7 @@ scripts/flight_hover.py and docs/flight.md."""
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -65,6 +66,24 @@ def test_flight_plan_residual_on_all_rows_and_limits(tmp_path: Path) -> None:
     np.testing.assert_allclose(np.linalg.norm(series["thrust_vec"], axis=2), log.thrust, atol=1e-9)
     np.testing.assert_allclose(series["base_pose_target"][:, :3], [[0.0, 0.0, 1.5]] * n)
     np.testing.assert_allclose(series.t, log.t, atol=1e-9)
+    # CSV export: base pose/twist, their target twins, world-frame thrust vectors
+    from dynarm_cli.runs.export import export_log
+
+    csv_path = export_log(log, tmp_path / "plan.csv")
+    rows = list(csv.reader(csv_path.open()))
+    header, values = rows[0], np.array(rows[1:], dtype=float)
+    col = {name: i for i, name in enumerate(header)}
+    for name in ("base_pos.z", "base_quat.w", "base_twist.wx", "base_pos_target.x"):
+        assert name in col
+    assert "base_pos_meas.x" not in col
+    assert [h for h in header if h.startswith("q_meas")] == []  # plans: no measured joints
+    np.testing.assert_allclose(values[:, col["base_pos.z"]], series["base_pose"][:, 2])
+    np.testing.assert_allclose(values[:, col["base_quat.w"]], series["base_pose"][:, 6])
+    np.testing.assert_allclose(values[:, col["base_twist.wz"]], series["base_twist"][:, 5])
+    np.testing.assert_allclose(
+        values[:, col["thrust_vec.thrust3.z"]], series["thrust_vec"][:, 2, 2]
+    )
+    assert sum(h.startswith("thrust_vec.") for h in header) == 3 * meta.nr
 
 
 def test_flight_plan_refuses_the_closed_loop_baseline() -> None:
@@ -96,6 +115,16 @@ def test_flight_swing_in_dart_meets_the_issue_numbers(tmp_path: Path) -> None:
     assert numbers["max_thrust_ratio"] <= 1.0 and numbers["max_torque_ratio"] <= 1.0
     series = read_flight_series(files.log, _rotors())
     np.testing.assert_allclose(series["base_pose"], series["base_pose_meas"])
+    from dynarm_cli.runs.export import export_log
+    from dynarm_cli.runs.sources.dynarm import load_log
+
+    log = load_log(files.log).log
+    header = next(csv.reader(export_log(log, tmp_path / "sim.csv").open()))
+    for name in ("base_pos_meas.x", "base_quat_meas.w", "base_twist_meas.vz", "base_twist.wy"):
+        assert name in header
+    assert [h for h in header if h.startswith("q_meas.")] == [
+        f"q_meas.{j}" for j in log.meta.joint_names
+    ]  # joints only, no base
     travel = np.linalg.norm(np.subtract([0.60, 0.82, 1.5], [0.94103581, 1.18585401, 1.5]))
     assert travel >= 0.5
 

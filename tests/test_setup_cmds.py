@@ -78,7 +78,11 @@ def test_dynarm3_is_the_papers_robot() -> None:
 def test_robots_json_lists_every_builtin(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["robots", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert [r["name"] for r in doc["robots"]] == builtin_robot_names() == ["dragon4", "dynarm3", "dynarm4x2"]
+    assert (
+        [r["name"] for r in doc["robots"]]
+        == builtin_robot_names()
+        == ["dragon4", "dynarm3", "dynarm4x2"]
+    )
     assert doc["units"]["moving_mass"] == "kg" and doc["units"]["thrust_max"] == "N"
     d3 = doc["robots"][1]
     ref = summarize_robot(RobotModel.from_file(ROBOT_FILES["dynarm3"]))

@@ -118,6 +118,7 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
     settings.update(
         {
             "base": "floating",
+            **({"controller": f"flight.{s.flight.controller}"} if kind == "sim" else {}),
             "flight.controller": s.flight.controller,
             "flight.form": form,
             "flight.base_position": repr(list(s.flight.base_position)),

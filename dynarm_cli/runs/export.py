@@ -8,7 +8,8 @@ Written once (:func:`write_table`) for both forms of a run:
   ``ee_pos.{x,y,z}``, ``ee_pos_target.{x,y,z}`` [m]; ``ee_vel.{x,y,z}``, ``ee_vel_target.{x,y,z}``
   [m/s]; then the simulator's ``q_meas``, ``qd_meas`` (measured), ``q_true``, ``qd_true``
   (true), ``ee_pos_meas``, ``ee_vel_meas`` (of the measured state), ``tau_cmd``, ``thrust_cmd``,
-  ``tau_applied``, ``thrust_applied`` columns when the log has them.
+  ``tau_applied``, ``thrust_applied`` columns when the log has them; a ``base: floating`` log
+  adds its base pose, twist and thrust-vector columns (:mod:`dynarm_cli.runs.flight_export`).
 * :func:`export_dataset` — a run on its grid (any source): ``t`` [s] from the first grid point,
   then ``<quantity>.<label>`` in the order of :data:`~dynarm_cli.runs.quantities.QUANTITIES`,
   scalar quantities as ``<quantity>`` (``solve_time`` [s], ``is_transforming`` 0/1).
@@ -33,6 +34,7 @@ from dynarm_cli.errors import LogFormatError
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
 from dynarm_cli.runs.dataset import Dataset
+from dynarm_cli.runs.flight_export import flight_table, is_flight_log
 from dynarm_cli.runs.quantities import XYZ
 
 ExportFormat = Literal["csv", "parquet"]
@@ -139,7 +141,11 @@ def export_log(log: LogData, out: Path, fmt: str = "csv") -> Path:
         "versions": meta.versions,
         "complete": log.complete,
     }
-    return write_table(log_columns(log), log_matrix(log), out, fmt, info)
+    columns, matrix = log_columns(log), log_matrix(log)
+    if is_flight_log(log):
+        flight_columns, flight_matrix = flight_table(log)
+        columns, matrix = columns + flight_columns, np.hstack([matrix, flight_matrix])
+    return write_table(columns, matrix, out, fmt, info)
 
 
 def column_units(dataset: Dataset) -> dict[str, str]:
