@@ -86,6 +86,23 @@ def test_flight_plan_residual_on_all_rows_and_limits(tmp_path: Path) -> None:
     assert sum(h.startswith("thrust_vec.") for h in header) == 3 * meta.nr
 
 
+def test_flight_plan_backends_agree() -> None:
+    """The cone through Clarabel and the polyhedral form through daqp plan the same motion."""
+    from dynarm_cli.log.records import StepRecord
+    from dynarm_cli.pipeline.flight_plan import run_flight_plan
+
+    s = _scenario("flight_swing").model_copy(update={"rate_hz": 100.0})
+    out: dict[str, list[StepRecord]] = {}
+    for solver in ("clarabel", "daqp"):
+        run = s.model_copy(update={"id": s.id.model_copy(update={"solver": solver})})
+        out[solver] = []
+        assert run_flight_plan(run, out[solver].append).max_residual <= 1e-6
+    assert out["clarabel"][0].status == "optimal"
+    for a, b in zip(out["clarabel"], out["daqp"], strict=True):
+        np.testing.assert_allclose(a.thrust, b.thrust, atol=1e-5)
+        np.testing.assert_allclose(a.tau, b.tau, atol=1e-5)
+
+
 def test_flight_plan_refuses_the_closed_loop_baseline() -> None:
     from dynarm_cli.pipeline.flight_plan import prepare_flight_plan
 
