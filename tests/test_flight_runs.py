@@ -119,6 +119,40 @@ def test_flight_sim_needs_one_dart_step_per_cycle() -> None:
         prepare_flight_simulation(s)
 
 
+def test_flight_sim_refuses_a_fixed_base_controller() -> None:
+    from dynarm_cli.pipeline.flight_sim import prepare_flight_simulation
+
+    s = _scenario("flight_hover")
+    s = s.model_copy(update={"sim": s.sim.model_copy(update={"controller": "separated"})})
+    with pytest.raises(
+        ScenarioError, match=r"sim\.controller: 'separated' is a fixed-base controller"
+    ):
+        prepare_flight_simulation(s)
+
+
+def test_cli_flight_errors_are_one_line_and_write_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dynarm_cli.cli.main import main
+
+    text = (SCENARIOS / "flight_hover.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("controller: whole_body", "controller: rigid"))
+    assert main(["plan", str(bad), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "flight.controller" in err[0] and "whole_body" in err[0]
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(text.replace("step_hz: 1000", "step_hz: 2000"))
+    assert main(["simulate", str(slow), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sim.step_hz: 2000 Hz" in err[0]
+    base = tmp_path / "base.yaml"
+    base.write_text(text.replace("controller: whole_body", "controller: multirotor"))
+    assert main(["plan", str(base), "-o", str(tmp_path / "out")]) == 2
+    assert "flight.controller: 'multirotor'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_flight_swing_in_dart_meets_the_issue_numbers(tmp_path: Path) -> None:
     """EE ≤ 1 cm, base within 2 cm and 2°, thrust and torque within limits (issue #15)."""
     from dynarm_cli.log.flight_channels import read_flight_series

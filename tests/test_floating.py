@@ -219,7 +219,7 @@ def test_floating_scenario_is_rejected_by_plan(tmp_path: Path) -> None:
     s = load_scenario(tmp_path / "s.yaml")
     assert s.base == "floating"
     with pytest.raises(
-        ScenarioError, match=r"s\.yaml: base: 'floating': plan and simulate do not fly yet"
+        ScenarioError, match=r"s\.yaml: base: 'floating': the fixed-base pipeline does not fly"
     ):
         load_robot(s)
     (tmp_path / "t.yaml").write_text(text + "base: flying\n")

@@ -77,16 +77,16 @@ def robot_base(s: Scenario, robot: RobotModel) -> str:
 def load_robot(s: Scenario) -> RobotModel:
     """The scenario's robot; robot-file problems are reported against the robot file.
 
-    A floating base (``base: floating``) is rejected here: the floating model and the flight ID
-    (:mod:`dynarm_cli.model.floating`, :mod:`dynarm_cli.control.flight_qp`) are not wired into
-    ``plan``/``simulate`` yet.
+    A floating base (``base: floating``) is rejected here: this is the fixed-base pipeline;
+    ``dynarm plan`` / ``simulate`` send flight to :mod:`dynarm_cli.pipeline.flight_runs`
+    (docs/flight.md); sweeps and tuning do not fly yet.
     """
     robot = RobotModel.from_file(s.robot_file)
     if robot_base(s, robot) == "floating":
         where = f"{s.source}: base" if s.base is not None else f"{robot.spec_path}: base"
         raise ScenarioError(
-            f"{where}: 'floating': plan and simulate do not fly yet (the floating-base model "
-            "and flight ID are library functions so far) (allowed here: fixed)"
+            f"{where}: 'floating': the fixed-base pipeline does not fly (dynarm plan and "
+            "simulate do, docs/flight.md; sweeps and tuning not yet) (allowed here: fixed)"
         )
     return robot
 

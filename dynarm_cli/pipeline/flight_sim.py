@@ -69,6 +69,12 @@ class FlightSimOutcome:
 
 def prepare_flight_simulation(s: Scenario) -> LogMeta:
     """Build and check everything a flight simulation needs; its log metadata."""
+    if s.sim.controller != "integrated":
+        raise ScenarioError(
+            f"{s.source}: sim.controller: {s.sim.controller!r} is a fixed-base controller "
+            "(with base: floating choose flight.controller: whole_body or multirotor; allowed "
+            "here: integrated, the default)"
+        )
     if abs(s.sim.step_hz - s.rate_hz) > 1e-9 * s.rate_hz:
         raise ScenarioError(
             f"{s.source}: sim.step_hz: {s.sim.step_hz:g} Hz (allowed with base: floating: "
