@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
 from dynarm_cli.control.flight_tasks import base_acceleration_target
+from dynarm_cli.control.flight_types import FlightIDResult
 from dynarm_cli.errors import ScenarioError, SimulationDivergedError
 from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import LogMeta
@@ -191,9 +192,10 @@ def run_flight_simulation(
             ctrl.set_joint_reference(jr.q_des, jr.qd_des, jr.qdd_ff)
             cmd = ctrl.step(q, v, float(t))
             tau, lam = cmd.tau, cmd.thrust
-            applied = cmd.applied
-            status, residual, solve_time = applied.status, applied.residual, applied.solve_time
-            active, qdd = applied.active_limits, applied.qdd[6:]
+            result = cmd.applied
+            status, residual, solve_time = result.status, result.residual, result.solve_time
+            active, qdd = result.active_limits, result.qdd[6:]
+            applied: FlightIDResult | None = result
             gimbal_cmd = cmd.gimbal_command
         else:
             tick = time.perf_counter()
@@ -201,8 +203,12 @@ def run_flight_simulation(
             sim.set_joint_servos(baseline.kp, baseline.kd, ref)
             tau = baseline.servo_torque(fm.joints(q), v[6:], ref)
             status, residual, solve_time = "baseline", float("nan"), time.perf_counter() - tick
+            applied = None
             active, qdd = (), np.zeros(robot.nq)
             gimbal_cmd = baseline.gimbal_cmd
+        # M q̈ + h on the joint rows at the q̈ the applied ID step decided (baseline: no ID, q̈ = 0)
+        qdd_full = np.zeros(fm.nv) if applied is None else applied.qdd
+        rnea_joints = (terms.mass_matrix @ qdd_full + terms.bias)[6:]
         f_applied = lam[:, None] * terms.rotor_axis_world
         gen = terms.thrust_map_axis @ lam
         ee_vel = terms.ee_jacobian_world @ v
@@ -220,7 +226,7 @@ def run_flight_simulation(
             qd_des=jr.qd_des,
             tau=tau,
             tau_by_thrust=gen[6:],
-            rnea=tau + gen[6:],
+            rnea=rnea_joints,
             thrust=lam,
             ee_pos=terms.ee_pos_world,
             ee_vel=ee_vel,
