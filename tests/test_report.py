@@ -499,7 +499,7 @@ def test_pdf_pages_are_non_blank(
     )
     assert proc.returncode == 0, proc.stderr
     pages = sorted(tmp_path.glob("page*.png"))
-    assert len(pages) == 1 + len(result.figures)
+    assert len(pages) == 2 + len(result.figures)  # cover, Tables II and III, the figures
     for page in pages:
         assert _png_colours(page) > 1, f"{page.name} is blank"
 

@@ -115,7 +115,11 @@ def test_report_draws_the_sample(
     written = [f"report: {report / name}" for name in ("report.pdf", "report.html")]
     assert captured.out.splitlines() == written
     html = (report / "report.html").read_text(encoding="utf-8")
-    assert '<figure id="fig7"' in html and '<figure id="fig9"' in html
+    # a recorded robot run: its own figures, labelled as a robot run (not a simulation)
+    for key in ("tracking", "actuators", "id-check", "solve-time", "topics"):
+        assert f'<figure id="robot-{key}"' in html, key
+    assert '<figure id="fig7"' not in html and '<figure id="fig9"' not in html
+    assert "(robot run, ROS 1 bag robot_run.bag)" in html and "in simulation" not in html
     # the metrics row names the robot: the limits and FK came from --robot
     assert "<td>dynarm3</td>" in html
     assert main(["analyze", str(SAMPLE), "--robot", "dynarm3", "-o", str(analysis)]) == 0

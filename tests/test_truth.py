@@ -356,7 +356,10 @@ def test_fig9_and_the_snapshots_show_the_true_state(noisy: LogData) -> None:
     draw_fig9(figure, fig9, DrawContext(skipped=[]))
     [ax] = [a for a in figure.axes if a.get_title(loc="left") == "(c) joint velocity"]
     idx = sample_index(noisy.n_steps)
-    drawn = [np.asarray(line.get_ydata()) for line in ax.get_lines()]
+    # the data lines (the dashed ones are the speed limits)
+    drawn = [
+        np.asarray(line.get_ydata()) for line in ax.get_lines() if line.get_linestyle() != "--"
+    ]
     true = noisy.qd_true[idx]
     assert drawn and all(
         any(np.array_equal(d, true[:, j]) for j in range(true.shape[1])) for d in drawn

@@ -163,6 +163,21 @@ def _weight_json(spec: WeightSpec) -> Any:
     return [float(v) for v in spec]
 
 
+@dataclass(frozen=True)
+class IDCheckSteps:
+    """The per-step values behind an :class:`IDCheck` (for plotting; not in ``summary.json``).
+
+    Attributes:
+        t: ``(n,)`` times of the checked steps [s].
+        tau_diff: ``(n, nq)`` logged minus recomputed joint torque [N·m] (NaN without a logged τ).
+        thrust_diff: ``(n, nr)`` logged minus recomputed thrust [N].
+    """
+
+    t: np.ndarray
+    tau_diff: np.ndarray
+    thrust_diff: np.ndarray
+
+
 def id_consistency(
     dataset: Dataset,
     robot: RobotModel,
@@ -175,7 +190,34 @@ def id_consistency(
     tol_tau: float = ID_TOL_TAU,
     tol_thrust: float = ID_TOL_THRUST,
 ) -> IDCheck:
-    """Re-solve dynarm's ID QP on the logged targets and compare with the logged τ and λ.
+    """:func:`id_consistency_steps` without the per-step values."""
+    return id_consistency_steps(
+        dataset,
+        robot,
+        case=case,
+        torque_limits=torque_limits,
+        solver=solver,
+        form=form,
+        max_steps=max_steps,
+        tol_tau=tol_tau,
+        tol_thrust=tol_thrust,
+    )[0]
+
+
+def id_consistency_steps(
+    dataset: Dataset,
+    robot: RobotModel,
+    *,
+    case: str | None = None,
+    torque_limits: str | None = None,
+    solver: str | None = None,
+    form: str | None = None,
+    max_steps: int = ID_MAX_STEPS,
+    tol_tau: float = ID_TOL_TAU,
+    tol_thrust: float = ID_TOL_THRUST,
+) -> tuple[IDCheck, IDCheckSteps | None]:
+    """Re-solve dynarm's ID QP on the logged targets and compare with the logged τ and λ; also
+    give the per-step differences (``None`` when the check cannot run).
 
     Inputs per step: q = ``q_id`` (else ``q_des``, else ``q_meas``), q̇ = ``qd_id`` (else
     ``qd_des``, else ``qd_meas``), q̈ = ``qdd``. The ID is rebuilt from the ``id:`` section of
@@ -208,18 +250,18 @@ def id_consistency(
         missing = [n for n, a in (("q", q), ("q̇", qd), ("q̈ (qdd)", qdd)) if a is None]
         return IDCheck(
             skipped=f"needs the ID's targets for every joint: missing {', '.join(missing)}"
-        )
+        ), None
     tau_log = dataset.get("tau", names) if dataset.has("tau") else None
     lam_log, lam_src = logged_thrust(dataset, rotors)
     if tau_log is None and not lam_src:
-        return IDCheck(skipped="the log has neither the ID torque (tau) nor thrust")
+        return IDCheck(skipped="the log has neither the ID torque (tau) nor thrust"), None
     setup = _logged_id_setup(dataset.scenario_yaml)
     if isinstance(setup, str):
-        return IDCheck(skipped=setup)
+        return IDCheck(skipped=setup), None
     if case is not None and case not in TABLE_III_WEIGHTS:
         return IDCheck(
             skipped=f"unknown weight case {case!r} (allowed: {', '.join(TABLE_III_WEIGHTS)})"
-        )
+        ), None
     w1: WeightSpec
     w2: WeightSpec
     if case is not None or setup is None:
@@ -237,7 +279,7 @@ def id_consistency(
             thrust=_weight_vector(w2, rotors, "id.weights.thrust"),
         )
     except ValueError as exc:
-        return IDCheck(skipped=f"the log's scenario: {exc}")
+        return IDCheck(skipped=f"the log's scenario: {exc}"), None
     lo, hi = robot.torque_limits("rated" if torque_limits == "rated" else "peak")
     ident = TorqueThrustID(
         robot,
@@ -251,7 +293,7 @@ def id_consistency(
         np.all(np.isfinite(q), 1) & np.all(np.isfinite(qd), 1) & np.all(np.isfinite(qdd), 1)
     )
     if rows.size == 0:
-        return IDCheck(skipped="no step has finite q, q̇ and q̈ for every joint")
+        return IDCheck(skipped="no step has finite q, q̇ and q̈ for every joint"), None
     if rows.size > max_steps:
         rows = rows[np.unique(np.linspace(0, rows.size - 1, max_steps).round().astype(int))]
     n = rows.size
@@ -283,7 +325,7 @@ def id_consistency(
     tau_max = series_stats(d_tau, None).max if tau_log is not None else None
     lam_max = series_stats(d_lam, None).max if lam_src else None
     checks = [v <= tol for v, tol in ((tau_max, tol_tau), (lam_max, tol_thrust)) if v is not None]
-    return IDCheck(
+    check = IDCheck(
         steps_checked=int(n),
         steps_total=dataset.n_steps,
         inputs=IDCheckInputs(
@@ -315,3 +357,4 @@ def id_consistency(
         flagged_steps=flagged,
         consistent=bool(checks) and all(checks),
     )
+    return check, IDCheckSteps(t=t, tau_diff=d_tau, thrust_diff=d_lam)

@@ -8,11 +8,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dynarm_cli.errors import DynarmError
 from dynarm_cli.log.records import LogData
+
+if TYPE_CHECKING:
+    from dynarm_cli.model.robot import RobotModel
 
 
 class SnapshotUnavailableError(Exception):
@@ -58,6 +62,27 @@ def _robot_file(log: LogData) -> Path:
     raise SnapshotUnavailableError(f"{tried}robot {meta.robot_name!r} is not a builtin robot")
 
 
+_ROBOTS: dict[str, RobotModel] = {}
+
+
+def load_log_robot(log: LogData) -> RobotModel:
+    """The robot model of ``log`` (see :func:`_robot_file`), loaded once per file version.
+
+    Raises:
+        SnapshotUnavailableError: no robot file, or it does not load.
+    """
+    from dynarm_cli.model.robot import RobotModel
+
+    path = _robot_file(log)
+    key = f"{path.resolve()}@{path.stat().st_mtime_ns}"
+    if key not in _ROBOTS:
+        try:
+            _ROBOTS[key] = RobotModel.from_file(path)
+        except DynarmError as exc:
+            raise SnapshotUnavailableError(f"robot {path} does not load: {exc}") from exc
+    return _ROBOTS[key]
+
+
 def robot_snapshots(log: LogData, count: int = 8) -> list[Snapshot]:
     """``count`` snapshots evenly spaced in time (first and last step included), of the true
     joint state in a simulation log (``q_true``), else of ``q``.
@@ -68,13 +93,8 @@ def robot_snapshots(log: LogData, count: int = 8) -> list[Snapshot]:
     """
     import pinocchio as pin
 
-    from dynarm_cli.model.robot import RobotModel
-
     path = _robot_file(log)
-    try:
-        robot = RobotModel.from_file(path)
-    except DynarmError as exc:
-        raise SnapshotUnavailableError(f"robot {path} does not load: {exc}") from exc
+    robot = load_log_robot(log)
     meta = log.meta
     if tuple(robot.joint_names) != tuple(meta.joint_names):
         raise SnapshotUnavailableError(

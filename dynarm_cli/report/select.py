@@ -9,8 +9,13 @@ and robot name. Within a group:
 - figure-eight and circle tasks → ``fig8`` (the reference path; from any log of the group);
 - sim logs → ``fig7`` (min_jerk / waypoints) or ``fig9`` (figure_eight / circle) for the primary
   controller (``integrated`` when present, else the first log's), one per weight variant;
-- sim logs of one weight variant with at least two controllers → ``baselines``.
+- sim logs of one weight variant with at least two controllers → ``baselines``;
+- recorded robot runs (bags, ``kind`` ``"robot"``) → the recorded-run figures
+  :data:`ROBOT_FIGURES`, whatever their task.
 
+Figures are numbered as in the paper (``Fig. 5`` … ``Fig. 9`` for the first figure of each
+kind), supplementary ones ``Fig. S1``, ``Fig. S2``, … (controller comparisons, the planned motion
+of a second task) and those of recorded robot runs ``Fig. R1``, … (:func:`number_figures`).
 A figure that cannot be drawn becomes a :class:`Skipped` entry with the reason.
 """
 
@@ -20,7 +25,7 @@ import ast
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +40,18 @@ CONTROLLER_ORDER: tuple[str, ...] = ("integrated", "separated", "quasi_static")
 #: Task types with a point-to-point motion (Fig. 7) and with a closed path (Fig. 8/9).
 POINT_TO_POINT_TASKS: frozenset[str] = frozenset({"min_jerk", "waypoints"})
 PATH_TASKS: frozenset[str] = frozenset({"figure_eight", "circle"})
+#: Figures of a recorded robot run: (key suffix, title), in report order.
+ROBOT_FIGURES: tuple[tuple[str, str], ...] = (
+    ("tracking", "End-effector and joint tracking"),
+    ("actuators", "Joint torque and thrust against the limits"),
+    ("id-check", "Inverse-dynamics consistency check"),
+    ("solve-time", "Inverse-dynamics solve time"),
+    ("topics", "Topic rates, gaps and dropouts"),
+)
+#: Figure kinds numbered as in the paper (the first of each kind).
+PAPER_KINDS: frozenset[str] = frozenset({"fig5", "fig6", "fig7", "fig8", "fig9"})
+#: Names of the bag formats a recorded robot run is read from.
+RECORDED_FORMATS: dict[str, str] = {"ros1": "ROS 1 bag", "ros2": "ROS 2 bag"}
 #: Channels Fig. 9 and the baselines figure plot (applied joint torque and thrust).
 APPLIED_CHANNELS: tuple[tuple[str, str], ...] = (
     ("tau_applied", "applied joint torque"),
@@ -52,11 +69,14 @@ class FigureSpec:
             HTML ``<figure id>``.
         title: one-line title (names the scenario and the case or controller).
         caption: what the panels, lines and limits show.
+        number: the figure's number in the report, ``"Fig. 5"``, ``"Fig. S1"``, ``"Fig. R1"``
+            (set by :func:`number_figures`).
     """
 
     key: str
     title: str
     caption: str
+    number: str = ""
 
 
 @dataclass(frozen=True)
@@ -135,9 +155,14 @@ class LogInfo:
         return self.log.path or f"<log #{self.index} in memory>"
 
     @property
+    def recorded_format(self) -> str:
+        """``"ROS 1 bag"`` / ``"ROS 2 bag"`` for a recorded robot run, else ``""``."""
+        return recorded_format(self.log)
+
+    @property
     def kind(self) -> str:
-        """``"plan"`` or ``"sim"``."""
-        return self.log.meta.kind
+        """``"plan"``, ``"sim"`` or ``"robot"`` (a recorded robot run read from a bag)."""
+        return "robot" if self.recorded_format else self.log.meta.kind
 
     @property
     def task_type(self) -> str:
@@ -169,12 +194,26 @@ class LogInfo:
 
     @property
     def short_variant(self) -> str:
-        """``"case A"`` or the weights."""
+        """``"case A"`` or the weights (``""`` for a robot run: its weights are not logged)."""
+        if self.kind == "robot":
+            return ""
         return f"case {self.case}" if self.case else f"W2 = {self.w_thrust or '?'}"
 
     @property
+    def w2_text(self) -> str:
+        """``"W2 = 10.0"`` (the thrust weight of a Table III case or the logged one)."""
+        return f"W2 = {self.w_thrust or '?'}"
+
+    @property
     def label(self) -> str:
-        """``"#1 fig5_case_A (plan, case A)"`` / ``"#5 fig5_case_C (sim, integrated, case C)"``."""
+        """``"#1 fig5_case_A (plan, case A)"`` / ``"#5 fig5_case_C (sim, integrated, case C)"``
+        / ``"#1 robot_run (robot run, ROS 1 bag robot_run.bag)"``."""
+        if self.kind == "robot":
+            name = Path(self.source).name
+            return (
+                f"#{self.index} {self.log.meta.scenario_name} "
+                f"(robot run, {self.recorded_format} {name})"
+            )
         parts = [self.kind]
         if self.controller:
             parts.append(self.controller)
@@ -187,6 +226,15 @@ class LogInfo:
         if self.log.complete:
             return ""
         return f"incomplete: {self.log.error or 'run stopped early'}"
+
+
+def recorded_format(log: LogData) -> str:
+    """``"ROS 1 bag"`` / ``"ROS 2 bag"`` when ``log`` is the view of a recorded robot run (a bag
+    read through :func:`~dynarm_cli.metrics.log_view.log_view`), else ``""``."""
+    settings = log.meta.settings
+    if "topic_map" not in settings or log.meta.scenario_yaml:
+        return ""
+    return RECORDED_FORMATS.get(settings.get("source", ""), "")
 
 
 def describe_log(log: LogData, index: int) -> LogInfo:
@@ -209,7 +257,7 @@ def describe_log(log: LogData, index: int) -> LogInfo:
     if not case and isinstance(doc_id, Mapping) and doc_id.get("case"):
         case = str(doc_id["case"])
     controller = ""
-    if meta.kind == "sim":
+    if meta.kind == "sim" and not recorded_format(log):
         controller = meta.settings.get("controller", "")
         if not controller and isinstance(doc_sim, Mapping):
             controller = str(doc_sim.get("controller", "") or "")
@@ -287,39 +335,77 @@ def _with_note(title: str, infos: Sequence[LogInfo]) -> str:
 CAPTIONS: dict[str, str] = {
     "fig5": (
         "(1) Robot snapshots along the planned trajectory, side view in the plane the arm "
-        "moves most in, early (light) to late (dark): links as lines between joint origins, "
+        "sweeps most, early (light) to late (dark): links as lines between joint origins, "
         "joints as dots, each rotor as a bar across its thrust axis with an arrow proportional "
-        "to its planned thrust λ; dashed: end-effector path. (2) End-effector position and "
-        "velocity along the axis it moves most in: target (dashed) and planned (solid). "
-        "(3)– Angle (left axis) and velocity (right axis) of each skeleton joint whose range "
-        "exceeds 0.05 rad."
+        "to its planned thrust λ; dashed: end-effector path. (2) End-effector position (left "
+        "axis) and velocity (right axis) along the axis it moves most in: target (thick, pale) "
+        "and planned (thin). (3) onwards: angle (left axis) and velocity (right axis) of each "
+        "skeleton joint whose range exceeds 0.05 rad."
     ),
     "fig6": (
-        "One row per weight case (Table III order, then by decreasing W2). Left: planned thrust "
-        "λ of every rotor, with the thrust limits (dashed). Middle: planned joint torque τ of "
-        "the skeleton joints, with the peak and rated torque limits (dashed). Right: moment of "
-        "the thrust on each skeleton joint, Bλ. Axes are shared per column."
+        "One row per weight case (Table III order, then by decreasing W2), labelled with its "
+        "thrust weight W2. Left: planned thrust λ of every rotor, with the thrust limit "
+        "(dashed). Middle: planned joint torque τ of the skeleton joints; each panel has its own "
+        "scale, the peak and rated torque limits are drawn (dashed) where they fall within it "
+        "and named in the panel otherwise. Right: moment of the thrust on each skeleton joint, "
+        "Bλ. The thrust and Bλ columns share their scale."
     ),
     "fig7": (
-        "Closed-loop simulation of the point-to-point task. Top: end-effector position along "
-        "the axis it moves most in, target (dashed) and simulated (solid). Middle: the same for "
-        "the velocity. Bottom: norm of the end-effector position error ‖p − p_target‖."
+        "Closed-loop simulation of the point-to-point task. (a) End-effector position along the "
+        "axis it moves most in, target (dashed) and simulated (solid). (b) End-effector position "
+        "error p − p_target per axis and its norm, in mm: what (a) cannot show. (c) Joint "
+        "tracking error q − q_des of each skeleton joint."
     ),
     "fig8": (
-        "Reference end-effector path of the task: left in 3D, right in the task's plane; colour "
-        "runs from start to end, arrows give the direction of travel, the circle marks the start."
+        "Reference end-effector path of the task: (a) in 3D with equal axis scales, the robot "
+        "base marked; (b) in the task's plane. Colour runs from start to end, arrows give the "
+        "direction of travel, the circle marks the start."
     ),
     "fig9": (
         "Closed-loop simulation of the path task. (a) Target (dashed) and simulated (solid) "
         "end-effector path in the task's plane. (b) Joint torque applied to the skeleton joints "
-        "with the peak and rated limits (dashed). (c) Skeleton joint velocity with the speed "
-        "limits (dashed). (d) Thrust applied by each rotor with the thrust limit (dashed)."
+        "with the peak and rated limits (dashed); the largest one-step torque jump is marked. "
+        "(c) Skeleton joint velocity with the speed limits (dashed). (d) Thrust applied by each "
+        "rotor with the thrust limit (dashed)."
     ),
     "baselines": (
-        "The same task and weights simulated with each controller (paper Table I). Top: norm of "
-        "the end-effector position error. Bottom left: peak applied torque |τ| per skeleton "
-        "joint and controller, with the rated and peak limits (dashed). Bottom right: the "
-        "largest applied rotor thrust at each instant, with the thrust limit (dashed)."
+        "The same task and weights simulated with each controller (paper Table I). (a) Norm of "
+        "the end-effector position error, one line style per controller (controllers whose "
+        "curves coincide are named in the legend). (b) Peak applied torque |τ| per skeleton "
+        "joint and controller, with the rated and peak limits (dashed). (c) The largest applied "
+        "rotor thrust at each instant, with the thrust limit (dashed)."
+    ),
+    "robot-tracking": (
+        "Recorded robot run. (a) End effector: the target and the measured (ground truth, else "
+        "forward kinematics of the measured joints) path in its plane for a closed path, else "
+        "the position along the axis it moves most in. (b) End-effector position error per axis "
+        "and its norm [mm]. (c) Joint angle error q_meas − q_des of each skeleton joint (a "
+        "constant offset shows as a flat line). (d) Joint velocity error q̇_meas − q̇_des."
+    ),
+    "robot-actuators": (
+        "Recorded robot run. (a) Joint torque of the skeleton joints: the measured effort "
+        "(solid) and the ID's torque (thin, dashed), with the rated and peak limits (grey "
+        "dashed where within the panel's scale, named above it otherwise). "
+        "(b) Thrust of each rotor: the command after clamping (solid) and the request before "
+        "(thin, dotted), with the thrust limits (dashed)."
+    ),
+    "robot-id-check": (
+        "Recorded robot run: dynarm's inverse dynamics re-solved on the logged targets (q, q̇, "
+        "q̈) and compared with the logged solution. (a) Logged τ minus recomputed τ per "
+        "skeleton joint [N·m]. (b) Logged λ minus recomputed λ per rotor [N]. The tolerance of "
+        "the check is dashed; the text gives the ID settings it used."
+    ),
+    "robot-solve-time": (
+        "Recorded robot run: wall time of the logged inverse-dynamics solves (raw samples, on "
+        "the machine that ran the robot). (a) Distribution on a log scale, with the median and "
+        "95th percentile (dashed). (b) Over time."
+    ),
+    "robot-topics": (
+        "Recorded robot run: the bag's topics. (a) Interval from each message to the previous "
+        "one of its topic, in the topic's median periods (1 = on time; the gap threshold "
+        "dashed). (b) Coverage of each topic (bar) and its gaps: every interval longer than 1.5 "
+        "median periods (a dropout) as a mark at its time, sized by its length; the right "
+        "column gives each topic's median rate and gap count."
     ),
 }
 
@@ -344,7 +430,8 @@ def _fig6(key: str, rows: Sequence[LogInfo]) -> PlannedFigure:
 
 
 def _fig7(key: str, info: LogInfo) -> PlannedFigure:
-    return _planned(key, "fig7", f"End-effector tracking in simulation: {info.label}", [info])
+    title = f"End-effector and joint tracking in simulation: {info.label}"
+    return _planned(key, "fig7", title, [info])
 
 
 def _fig8(key: str, info: LogInfo) -> PlannedFigure:
@@ -358,8 +445,19 @@ def _fig9(key: str, info: LogInfo) -> PlannedFigure:
 
 def _baselines(key: str, sims: Sequence[LogInfo]) -> PlannedFigure:
     names = ", ".join(s.controller for s in sims)
-    title = f"Controller comparison ({names}): {sims[0].log.meta.scenario_name}, {sims[0].short_variant}"
+    title = (
+        f"Controller comparison ({names}): {sims[0].log.meta.scenario_name}, "
+        f"{sims[0].short_variant} (logs {', '.join(f'#{s.index}' for s in sims)})"
+    )
     return _planned(key, "baselines", title, sims)
+
+
+def _robot_figures(keys: _Keys, info: LogInfo) -> list[PlannedFigure]:
+    """The recorded-run figures of a robot run (:data:`ROBOT_FIGURES`)."""
+    return [
+        _planned(keys(f"robot-{suffix}"), f"robot-{suffix}", f"{title}: {info.label}", [info])
+        for suffix, title in ROBOT_FIGURES
+    ]
 
 
 def _first_per_variant(infos: Sequence[LogInfo]) -> list[LogInfo]:
@@ -375,6 +473,11 @@ def _plan_group(
 ) -> list[PlannedFigure]:
     """Figures of one (robot, task) group."""
     out: list[PlannedFigure] = []
+    for robot_run in (i for i in infos if i.kind == "robot"):
+        out.extend(_robot_figures(keys, robot_run))
+    infos = [i for i in infos if i.kind != "robot"]
+    if not infos:
+        return out
     plans = [i for i in infos if i.kind == "plan"]
     sims = [i for i in infos if i.kind == "sim"]
     task_type = infos[0].task_type
@@ -393,8 +496,8 @@ def _plan_group(
         out.append(_fig8(keys("fig8"), sims[0] if sims else plans[0]))
     if not sims:
         return out
-    # A log without a known task (e.g. a robot log analysed from a bag) gets both tracking
-    # figures: the time series of Fig. 7 and the actuator page of Fig. 9.
+    # A sim log without a known task gets both tracking figures: the time series of Fig. 7 and
+    # the actuator page of Fig. 9.
     unknown_task = task_type not in POINT_TO_POINT_TASKS | PATH_TASKS
     primary = min((s.controller for s in sims), key=controller_sort_key)
     for info in _first_per_variant([s for s in sims if s.controller == primary]):
@@ -448,7 +551,26 @@ def plan_report(logs: Sequence[LogData]) -> tuple[list[PlannedFigure], list[Skip
     figures: list[PlannedFigure] = []
     for infos in groups.values():
         figures.extend(_plan_group(infos, keys, skipped))
-    return figures, skipped
+    return number_figures(figures), skipped
+
+
+def number_figures(figures: Sequence[PlannedFigure]) -> list[PlannedFigure]:
+    """Number the figures: the first of each paper kind as in the paper (``Fig. 5`` … ``Fig.
+    9``), the other figures ``Fig. S1``, ``Fig. S2``, … and those of robot runs ``Fig. R1``, …,
+    each series in report order."""
+    seen: set[str] = set()
+    counts = {"S": 0, "R": 0}
+    out = []
+    for p in figures:
+        if p.kind in PAPER_KINDS and p.kind not in seen:
+            seen.add(p.kind)
+            number = f"Fig. {p.kind[3:]}"
+        else:
+            series = "R" if p.kind.startswith("robot-") else "S"
+            counts[series] += 1
+            number = f"Fig. {series}{counts[series]}"
+        out.append(PlannedFigure(replace(p.spec, number=number), p.kind, p.logs))
+    return out
 
 
 def describe_logs(logs: Sequence[LogData]) -> list[LogInfo]:

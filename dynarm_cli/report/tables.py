@@ -1,12 +1,14 @@
-"""The metrics table and the provenance block of the report, as rows of text cells.
+"""The report's tables as rows of text cells: metrics, provenance, Table II and Table III.
 
 Metrics come from :func:`dynarm_cli.metrics.summary.summarize`; only what it does not hold (the
-applied-torque ratios of a sim log) is derived here.
+applied-torque ratios of a sim log) is derived here. Table II (the robot's parameters) is read
+from the logs' metadata and robot model, Table III (the ID weights) from the logs' settings.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -24,7 +26,11 @@ NA = "–"
 METRIC_COLUMNS: tuple[tuple[str, str], ...] = (
     ("#", "position of the log in the report input"),
     ("scenario", "scenario name"),
-    ("kind", "plan (open-loop inverse dynamics) or sim (closed loop in DART)"),
+    (
+        "kind",
+        "plan (open-loop inverse dynamics), sim (closed loop in DART) or robot (a recorded "
+        "robot run read from a bag)",
+    ),
     ("controller / case", "sim.controller (sim logs) and the Table III case or the weights"),
     (
         "ee err max [mm]",
@@ -42,7 +48,10 @@ METRIC_COLUMNS: tuple[tuple[str, str], ...] = (
         "steps with a torque / thrust command at its limit (within 1e-6), and applied (sim)",
     ),
     ("flagged", "least-violation ID steps (no input within every limit)"),
-    ("ID solve med / p95 [µs]", "wall time of the inverse-dynamics QP per step"),
+    (
+        "ID solve med / p95 [µs]",
+        "wall time of the inverse-dynamics QP per step ('–': the controller solves no QP)",
+    ),
     ("status", "complete, or incomplete with the error of a run that stopped early"),
 )
 
@@ -122,6 +131,13 @@ def _measured_note(summary: RunSummary) -> str:
     return f" (meas. {_fmt(meas.ee_pos_error_max, 2, 1e3)})"
 
 
+def _solve_text(median: float | None, p95: float | None, largest: float | None) -> str:
+    """``"2.5 / 17.0"`` [µs], or :data:`NA` when no QP was solved (every solve time is 0)."""
+    if largest is None or not math.isfinite(float(largest)) or float(largest) <= 0.0:
+        return NA
+    return f"{_fmt(median, 1)} / {_fmt(p95, 1)}"
+
+
 def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
     """One row of :data:`METRIC_COLUMNS` cells per log."""
     rows: list[list[str]] = []
@@ -135,6 +151,8 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
             max_thrust = tracking.max_thrust_applied
         variant = info.short_variant
         who = f"{info.controller}, {variant}" if info.controller else variant
+        if info.kind == "robot":
+            who = f"recorded ({info.recorded_format})"
         rows.append(
             [
                 str(info.index),
@@ -151,7 +169,7 @@ def metrics_rows(infos: Sequence[LogInfo]) -> list[list[str]]:
                 _span(info.log.meta.thrust_max),
                 _saturation(summary),
                 str(totals.flagged_steps),
-                f"{_fmt(solve.median, 1)} / {_fmt(solve.p95, 1)}",
+                _solve_text(solve.median, solve.p95, solve.max),
                 info.incomplete_note or "complete",
             ]
         )
@@ -166,11 +184,15 @@ class Provenance:
         date: when the report was made (UTC).
         dynarm_version: version of the dynarm that made the report.
         rows: one row of :data:`PROVENANCE_COLUMNS` cells per log.
+        folder: the folder of every log (``""``: none shared); the file cells are relative to it.
+        hashes: full scenario hash of each log (``""``: none).
     """
 
     date: datetime
     dynarm_version: str
     rows: list[list[str]]
+    folder: str = ""
+    hashes: tuple[str, ...] = ()
 
     @property
     def date_text(self) -> str:
@@ -178,9 +200,29 @@ class Provenance:
         return self.date.strftime("%Y-%m-%d %H:%M:%S UTC")
 
 
+#: Hex digits of a scenario hash shown in the tables (the HTML gives the full hash on hover).
+HASH_DIGITS = 12
+
+
+def common_folder(paths: Sequence[str]) -> str:
+    """The folder all ``paths`` share (``""`` for fewer than two, or none), ending in ``/``."""
+    real = [p for p in paths if not p.startswith("<")]
+    if len(real) < 2:
+        return ""
+    folder = os.path.commonpath([os.path.dirname(p) for p in real]) if real else ""
+    return folder.rstrip("/") + "/" if folder not in ("", "/", ".") else ""
+
+
 def provenance(infos: Sequence[LogInfo], date: datetime) -> Provenance:
-    """File, scenario name and hash, robot and the versions each log was made with."""
+    """File, scenario name and hash, robot and the versions each log was made with.
+
+    The file column is relative to the folder every log shares (:attr:`Provenance.folder`), so
+    the table shows whole file names; hashes are cut to :data:`HASH_DIGITS` digits (the full
+    ones are in :attr:`Provenance.hashes`).
+    """
+    folder = common_folder([info.source for info in infos])
     rows = []
+    hashes = []
     for info in infos:
         meta = info.log.meta
         versions = meta.versions
@@ -190,12 +232,18 @@ def provenance(infos: Sequence[LogInfo], date: datetime) -> Provenance:
         qp = versions.get("qpsolvers")
         if qp:
             solver_text += f" (qpsolvers {qp})"
+        source = info.source
+        if folder and source.startswith(folder):
+            source = source[len(folder) :]
+        digest = meta.scenario_hash or ""
+        hashes.append(digest)
+        short = digest[:HASH_DIGITS] + ("…" if len(digest) > HASH_DIGITS else "")
         rows.append(
             [
                 str(info.index),
-                info.source,
+                source,
                 meta.scenario_name,
-                meta.scenario_hash or NA,
+                short or NA,
                 meta.robot_name,
                 versions.get("dynarm", NA),
                 versions.get("pinocchio", NA),
@@ -203,4 +251,6 @@ def provenance(infos: Sequence[LogInfo], date: datetime) -> Provenance:
                 solver_text,
             ]
         )
-    return Provenance(date=date, dynarm_version=__version__, rows=rows)
+    return Provenance(
+        date=date, dynarm_version=__version__, rows=rows, folder=folder, hashes=tuple(hashes)
+    )

@@ -67,8 +67,13 @@ def mark_incomplete(ax: Axes, log: LogData, color: str = INCOMPLETE_COLOR) -> No
 
 
 def limit_lines(
-    ax: Axes, values: Sequence[float] | np.ndarray, label: str, *, symmetric: bool = False
-) -> None:
+    ax: Axes,
+    values: Sequence[float] | np.ndarray,
+    label: str,
+    *,
+    symmetric: bool = False,
+    view: tuple[float, float] | None = None,
+) -> list[float]:
     """Dashed horizontal limit lines at ``values`` (and ``-values``), labelled once.
 
     Args:
@@ -76,27 +81,40 @@ def limit_lines(
         values: limit values in the axis' unit; non-finite ones are ignored, duplicates merged.
         label: text such as ``"peak"``; the value range and unit are appended by the caller.
         symmetric: also draw ``-values`` (torque magnitudes).
+        view: ``(low, high)`` y range the lines must fall in (``None``: any); the levels
+            outside are not drawn, so small values keep their own scale.
+
+    Returns:
+        The levels left out because they fall outside ``view``.
     """
     finite = sorted({round(float(v), 9) for v in np.asarray(values, float) if math.isfinite(v)})
     if not finite:
-        return
+        return []
     levels = finite + ([-v for v in finite if v != 0.0] if symmetric else [])
+    outside = [v for v in levels if view is not None and not view[0] <= v <= view[1]]
+    levels = [v for v in levels if v not in outside]
+    if not levels:
+        return outside
     for v in levels:
         ax.axhline(v, color=LIMIT_COLOR, ls="--", lw=0.8, zorder=1.5)
     top = max(levels)
+    # Above its line, so the next (lower) limit line does not run through it.
     ax.annotate(
         label,
         xy=(0.995, top),
         xycoords=("axes fraction", "data"),
-        xytext=(0, -1.5),
+        xytext=(0, 1.0),
         textcoords="offset points",
         ha="right",
-        va="top",
+        va="bottom",
         fontsize=6.5,
         color=LIMIT_COLOR,
-        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.75, "pad": 0.6},
+        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.75, "pad": 0.4},
         zorder=6,
     )
+    lo, hi = ax.get_ylim()
+    ax.update_datalim([(ax.dataLim.x0, top + 0.12 * (max(hi, top) - min(lo, top)))])
+    return outside
 
 
 def limit_label(name: str, values: np.ndarray, unit: str, symmetric: bool = False) -> str:
@@ -109,12 +127,50 @@ def limit_label(name: str, values: np.ndarray, unit: str, symmetric: bool = Fals
     return f"{name} {'±' if symmetric else ''}{span} {unit}"
 
 
-def torque_limits(ax: Axes, log: LogData, joints: Sequence[int], *, symmetric: bool = True) -> None:
+def torque_limits(
+    ax: Axes,
+    log: LogData,
+    joints: Sequence[int],
+    *,
+    symmetric: bool = True,
+    view: tuple[float, float] | None = None,
+) -> list[str]:
     """Peak and rated torque limits of ``joints`` as dashed lines (at ± on a signed torque
-    axis; ``symmetric=False`` for an axis of torque magnitudes)."""
+    axis; ``symmetric=False`` for an axis of torque magnitudes). ``view``: see
+    :func:`limit_lines`. Returns the labels of the limits left out of ``view``."""
     meta = log.meta
+    off: list[str] = []
     for name, values in (("peak", meta.torque_peak[joints]), ("rated", meta.torque_rated[joints])):
-        limit_lines(ax, values, limit_label(name, values, "N·m", symmetric), symmetric=symmetric)
+        text = limit_label(name, values, "N·m", symmetric)
+        outside = limit_lines(ax, values, text, symmetric=symmetric, view=view)
+        finite = values[np.isfinite(values)]
+        levels = len(set(np.round(finite, 9))) * (2 if symmetric else 1)
+        if outside and len(outside) >= levels:  # none of its lines is drawn
+            off.append(text)
+    return off
+
+
+def data_view(ax: Axes, lines: Sequence[Line2D], grow: float = 0.6) -> tuple[float, float]:
+    """The y range of ``lines`` widened by ``grow`` of its span each way (limit lines within it
+    are drawn; farther ones would flatten the data)."""
+    parts = [np.asarray(line.get_ydata(), float).ravel() for line in lines]
+    ys = np.concatenate(parts) if parts else np.empty(0)
+    ys = ys[np.isfinite(ys)]
+    if ys.size == 0:
+        return (-math.inf, math.inf)
+    lo, hi = float(ys.min()), float(ys.max())
+    span = max(hi - lo, 1e-9, 0.05 * max(abs(lo), abs(hi)))
+    return (lo - grow * span, hi + grow * span)
+
+
+def off_scale_note(ax: Axes, labels: Sequence[str]) -> None:
+    """Name the limits left off a panel's scale, above the panel's top right corner (never over
+    its data)."""
+    if not labels:
+        return
+    ax.set_title(
+        "off scale: " + ", ".join(labels), loc="right", fontsize=6.0, color=LIMIT_COLOR, pad=1.5
+    )
 
 
 def thrust_limits(ax: Axes, log: LogData) -> None:
@@ -140,6 +196,18 @@ def column_lines(
     return out
 
 
+#: Line style of a target under its tracked line: a thick pale band (see :func:`pos_vel_axes`).
+TARGET_STYLE = "target"
+
+
+def _styled(ax: Axes, t: np.ndarray, values: np.ndarray, ls: str, color: str) -> None:
+    """A line of ``pos_vel_axes``: :data:`TARGET_STYLE` draws a thick pale band below."""
+    if ls == TARGET_STYLE:
+        ax.plot(t, values, color=color, lw=3.2, alpha=0.35, solid_capstyle="butt", zorder=1.8)
+    else:
+        ax.plot(t, values, color=color, ls=ls, zorder=2.2)
+
+
 def pos_vel_axes(
     ax: Axes,
     t: np.ndarray,
@@ -150,16 +218,16 @@ def pos_vel_axes(
 ) -> Axes:
     """Position on the left axis (blue), velocity on a twin right axis (orange).
 
-    ``pos``/``vel`` are ``(values, linestyle)`` pairs; the axis labels carry the colours, so
-    no legend is needed. Returns the twin axis.
+    ``pos``/``vel`` are ``(values, linestyle)`` pairs (linestyle :data:`TARGET_STYLE`: a thick
+    pale band); the axis labels carry the colours, so no legend is needed. Returns the twin axis.
     """
     c_pos, c_vel = PALETTE[0], PALETTE[1]
     for values, ls in pos:
-        ax.plot(t, values, color=c_pos, ls=ls)
+        _styled(ax, t, values, ls, c_pos)
     twin = ax.twinx()
     twin.grid(False)
     for values, ls in vel:
-        twin.plot(t, values, color=c_vel, ls=ls)
+        _styled(twin, t, values, ls, c_vel)
     ax.set_ylabel(pos_label, color=c_pos)
     twin.set_ylabel(vel_label, color=c_vel)
     ax.tick_params(axis="y", colors=c_pos)

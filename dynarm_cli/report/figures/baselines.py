@@ -18,6 +18,30 @@ from dynarm_cli.report.select import PlannedFigure
 
 #: Colours of the controllers in the baselines figure.
 CONTROLLER_COLORS = {"integrated": "#0072B2", "separated": "#D55E00", "quasi_static": "#009E73"}
+#: Line style and width of each controller's lines: curves that coincide stay distinguishable
+#: (a wide solid line under a narrower dashed or dotted one).
+CONTROLLER_LINES: dict[str, tuple[str, float]] = {
+    "integrated": ("-", 2.4),
+    "separated": ("--", 1.3),
+    "quasi_static": (":", 1.5),
+}
+#: Two error curves closer than this share of their peak are said to coincide.
+COINCIDE_SHARE = 0.02
+
+
+def _coincide_note(errors: dict[str, np.ndarray], name: str) -> str:
+    """``"; ≈ integrated (within 0.004 mm)"`` when ``name``'s error curve lies on an earlier
+    controller's, else ``""``."""
+    mine = errors[name]
+    for other, theirs in errors.items():
+        if other == name:
+            return ""
+        if theirs.shape != mine.shape:
+            continue
+        gap = float(np.nanmax(np.abs(theirs - mine)))
+        if gap <= COINCIDE_SHARE * float(np.nanmax(np.abs(theirs))):
+            return f"; ≈ {other} (within {gap:.2g} mm)"
+    return ""
 
 
 def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> None:
@@ -36,6 +60,10 @@ def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext)
     x = np.arange(len(sk))
     t_end = 0.0
     peaks_err: list[float] = []
+    errors = {
+        info.controller: 1e3 * np.linalg.norm(info.log.ee_pos - info.log.ee_pos_target, axis=1)
+        for info in sims
+    }
     for k, info in enumerate(sims):
         log = info.log
         if log.tau_applied is None or log.thrust_applied is None:
@@ -45,12 +73,23 @@ def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext)
         idx = sample_index(log.n_steps)
         t = log.t[idx]
         t_end = max(t_end, float(log.t[-1]))
-        err = 1e3 * np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1)
+        err = errors[info.controller]
         peaks_err.append(float(np.max(err)))
-        ax_e.plot(t, err[idx], color=color, label=f"{label} (max {np.max(err):.3g} mm)")
+        ls, lw = CONTROLLER_LINES.get(info.controller, ("-.", 1.2))
+        note = _coincide_note(errors, info.controller)
+        ax_e.plot(
+            t,
+            err[idx],
+            color=color,
+            ls=ls,
+            lw=lw,
+            label=f"{label} (max {np.max(err):.3g} mm{note})",
+        )
         peaks = np.max(np.abs(log.tau_applied[:, sk]), axis=0)
         ax_b.bar(x + (k - (len(sims) - 1) / 2) * width, peaks, width, color=color, label=label)
-        ax_l.plot(t, np.max(log.thrust_applied[idx], axis=1), color=color, label=label)
+        ax_l.plot(
+            t, np.max(log.thrust_applied[idx], axis=1), color=color, ls=ls, lw=lw, label=label
+        )
         for ax in (ax_e, ax_l):
             mark_incomplete(ax, log, color)
     planned_end = task_end(sims[0])
@@ -65,12 +104,14 @@ def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext)
         ax_e.set_ylabel("‖p − p_target‖ [mm] (log)")
     else:
         ax_e.set_ylim(bottom=0.0)
-    ax_e.legend(loc="lower right", ncol=len(sims))
+    coincide = any(_coincide_note(errors, s.controller) for s in sims)
+    ax_e.legend(loc="lower right", ncol=1 if coincide else len(sims))
     ax_b.set_xticks(x, names, rotation=30, ha="right", fontsize=6.5)
     ax_b.set_ylabel("peak |τ| [N·m]")
     ax_b.set_title("(b) peak applied torque", loc="left")
     ax_b.grid(axis="x", visible=False)
     torque_limits(ax_b, first, sk, symmetric=False)
+    ax_b.legend(loc="upper left", fontsize=6.5)
     time_series_axes(ax_l, "largest λ [N]", first, title="(c) largest applied thrust")
     ax_l.set_xlim(0.0, t_end if t_end > 0 else 1.0)
     thrust_limits(ax_l, first)

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from dynarm_cli.log.records import LogData
 from dynarm_cli.report.kinematics import Snapshot, SnapshotUnavailableError, robot_snapshots
 from dynarm_cli.report.select import Skipped
+
+if TYPE_CHECKING:
+    from dynarm_cli.report.recorded import RecordedRun
 
 #: Number of robot snapshots in Fig. 5(1).
 SNAPSHOTS = 8
@@ -18,10 +22,12 @@ class CannotDrawError(Exception):
 
 @dataclass
 class DrawContext:
-    """Caches shared by the drawings of one report, and what was skipped while drawing."""
+    """Caches shared by the drawings of one report, what was skipped while drawing, and the
+    bag-only data of each recorded robot run (``recorded``, by ``id`` of its log view)."""
 
     snapshots: dict[int, list[Snapshot] | str] = field(default_factory=dict)
     skipped: list[Skipped] = field(default_factory=list)
+    recorded: dict[int, RecordedRun] = field(default_factory=dict)
 
     def skip(self, figure: str, reason: str) -> None:
         """Record a skipped panel once."""

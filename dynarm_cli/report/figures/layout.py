@@ -14,6 +14,13 @@ from matplotlib.figure import Figure, FigureBase, SubFigure
 from dynarm_cli.report.figures.baselines import draw_baselines
 from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
 from dynarm_cli.report.figures.motion import draw_fig5, moving_joints
+from dynarm_cli.report.figures.robot_run import (
+    draw_robot_actuators,
+    draw_robot_id_check,
+    draw_robot_solve_time,
+    draw_robot_topics,
+    draw_robot_tracking,
+)
 from dynarm_cli.report.figures.tracking import draw_fig7, draw_fig8, draw_fig9
 from dynarm_cli.report.figures.weights import draw_fig6
 from dynarm_cli.report.select import PlannedFigure
@@ -32,6 +39,22 @@ _DRAW: dict[str, Callable[[FigureBase, PlannedFigure, DrawContext], None]] = {
     "fig8": draw_fig8,
     "fig9": draw_fig9,
     "baselines": draw_baselines,
+    "robot-tracking": draw_robot_tracking,
+    "robot-actuators": draw_robot_actuators,
+    "robot-id-check": draw_robot_id_check,
+    "robot-solve-time": draw_robot_solve_time,
+    "robot-topics": draw_robot_topics,
+}
+#: Height [in] of the figure kinds of fixed size.
+_HEIGHTS: dict[str, float] = {
+    "fig7": 5.2,
+    "fig8": 3.6,
+    "fig9": 5.6,
+    "robot-tracking": 5.4,
+    "robot-actuators": 3.6,
+    "robot-id-check": 3.4,
+    "robot-solve-time": 2.8,
+    "robot-topics": 5.6,
 }
 
 
@@ -43,19 +66,13 @@ def figure_size(planned: PlannedFigure) -> tuple[float, float]:
         return FIG_WIDTH, 3.1 + 1.75 * rows
     if kind == "fig6":
         return FIG_WIDTH, 1.45 * len(planned.logs) + 1.3
-    if kind == "fig7":
-        return FIG_WIDTH, 5.4
-    if kind == "fig8":
-        return FIG_WIDTH, 3.3
-    if kind == "fig9":
-        return FIG_WIDTH, 5.6
-    return FIG_WIDTH, 5.4
+    return FIG_WIDTH, _HEIGHTS.get(kind, 5.4)
 
 
 def _caption_lines(planned: PlannedFigure, width: int = 125) -> list[str]:
     """Title and caption wrapped for the bottom of a PDF page."""
     spec = planned.spec
-    number = spec.key.replace("fig", "Fig. ") if spec.key.startswith("fig") else spec.key
+    number = spec.number or spec.key
     return textwrap.wrap(f"{number}: {spec.title}. {spec.caption}", width)
 
 

@@ -15,7 +15,13 @@ from matplotlib.figure import FigureBase
 from matplotlib.lines import Line2D
 
 from dynarm_cli.log.records import LogData
-from dynarm_cli.report.figures.axes import plane_labels, pos_vel_axes, time_series_axes
+from dynarm_cli.report.figures.axes import (
+    TARGET_STYLE,
+    headroom,
+    plane_labels,
+    pos_vel_axes,
+    time_series_axes,
+)
 from dynarm_cli.report.figures.context import DrawContext
 from dynarm_cli.report.figures.style import INCOMPLETE_COLOR, PALETTE
 from dynarm_cli.report.figures.views import (
@@ -62,6 +68,7 @@ def _draw_snapshots(ax: Axes, info: LogInfo, snaps: list[Snapshot], parent: Figu
     t0, t1 = snaps[0].t, snaps[-1].t
     norm = Normalize(t0, t1 if t1 > t0 else t0 + 1.0)
     tips: list[np.ndarray] = []
+    out_of_view = False
     for k, s in enumerate(snaps):
         c = cmap(norm(s.t))
         alpha = 0.35 + 0.65 * (k / max(len(snaps) - 1, 1))
@@ -80,6 +87,12 @@ def _draw_snapshots(ax: Axes, info: LogInfo, snaps: list[Snapshot], parent: Figu
         p = s.rotor_pos[:, [a, b]]
         bars = np.stack([p - half_bar * across, p + half_bar * across], axis=1)
         ax.add_collection(LineCollection(list(bars), colors=["0.1"], lw=2.0, alpha=alpha, zorder=5))
+        # A thrust axis (nearly) normal to the view: the rotor as a ring, its thrust out of view.
+        normal = norms[:, 0] < 0.3
+        if np.any(normal):
+            ax.plot(p[normal, 0], p[normal, 1], "o", ms=4.5, mfc="none", mec="0.1", alpha=alpha,
+                    zorder=5)  # fmt: skip
+            out_of_view = True
         vec = axis2 * (s.thrust * scale)[:, None]
         if scale > 0:
             ax.quiver(
@@ -101,8 +114,15 @@ def _draw_snapshots(ax: Axes, info: LogInfo, snaps: list[Snapshot], parent: Figu
         Line2D([], [], color="0.3", lw=0.9, ls="--", label="end-effector path"),
     ]
     ax.legend(handles=handles, loc="best", fontsize=6.5)
+    if out_of_view:
+        ax.text(
+            0.99, 0.02, "○ rotor whose thrust axis is normal to this view (arrow out of view)",
+            transform=ax.transAxes, ha="right", va="bottom", fontsize=6.0, color="0.3",
+        )  # fmt: skip
     sm = ScalarMappable(norm=norm, cmap=cmap)
-    parent.colorbar(sm, ax=ax, label="snapshot time [s]", shrink=0.85, pad=0.01, aspect=25)
+    # The colour bar sits on the panel's right edge (an inset), not at the edge of its slot.
+    cax = ax.inset_axes((1.015, 0.08, 0.022, 0.84))
+    parent.colorbar(sm, cax=cax, label="snapshot time [s]")
 
 
 def _draw_ee_path_only(ax: Axes, info: LogInfo, reason: str) -> None:
@@ -148,25 +168,26 @@ def draw_fig5(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     axis = main_axis(log.ee_pos_target)
     name = AXIS_NAMES[axis]
     ax2 = parent.add_subplot(gs[0, 2])
-    pos_vel_axes(
+    # The target is a thick pale band under the thin planned line: both stay visible where the
+    # plan follows the target exactly.
+    twin = pos_vel_axes(
         ax2,
         t,
-        [(log.ee_pos_target[idx, axis], "--"), (log.ee_pos[idx, axis], "-")],
-        [(log.ee_vel_target[idx, axis], "--"), (log.ee_vel[idx, axis], "-")],
+        [(log.ee_pos_target[idx, axis], TARGET_STYLE), (log.ee_pos[idx, axis], "-")],
+        [(log.ee_vel_target[idx, axis], TARGET_STYLE), (log.ee_vel[idx, axis], "-")],
         f"position {name} [m]",
         f"velocity v{name} [m/s]",
     )
     time_series_axes(ax2, f"position {name} [m]", log, title=f"(2) end effector, {name}")
+    headroom(ax2, twin, fraction=0.28)
     ax2.legend(
         handles=[
-            Line2D([], [], color="0.2", ls="--", label="target"),
-            Line2D([], [], color="0.2", ls="-", label="planned"),
+            Line2D([], [], color="0.35", lw=3.2, alpha=0.35, label="target"),
+            Line2D([], [], color="0.2", lw=1.1, label="planned"),
         ],
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.2),
+        loc="upper left",
         ncol=2,
         fontsize=6.5,
-        frameon=False,
     )
     first_joint_ax: Axes | None = None
     for k, j in enumerate(joints):

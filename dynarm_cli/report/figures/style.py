@@ -20,17 +20,18 @@ PALETTE: tuple[str, ...] = (
     "#000000",
     "#F0E442",
 )
-#: Rotor line colours (Paul Tol's muted scheme), distinct from the joint colours.
+#: Rotor line colours (Paul Tol's muted scheme), ordered so the first six differ from the first
+#: six joint colours (no light blue next to the joints' sky blue).
 ROTOR_PALETTE: tuple[str, ...] = (
     "#332288",
-    "#88CCEE",
     "#999933",
-    "#CC6677",
-    "#DDCC77",
     "#882255",
     "#44AA99",
-    "#117733",
     "#AA4499",
+    "#117733",
+    "#DDCC77",
+    "#CC6677",
+    "#88CCEE",
 )
 #: Colour of the dashed limit lines and their labels.
 LIMIT_COLOR = "0.35"

@@ -46,19 +46,20 @@ def _ordered(a: int, b: int) -> tuple[int, int]:
 def view_plane(ee: np.ndarray, body: np.ndarray | None = None) -> tuple[int, int]:
     """World plane ``(horizontal, vertical)`` of a side view of a motion.
 
-    The plane holds the axis the end effector ``ee`` ``(N, 3)`` moves most along. It is the
-    plane of the end effector's two widest ranges, unless the second range is under a quarter
-    of the first (a motion along one line, e.g. the paper's vertical swing-up): then the second
-    axis is the one along which the robot's points ``body`` ``(M, 3)`` spread most, so the view
-    is from the side of the arm (x–z for the paper's task). Ties prefer z, then x, then y.
+    The plane holds the axis the end effector ``ee`` ``(N, 3)`` moves most along. Without the
+    robot's points ``body`` ``(M, 3)`` the second axis is the end effector's second-widest
+    range (the plane of a path). With them, it is the axis of the other two along which the arm
+    and its end effector spread most, so the view is across the arm, never along it: x–z for
+    the paper's vertical swing-up, x–y (from above) for the figure-eight drawn by an arm along
+    x, whose y–z view looks down the arm. Ties prefer z, then x, then y.
     """
     spread = np.ptp(ee, axis=0) if len(ee) else np.zeros(3)
     order = sorted(range(3), key=lambda a: (-round(float(spread[a]), 6), (1, 2, 0)[a]))
     main, second = order[0], order[1]
-    if spread[second] < 0.25 * spread[main] and body is not None and len(body):
+    if body is not None and len(body):
         reach = np.ptp(np.concatenate([body, ee]), axis=0)
         others = [a for a in range(3) if a != main]
-        second = max(others, key=lambda a: (round(float(reach[a]), 6), -a))
+        second = max(others, key=lambda a: (round(float(reach[a]), 6), (0, -1, 1)[a]))
     return _ordered(main, second)
 
 

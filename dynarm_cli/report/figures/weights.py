@@ -7,7 +7,9 @@ from matplotlib.lines import Line2D
 
 from dynarm_cli.report.figures.axes import (
     column_lines,
+    data_view,
     figure_legend,
+    off_scale_note,
     omitted_note,
     thrust_limits,
     time_series_axes,
@@ -22,7 +24,12 @@ from dynarm_cli.report.select import PlannedFigure
 def draw_fig6(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> None:
     """Fig. 6: rows = weight cases; columns = thrust, joint torque, thrust moment Bλ."""
     rows = planned.logs
-    axes = parent.subplots(len(rows), 3, sharex=True, sharey="col", squeeze=False)
+    # Thrust and Bλ share their column's scale (the cases compare directly); each torque panel
+    # has its own, or the small torques of cases C and D would be flat lines at zero.
+    axes = parent.subplots(len(rows), 3, sharex=True, squeeze=False)
+    for r in range(1, len(rows)):
+        axes[r, 0].sharey(axes[0, 0])
+        axes[r, 2].sharey(axes[0, 2])
     first = rows[0].log
     meta = first.meta
     sk, dropped = relevant_columns(
@@ -41,10 +48,12 @@ def draw_fig6(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
         h_rotors = column_lines(ax_l, t, log.thrust[idx], log.meta.rotor_names, r_colors)
         thrust_limits(ax_l, log)
         h_joints = column_lines(ax_tau, t, log.tau[idx][:, sk], sk_names, j_colors)
-        torque_limits(ax_tau, log, sk)
+        off = torque_limits(ax_tau, log, sk, view=data_view(ax_tau, h_joints))
+        off_scale_note(ax_tau, off)
         column_lines(ax_b, t, log.tau_by_thrust[idx][:, sk], sk_names, j_colors)
         last = r == len(rows) - 1
-        time_series_axes(ax_l, f"{info.short_variant}\nλ [N]", log, xlabel=last)
+        row = f"case {info.case}, {info.w2_text}" if info.case else info.w2_text
+        time_series_axes(ax_l, f"{row}\nλ [N]", log, xlabel=last)
         time_series_axes(ax_tau, "τ [N·m]", log, xlabel=last)
         time_series_axes(ax_b, "Bλ [N·m]", log, xlabel=last)
         ax_l.yaxis.label.set_fontweight("bold")
