@@ -9,6 +9,9 @@ import pytest
 from hypothesis import settings
 
 from dynarm_cli.model.robot import RobotModel
+from tests.report_support import diverged, full_report, logs
+
+__all__ = ["diverged", "full_report", "logs"]  # the report tests' session fixtures
 
 # Property tests: random examples locally (new inputs every run, so they keep finding bugs);
 # in CI (`.ci/run` sets HYPOTHESIS_PROFILE=ci) the same derandomised examples every run, so a
