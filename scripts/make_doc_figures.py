@@ -1,11 +1,17 @@
-"""Regenerate the README figures from fresh runs.
+"""Regenerate the README figures and the "after" figures of issue 13 from fresh runs.
 
     .venv/bin/python scripts/make_doc_figures.py [--out-dir docs] [--dpi 150]
 
-Plans the paper's Fig. 5/6 task with the Table III cases A-D and simulates the figure-eight task
-(case C, integrated controller), then writes ``fig6_grid.png`` (the Fig. 6 grid) and
-``fig9.png`` (the Fig. 9 page) with :func:`dynarm_cli.report.render_png`; each run reaches the
-report as a :class:`~dynarm_cli.runs.dataset.Dataset`, through the dynarm adapter. Takes about 15 s.
+Plans the paper's Fig. 5/6 task with the Table III cases A-D and simulates it (Fig. 7) and the
+figure-eight task (Fig. 9; case C, integrated controller), then writes with
+:func:`dynarm_cli.report.render_png`:
+
+- ``fig6_grid.png``, ``fig7.png`` and ``fig9.png`` (the README's figures);
+- ``figures/after/fig6.png``, ``fig7.png`` and ``fig9.png`` (the report as it is now, next to
+  ``figures/before/``, the same figures drawn by the report before issue 13).
+
+Each run reaches the report as a :class:`~dynarm_cli.runs.dataset.Dataset`, through the dynarm
+adapter. Takes about 20 s.
 """
 
 from __future__ import annotations
@@ -45,21 +51,29 @@ def simulate(name: str) -> Dataset:
 
 
 def main() -> None:
-    """Run the scenarios and write the two PNGs."""
+    """Run the scenarios and write the PNGs."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", type=Path, default=REPO_ROOT / "docs")
-    parser.add_argument("--dpi", type=int, default=150)
+    parser.add_argument("--dpi", type=int, default=150, help="README figures [dpi]")
+    parser.add_argument(
+        "--after-dpi", type=int, default=110, help="figures/after/ (as figures/before/) [dpi]"
+    )
     args = parser.parse_args()
     cases = [plan(f"fig5_case_{c}") for c in "ABCD"]
+    swing = simulate("fig5_case_C")
     figure_eight = simulate("fig8_figure_eight")
-    for key, runs, name in (
-        ("fig6", cases, "fig6_grid.png"),
-        ("fig9", [figure_eight], "fig9.png"),
+    after = args.out_dir / "figures" / "after"
+    after.mkdir(parents=True, exist_ok=True)
+    for key, runs, names in (
+        ("fig6", cases, ("fig6_grid.png", "figures/after/fig6.png")),
+        ("fig7", [swing], ("fig7.png", "figures/after/fig7.png")),
+        ("fig9", [figure_eight], ("fig9.png", "figures/after/fig9.png")),
     ):
-        result = render_png(key, runs, args.out_dir / name, dpi=args.dpi)
-        for skipped in result.skipped:
-            print(f"skipped {skipped.figure}: {skipped.reason}")
-        print(args.out_dir / name)
+        for name, dpi in zip(names, (args.dpi, args.after_dpi), strict=True):
+            result = render_png(key, runs, args.out_dir / name, dpi=dpi)
+            for skipped in result.skipped:
+                print(f"skipped {skipped.figure}: {skipped.reason}")
+            print(args.out_dir / name)
 
 
 if __name__ == "__main__":
