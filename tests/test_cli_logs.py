@@ -108,8 +108,12 @@ def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> Non
     out = tmp_path / "a"
     assert main(["analyze", str(bag), "-o", str(out)]) == 0
     html = (out / "report.html").read_text()
-    assert '<figure id="fig7"' in html and '<figure id="fig9"' in html
+    assert '<figure id="robot-tracking"' in html and '<figure id="robot-actuators"' in html
     assert (out / "report.pdf").stat().st_size > 10_000
+
+
+#: Figure keys of a recorded robot run (after ``robot-``).
+ROBOT_KEYS = ("tracking", "actuators", "id-check", "solve-time", "topics")
 
 
 def _figures(html: str) -> dict[str, str]:
@@ -141,11 +145,11 @@ def test_report_reads_a_split_bag_and_a_log_with_analyze_options(
     assert main(["report", split, "-o", str(tmp_path / "split"), *common]) == 0
     assert main(["report", str(sim_log), split, "-o", str(tmp_path / "both"), *common]) == 0
     whole_figures = _figures((tmp_path / "whole" / "report.html").read_text())
-    assert set(whole_figures) == {"fig7", "fig9"}
+    assert set(whole_figures) == {f"robot-{k}" for k in ROBOT_KEYS}
     assert _figures((tmp_path / "split" / "report.html").read_text()) == whole_figures
     both = (tmp_path / "both" / "report.html").read_text()
     # the log's own task (min_jerk: Fig. 5 is of plans, Fig. 7 of sims) and the bag's figures
-    assert list(_figures(both)) == ["fig7", "fig7-2", "fig9"]
+    assert list(_figures(both)) == ["fig7", *(f"robot-{k}" for k in ROBOT_KEYS)]
     assert "report.html" in capsys.readouterr().out
     # without --namespace the map's own namespace finds none of the bag's topics
     assert main(["report", str(whole), "-o", str(tmp_path / "none")]) != 0
