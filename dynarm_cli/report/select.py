@@ -392,8 +392,9 @@ CAPTIONS: dict[str, str] = {
     "robot-id-check": (
         "Recorded robot run: dynarm's inverse dynamics re-solved on the logged targets (q, q̇, "
         "q̈) and compared with the logged solution. (a) Logged τ minus recomputed τ per "
-        "skeleton joint [N·m]. (b) Logged λ minus recomputed λ per rotor [N]. The tolerance of "
-        "the check is dashed; the text gives the ID settings it used."
+        "skeleton joint [N·m]. (b) Logged λ minus recomputed λ per rotor [N]. Differences are "
+        "shown to 1e-4 of the tolerance (smaller ones as 0); the tolerance of the check is "
+        "dashed; the text gives the ID settings it used."
     ),
     "robot-solve-time": (
         "Recorded robot run: wall time of the logged inverse-dynamics solves (raw samples, on "

@@ -52,6 +52,17 @@ from dynarm_cli.report.select import PlannedFigure
 CLOSED_SHARE = 0.1
 
 
+#: The ID check figure shows differences to this share of the check's tolerance.
+RESOLUTION = 1e-4
+
+
+def _below(value: float | None, resolution: float) -> str:
+    """``value`` to 3 digits, or ``"< resolution"`` when it is smaller."""
+    if value is None or not np.isfinite(value):
+        return "–"
+    return f"< {resolution:.0e}" if abs(value) < resolution else f"{value:.3g}"
+
+
 def is_closed_path(points: np.ndarray) -> bool:
     """Whether ``points`` ``(N, 3)`` trace a closed planar path (a circle, a figure-eight), not
     a point-to-point motion: two comparable ranges and ends that meet."""
@@ -183,11 +194,17 @@ def draw_robot_id_check(parent: FigureBase, planned: PlannedFigure, ctx: DrawCon
     ax_tau, ax_l = parent.subplots(1, 2)
     sk = skeleton_index(log)
     names = [log.meta.joint_names[j] for j in sk]
-    handles = column_lines(ax_tau, steps.t, steps.tau_diff[:, sk], names, colors(len(sk)))
-    r_handles = column_lines(
-        ax_l, steps.t, steps.thrust_diff, log.meta.rotor_names, rotor_colors(log.meta.nr)
-    )
     tol = check.tolerance
+    q_tau = RESOLUTION * (tol.tau if tol is not None else 0.01)
+    q_lam = RESOLUTION * (tol.thrust if tol is not None else 0.01)
+    # Shown to 1e-4 of the tolerance: differences at rounding level (1e-9 N·m for a dynarm run)
+    # are 0, so the figure does not depend on the last bits of the QP's arithmetic.
+    tau_diff = np.round(steps.tau_diff[:, sk] / q_tau) * q_tau
+    lam_diff = np.round(steps.thrust_diff / q_lam) * q_lam
+    handles = column_lines(ax_tau, steps.t, tau_diff, names, colors(len(sk)))
+    r_handles = column_lines(
+        ax_l, steps.t, lam_diff, log.meta.rotor_names, rotor_colors(log.meta.nr)
+    )
     if tol is not None:
         limit_lines(ax_tau, [tol.tau], f"tolerance ±{tol.tau:g} N·m", symmetric=True)
         limit_lines(ax_l, [tol.thrust], f"tolerance ±{tol.thrust:g} N", symmetric=True)
@@ -196,8 +213,8 @@ def draw_robot_id_check(parent: FigureBase, planned: PlannedFigure, ctx: DrawCon
     s = check.settings
     verdict = "consistent" if check.consistent else "NOT consistent"
     lines = [
-        f"{verdict}: max |Δτ| {check.tau_diff_max or 0:.3g} N·m, "
-        f"max |Δλ| {check.thrust_diff_max or 0:.3g} N",
+        f"{verdict}: max |Δτ| {_below(check.tau_diff_max, q_tau)} N·m, "
+        f"max |Δλ| {_below(check.thrust_diff_max, q_lam)} N",
         f"{check.steps_checked} of {check.steps_total} steps",
     ]
     if s is not None:
