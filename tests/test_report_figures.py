@@ -351,6 +351,31 @@ def test_robot_run_report_labels_and_figures(tmp_path: Path) -> None:
     assert "consistent: max |Δτ|" in blocks["robot-id-check"]
 
 
+def test_robot_run_shows_a_joint_offset(tmp_path: Path) -> None:
+    """A bag whose measured joint2_pitch is 0.02 rad off its command (a calibration offset):
+    Fig. R1(c) shows it as a flat 20 mrad line (there was no joint-tracking figure)."""
+    from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.report.render import _context, report_logs
+    from dynarm_cli.runs.load import load_dataset
+    from tests.report_support import ROOT
+
+    bag = load_dataset([ROOT / "dynarm_cli" / "data" / "samples" / "robot_run.bag"])
+    q_meas = bag.quantities["q_meas"]
+    j = q_meas.labels.index("joint2_pitch")
+    q_meas.values[:, j] += 0.02
+    robot = RobotModel.from_file(ROOT / "robots" / "dynarm3" / "robot.yaml")
+    logs = report_logs([bag], robot)
+    planned, _ = plan_report(logs)
+    tracking = next(p for p in planned if p.kind == "robot-tracking")
+    with report_style():
+        fig = make_figure(tracking, _context([bag], logs, robot, [])).figure
+    [ax_q] = _axes(fig, "(c) joint angle error")
+    line = next(ln for ln in ax_q.get_lines() if str(ln.get_label()).startswith("joint2_pitch"))
+    y = np.asarray(line.get_ydata())
+    assert np.median(y) == pytest.approx(20.0, abs=1.0) and np.ptp(y) < 2.0
+    assert "max |e| 20" in str(line.get_label())
+
+
 def test_robot_run_without_a_robot_skips_the_id_check(tmp_path: Path) -> None:
     from dynarm_cli.runs.load import load_dataset
     from tests.report_support import ROOT

@@ -334,8 +334,9 @@ def _with_note(title: str, infos: Sequence[LogInfo]) -> str:
 #: Caption of each figure kind: what its panels, lines and limits show.
 CAPTIONS: dict[str, str] = {
     "fig5": (
-        "(1) Robot snapshots along the planned trajectory, side view in the plane the arm "
-        "sweeps most, early (light) to late (dark): links as lines between joint origins, "
+        "(1) Robot snapshots along the planned trajectory, viewed across the arm (in the plane "
+        "of the end effector's main motion and the arm's widest extent), early (light) to late "
+        "(dark): links as lines between joint origins, "
         "joints as dots, each rotor as a bar across its thrust axis with an arrow proportional "
         "to its planned thrust λ; dashed: end-effector path. (2) End-effector position (left "
         "axis) and velocity (right axis) along the axis it moves most in: target (thick, pale) "
