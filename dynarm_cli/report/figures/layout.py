@@ -27,6 +27,8 @@ from dynarm_cli.report.select import PlannedFigure
 
 #: Figure width [in] (a two-column paper's text width).
 FIG_WIDTH = 7.2
+#: Decimals of the frozen axes positions (figure fractions).
+LAYOUT_DIGITS = 7
 #: Most tick intervals per axis (fewer, larger tick labels lay out and draw faster).
 TICK_BINS = 6
 
@@ -139,3 +141,12 @@ def _freeze_layout(fig: Figure) -> None:
     if engine is not None:
         engine.execute(fig)
         fig.set_layout_engine(None)
+    # The layout solver's positions can differ in the 12th digit between two builds in one
+    # process; the PDF prints 10 decimals of a point. Rounded positions make the pages the same.
+    # (+ 0.0 turns a rounded -0.0 into 0.0, which the PDF prints as "0", not "-0".)
+    for ax in fig.get_axes():
+        x0, y0, w, h = (round(float(v), LAYOUT_DIGITS) + 0.0 for v in ax.get_position().bounds)
+        ax.set_position((x0, y0, w, h))
+    for sub in fig.subfigs:
+        box = sub.bbox_relative
+        box.set_points(np.round(box.get_points(), LAYOUT_DIGITS) + 0.0)
