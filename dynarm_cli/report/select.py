@@ -363,7 +363,7 @@ CAPTIONS: dict[str, str] = {
         "direction of travel, the circle marks the start."
     ),
     "fig9": (
-        "Closed-loop simulation of the path task. (a) Target (dashed) and simulated (solid) "
+        "Closed-loop simulation of the path task. (a) Target (pale band) and simulated (thin) "
         "end-effector path in the task's plane. (b) Joint torque applied to the skeleton joints "
         "with the peak and rated limits (dashed); the largest one-step torque jump is marked. "
         "(c) Skeleton joint velocity with the speed limits (dashed). (d) Thrust applied by each "

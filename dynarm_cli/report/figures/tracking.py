@@ -279,8 +279,9 @@ def draw_fig9(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     plane = task_plane(info)
     a, b = plane
     err = 1e3 * float(np.max(np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1)))
-    ax_p.plot(log.ee_pos_target[idx, a], log.ee_pos_target[idx, b], "--", color="0.2",
-              label="target")  # fmt: skip
+    # the target as a pale band: the simulated path runs within millimetres of it
+    ax_p.plot(log.ee_pos_target[idx, a], log.ee_pos_target[idx, b], color="0.35", lw=3.2,
+              alpha=0.35, label="target")  # fmt: skip
     ax_p.plot(log.ee_pos[idx, a], log.ee_pos[idx, b], color=PALETTE[0], lw=0.9,
               label=f"actual (max error {err:.1f} mm)")  # fmt: skip
     ax_p.plot(log.ee_pos[0, a], log.ee_pos[0, b], "o", color=PALETTE[0], ms=4, mfc="none")
