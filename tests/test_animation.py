@@ -264,13 +264,13 @@ def test_report_of_a_run_that_cannot_be_animated_says_why(
     assert (out / "report.html").is_file() and not (out / "arm.gif").exists()
 
 
-def test_animation_html_errors(tmp_path: Path) -> None:
-    from dynarm_cli.report.animation import animation_html
+def test_animation_section_errors(tmp_path: Path) -> None:
+    from dynarm_cli.report.animation import animation_section
 
     with pytest.raises(AnimationError, match="no animation to embed"):
-        animation_html(tmp_path / "missing.gif")
+        animation_section(tmp_path / "missing.gif")
     with pytest.raises(AnimationError, match="unknown suffix"):
-        animation_html(tmp_path / "x.webm")
+        animation_section(tmp_path / "x.webm")
 
 
 @pytest.mark.parametrize("width", [390, 1280])

@@ -224,20 +224,21 @@ def _write_report(
     ``animate``: the HTML also embeds ``out/arm.gif``, the first run's arm in motion."""
     from dynarm_cli.report import build_report
 
-    animation = None
+    sections = []
     if animate and "html" in formats:
         from dynarm_cli.cli.animate_cmds import animate_run, run_robot
-        from dynarm_cli.report.animation import AnimationError
+        from dynarm_cli.report.animation import AnimationError, animation_section
 
         first = runs[0]
         shown = robot if robot is not None and first.log is None else run_robot(first, None)
         try:
             animation = animate_run(first, out / "arm.gif", shown, fps=12.0, dpi=72.0).path
+            sections.append(animation_section(animation))
         except AnimationError as exc:
             typer.echo(f"animation not drawn: {exc}", err=True)
         else:
             typer.echo(f"animation: {animation}")
-    result = build_report(runs, out, formats, robot=robot, animation=animation)
+    result = build_report(runs, out, formats, robot=robot, extra_sections=sections)
     for skipped in result.skipped:
         typer.echo(f"figure {skipped.figure} not drawn: {skipped.reason}", err=True)
     for path in result.files:
