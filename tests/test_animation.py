@@ -278,7 +278,7 @@ def test_the_embedded_animation_fits_the_page_in_chromium(
     plan_log: Path, tmp_path: Path, width: int
 ) -> None:
     """The GIF scales to the page: its right edge within the viewport at 390 and 1280 px."""
-    from tests.test_report import CHROMIUM, _chromium, _require
+    from tests.report_support import CHROMIUM, _chromium, _require
 
     _require(CHROMIUM, "chromium")
     out = tmp_path / "rep"

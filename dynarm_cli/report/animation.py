@@ -4,7 +4,7 @@
 (``fps`` frames per second of video, ``speed`` seconds of run per second of video);
 :func:`write_animation` draws them with matplotlib, blitting the moving artists over a
 background drawn once, and writes the frames with imageio-ffmpeg (MP4, H.264) or Pillow (GIF)
-to a temporary file renamed into place; :func:`animation_html` embeds the file in the HTML
+to a temporary file renamed into place; :func:`animation_section` embeds the file in the HTML
 report.
 """
 
