@@ -27,7 +27,7 @@ from dynarm_cli.control.controllers import (
 )
 from dynarm_cli.errors import ScenarioError, SimulationDivergedError
 from dynarm_cli.log.records import LogMeta, StepRecord
-from dynarm_cli.model.dynamics import compute_dynamics_terms
+from dynarm_cli.model.dynamics import DynamicsTerms, compute_dynamics_terms
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import (
     build_id,
@@ -40,6 +40,7 @@ from dynarm_cli.pipeline.build import (
 )
 from dynarm_cli.pipeline.plan import Progress, StepSink, check_plan_inputs, step_times
 from dynarm_cli.planning.joint_planner import JointPlanner
+from dynarm_cli.planning.targets import ClosedLoopPlanner, closed_loop_planner_supported
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
 
@@ -50,13 +51,20 @@ class SimOutcome:
 
     meta: LogMeta
     steps: int
-    wall_time: float  # [s] controller + engine, excluding set-up
+    wall_time: float  # [s] controller + engine, excluding set-up and the plan ahead
     sim_time: float  # [s]
+    plan_time: float = 0.0  # [s] the targets planned ahead of the cycles (IK, eq. (8) geometry)
 
     @property
     def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
+        """Simulated seconds per wall-clock second of the closed loop."""
         return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def real_time_factor_with_plan(self) -> float:
+        """Simulated seconds per wall-clock second of the closed loop and the plan ahead."""
+        total = self.wall_time + self.plan_time
+        return self.sim_time / total if total > 0 else float("inf")
 
 
 def _pd_gains(s: Scenario, robot: RobotModel) -> JointPDGains:
@@ -90,8 +98,23 @@ def prepare_simulation(s: Scenario) -> LogMeta:
     return log_meta(s, robot, "sim")
 
 
-def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None) -> SimOutcome:
-    """Simulate the scenario in closed loop; one :class:`StepRecord` per control cycle."""
+def run_simulation(
+    s: Scenario,
+    sink: StepSink,
+    progress: Progress | None = None,
+    *,
+    per_cycle_planner: bool = False,
+) -> SimOutcome:
+    """Simulate the scenario in closed loop; one :class:`StepRecord` per control cycle.
+
+    The joint planner's measured-state-independent part (IK, eq. (8) geometry at q_des) is planned
+    ahead in blocks and the rest runs per cycle with B(q) in one kinematics pass
+    (:class:`~dynarm_cli.planning.targets.ClosedLoopPlanner`). ``per_cycle_planner`` (or planner
+    options it does not cover) runs :meth:`JointPlanner.step` and
+    :func:`compute_dynamics_terms` every cycle instead: the same log to rounding (tests: 1e-9).
+    """
+    import pinocchio as pin
+
     from dynarm_cli.sim.dart_sim import DartArm
     from dynarm_cli.sim.guards import STATE_NOT_FINITE, STATE_OK, check_state
 
@@ -104,7 +127,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
     meta = log_meta(s, robot, "sim")
     times = step_times(s, traj)
     pos, vel, acc = traj.sample_many(times)
-    refs = [EEReference(pos[k], vel[k], acc[k]) for k in range(len(times))]
+    model = robot.model
 
     # Initial state: the planned state at t = 0 (IK from the seed, eq. (8) gimbals).
     seed = initial_posture(s, robot)
@@ -116,7 +139,13 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         inertia_scale=cfg.model_mismatch.inertia_scale,
     )
     arm.set_state(start.q_des, start.qd_des)
+    fast = not per_cycle_planner and closed_loop_planner_supported(robot, settings)
     planner = JointPlanner(robot, settings, start.q_des)
+    loop_planner = (
+        ClosedLoopPlanner(robot, settings, start.q_des, pos, vel, acc, times) if fast else None
+    )
+    refs = [] if fast else [EEReference(pos[k], vel[k], acc[k]) for k in range(len(times))]
+    noise_q, noise_qd, noise_thrust = cfg.sensor_noise.q, cfg.sensor_noise.qd, cfg.thrust_noise
     policy = FeedforwardPolicy(robot, cfg.controller, ident)
     limit = robot.torque_peak if cfg.actuator_limits == "peak" else robot.torque_rated
     joints = JointTorqueController(robot, _pd_gains(s, robot), limit, cfg.gimbal_feedforward)
@@ -130,6 +159,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
     q_lo = robot.q_lower - cfg.joint_limit_margin
     q_hi = robot.q_upper + cfg.joint_limit_margin
     lam_state: np.ndarray | None = None
+    direct_thrust = n_sub == 1 and alpha == 1.0 and noise_thrust == 0.0
     flagged_run = 0
     wall = 0.0
     for k, t in enumerate(times):
@@ -146,12 +176,20 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
                 f"sim.joint_limit_margin {cfg.joint_limit_margin:g} rad"
             )
         q_m, qd_m = q_true, qd_true
-        if cfg.sensor_noise.q > 0.0:
-            q_m = q_true + rng.normal(0.0, cfg.sensor_noise.q, robot.nq)
-        if cfg.sensor_noise.qd > 0.0:
-            qd_m = qd_true + rng.normal(0.0, cfg.sensor_noise.qd, robot.nq)
-        jr = planner.step(refs[k], float(t), q=q_m, qd=qd_m)
-        terms = compute_dynamics_terms(robot, data, q_m, qd_m, jr.qdd_des)
+        if noise_q > 0.0:
+            q_m = q_true + rng.normal(0.0, noise_q, robot.nq)
+        if noise_qd > 0.0:
+            qd_m = qd_true + rng.normal(0.0, noise_qd, robot.nq)
+        if loop_planner is not None:
+            cyc = loop_planner.cycle(k, q_m, qd_m)
+            q_des, qd_des, qdd_des = cyc.q_des, cyc.qd_des, cyc.qdd_des
+            terms = DynamicsTerms(
+                rnea=pin.rnea(model, data, q_m, qd_m, qdd_des), thrust_map=cyc.thrust_map
+            )
+        else:
+            jr = planner.step(refs[k], float(t), q=q_m, qd=qd_m)
+            q_des, qd_des, qdd_des = jr.q_des, jr.qd_des, jr.qdd_des
+            terms = compute_dynamics_terms(robot, data, q_m, qd_m, qdd_des)
         ff = policy.compute(terms, q_m, float(t))
         flagged_run = flagged_run + 1 if ff.result.flagged else 0
         if flagged_run > cfg.max_flagged_steps:
@@ -160,32 +198,42 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
                 f"{flagged_run} consecutive steps (sim.max_flagged_steps {cfg.max_flagged_steps}); "
                 f"binding limits: {', '.join(ff.result.active_limits)}"
             )
-        tau_cmd, tau_applied = joints.command(ff.tau, jr.q_des, jr.qd_des, q_m, qd_m)
+        tau_cmd, tau_applied = joints.command(ff.tau, q_des, qd_des, q_m, qd_m)
         thrust_cmd = ff.thrust
         target = np.minimum(np.maximum(thrust_cmd, lam_lo), lam_hi)
-        if lam_state is None:
-            lam_state = target.copy()
-        thrust_sum = np.zeros(robot.nr)
-        for _ in range(n_sub):
-            # first-order rotor lag (alpha = 1: none), then thrust noise
-            lam_state = target if alpha == 1.0 else lam_state + alpha * (target - lam_state)
-            applied = lam_state
-            if cfg.thrust_noise > 0.0:
-                applied = np.clip(
-                    lam_state + rng.normal(0.0, cfg.thrust_noise, robot.nr), lam_lo, lam_hi
-                )
-            arm.apply(tau_applied, applied)
+        if direct_thrust:  # one physics step, no rotor lag, no thrust noise
+            arm.apply(tau_applied, target)
             arm.step()
-            thrust_sum += applied
-        thrust_applied = thrust_sum / n_sub if n_sub > 1 else thrust_sum
+            thrust_applied = target
+        else:
+            if lam_state is None:
+                lam_state = target.copy()
+            thrust_sum = np.zeros(robot.nr)
+            for _ in range(n_sub):
+                # first-order rotor lag (alpha = 1: none), then thrust noise
+                lam_state = target if alpha == 1.0 else lam_state + alpha * (target - lam_state)
+                applied = lam_state
+                if noise_thrust > 0.0:
+                    applied = np.clip(
+                        lam_state + rng.normal(0.0, noise_thrust, robot.nr), lam_lo, lam_hi
+                    )
+                arm.apply(tau_applied, applied)
+                arm.step()
+                thrust_sum += applied
+            thrust_applied = thrust_sum / n_sub if n_sub > 1 else thrust_sum
         wall += time.perf_counter() - t0
-        ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
+        noiseless = q_m is q_true and qd_m is qd_true
         # what the robot would compute from its sensors (the same arrays without sensor noise)
-        ee_pos_m, ee_vel_m = (
-            (ee_pos, ee_vel)
-            if q_m is q_true and qd_m is qd_true
-            else ee_state(robot, ee_data, q_m, qd_m)
-        )
+        if loop_planner is not None:
+            ee_pos_m, ee_vel_m = cyc.ee_pos_world, cyc.ee_vel_world
+            ee_pos, ee_vel = (
+                (ee_pos_m, ee_vel_m) if noiseless else ee_state(robot, ee_data, q_true, qd_true)
+            )
+        else:
+            ee_pos, ee_vel = ee_state(robot, ee_data, q_true, qd_true)
+            ee_pos_m, ee_vel_m = (
+                (ee_pos, ee_vel) if noiseless else ee_state(robot, ee_data, q_m, qd_m)
+            )
         ee_delta = ee_pos - pos[k]
         ee_err = math.sqrt(float(ee_delta @ ee_delta))
         if ee_err > cfg.max_ee_error:
@@ -199,9 +247,9 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
                 t=float(t),
                 q=q_m,
                 qd=qd_m,
-                qdd=jr.qdd_des,
-                q_des=jr.q_des,
-                qd_des=jr.qd_des,
+                qdd=qdd_des,
+                q_des=q_des,
+                qd_des=qd_des,
                 tau=res.tau,
                 tau_by_thrust=res.tau_by_thrust,
                 rnea=res.rnea,
@@ -230,4 +278,12 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
         )
         if progress is not None:
             progress(k + 1, len(times))
-    return SimOutcome(meta=meta, steps=len(times), wall_time=wall, sim_time=len(times) * ctrl_dt)
+    # The blocks of targets were planned inside the timed cycles that needed them.
+    plan_time = 0.0 if loop_planner is None else loop_planner.plan_time
+    return SimOutcome(
+        meta=meta,
+        steps=len(times),
+        wall_time=wall - plan_time,
+        sim_time=len(times) * ctrl_dt,
+        plan_time=plan_time,
+    )

@@ -68,6 +68,20 @@ class JointReference:
     ee_vel_world: FloatArray  # J(q) q̇_des: end-effector velocity of the skeleton rates [m/s] (3,)
 
 
+def lstsq_pinv(J: FloatArray, damping: float, vel_world: FloatArray) -> FloatArray:
+    """(J Jᵀ + δI)⁻¹ [J | v] by least squares (3, Ns + 1): the fallback of ``pinv_velocity`` when
+    J Jᵀ + δI is singular (δ = 0 at a singular posture)."""
+    A = J @ J.T + damping * np.eye(3)
+    X: FloatArray = np.linalg.lstsq(A, np.column_stack([J, vel_world]), rcond=None)[0]
+    return X
+
+
+def _lstsq_velocity(J: FloatArray, damping: float, ref: EEReference) -> FloatArray:
+    """Jᵀ (J Jᵀ + δI)⁻¹ v [rad/s] by least squares (the skeleton rates at a singular J)."""
+    y: FloatArray = J.T @ lstsq_pinv(J, damping, ref.vel_world)[:, -1]
+    return y
+
+
 class JointPlanner:
     """Stateful per-cycle planner; warm-starts the IK from the previous cycle."""
 
@@ -84,7 +98,8 @@ class JointPlanner:
         self._pinv = np.empty((robot.skeleton_idx.size, 3))  # J⁺ of the current cycle
         self._y = np.empty(3)  # (J Jᵀ + δI)⁻¹ v of the current cycle
         self._zeros = np.zeros(robot.nq)
-        self._qd_prev: FloatArray | None = None
+        self._qd_prev: FloatArray | None = None  # the IK predictor's rates [rad/s]
+        self._qd_plan = np.zeros(robot.nq)  # J(q_des)⁺ v of the current cycle (closed loop)
         self._t_prev = 0.0
 
     def step(
@@ -124,8 +139,7 @@ class JointPlanner:
         if not pinv_velocity(J6, sk, s.ik.damping, ref.vel_world, qd_des, pinv, y, ee_vel):
             # J Jᵀ + δI singular (δ = 0 at a singular posture): least-squares fallback.
             J = J6[:3, sk]
-            A = J @ J.T + s.ik.damping * np.eye(3)
-            X = np.linalg.lstsq(A, np.column_stack([J, ref.vel_world]), rcond=None)[0]
+            X = lstsq_pinv(J, s.ik.damping, ref.vel_world)
             pinv[:] = X[:, :-1].T
             y[:] = X[:, -1]
             qd_des[sk] = J.T @ y
@@ -166,7 +180,18 @@ class JointPlanner:
             q_des[vi] = qv
             qd_des[vi] = qdv
             qdd_ff[vi] = qddv
-        self._qd_prev = qd_des
+        if planning:
+            self._qd_prev = qd_des
+        else:
+            # The IK's predictor follows the planned rates J(q_des)⁺ v, not the measured state:
+            # q_des depends on the target alone, as in `dynarm plan` (and the precomputed targets
+            # of the closed loop, planning/targets.py).
+            qd_plan, scratch = self._qd_plan, np.empty(3)
+            if not pinv_velocity(
+                ik.jacobian_ee_world, sk, s.ik.damping, ref.vel_world, qd_plan, pinv, y, scratch
+            ):
+                qd_plan[sk] = _lstsq_velocity(ik.jacobian_ee_world[:3, sk], s.ik.damping, ref)
+            self._qd_prev = qd_plan.copy()
         self._t_prev = t
         self._q_prev = q_des
         if planning:

@@ -57,6 +57,12 @@ class VerticalThrustRule:
         #: :meth:`targets_from_jacobians` can read the joints' placements.
         self.from_jacobians = all(f.placement.isIdentity() for f in frames)
 
+    @property
+    def slots(self) -> IntArray:
+        """(G, 2) per gimbal: the slots of its roll and pitch joint (−1: none) in
+        ``robot.vectoring_idx`` order."""
+        return self._slots
+
     def targets(self, data: pin.Data) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(q [rad], q̇ [rad/s], q̈ [rad/s²]) of the vectoring joints in ``robot.vectoring_idx`` order.
 
