@@ -3,13 +3,14 @@
 Run: ``python benchmarks/bench_sim.py [--repeat N]``. For the Fig. 5 min-jerk and the Fig. 8/9
 figure-eight tasks, prints the median over N runs of
 
-* closed loop: controller (IK + references + ID) + DART, no log I/O — real-time factor;
+* closed loop: controller (per-cycle planner, RNEA, ID, PD) + DART, no log I/O — real-time factor,
+  without and with the targets planned ahead of the cycles (IK, eq. (8) geometry; its µs/step);
 * DART alone: ``apply`` + ``world.step`` replaying the closed loop's applied commands from the
   same initial state — µs per step and real-time factor;
 
-and the ratio between them (the controller's share of a step), then where the time of one
-closed-loop step goes (planner, dynamics terms, ID, PD, DART). An untimed warm-up run first
-loads the compiled (numba) kernels.
+and the ratios between them, the two interleaved run by run; then where the time of one
+closed-loop step goes (planner, RNEA, ID, PD, DART). An untimed warm-up run first loads the
+compiled (numba) kernels.
 """
 
 from __future__ import annotations
@@ -52,8 +53,8 @@ def _initial_state(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 #: The parts of a closed-loop step timed by :func:`breakdown` (object, method, label).
 PARTS = (
-    ("planner", "JointPlanner.step", "joint planner (IK, J⁺, eq. 7/8)"),
-    ("simulate", "compute_dynamics_terms", "dynamics terms (RNEA, B)"),
+    ("targets", "ClosedLoopPlanner.cycle", "planner per cycle (J, J̇q̇, J⁺v, eq. 7/8, B)"),
+    ("pinocchio", "rnea", "RNEA"),
     ("controllers", "FeedforwardPolicy.compute", "ID (integrated)"),
     ("controllers", "JointTorqueController.command", "joint PD + saturation"),
     ("dart", "DartArm.state", "DART state read"),
@@ -67,14 +68,15 @@ def breakdown(s: Scenario) -> tuple[float, dict[str, float]]:
 
     Each part is wrapped in a timer (~0.2 µs of overhead per call); the rest of the loop is glue.
     """
+    import pinocchio
+
     from dynarm_cli.control import controllers
-    from dynarm_cli.pipeline import simulate
-    from dynarm_cli.planning import joint_planner
+    from dynarm_cli.planning import targets
     from dynarm_cli.sim import dart_sim
 
     owners = {
-        "planner": joint_planner,
-        "simulate": simulate,
+        "targets": targets,
+        "pinocchio": pinocchio,
         "controllers": controllers,
         "dart": dart_sim,
     }
@@ -104,6 +106,9 @@ def breakdown(s: Scenario) -> tuple[float, dict[str, float]]:
         for holder, attr, original in restore:
             setattr(holder, attr, original)
     n = out.steps
+    # the blocks of targets are planned inside the first cycle of each block: not the cycle's
+    label = PARTS[0][2]
+    spent[label] -= out.plan_time
     return out.wall_time / n * 1e6, {k: v / n * 1e6 for k, v in spent.items()}
 
 
@@ -112,31 +117,38 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     warnings.simplefilter("ignore")
-    print(f"{'task':20s} {'closed-loop RTF':>16s} {'µs/step':>9s} {'DART RTF':>9s} {'µs/step':>9s}")
+    print(
+        f"{'task':20s} {'loop RTF':>9s} {'µs/step':>8s} {'plan µs/step':>13s} "
+        f"{'RTF w/ plan':>12s} {'DART RTF':>9s} {'µs/step':>8s} {'loop/DART':>10s} "
+        f"{'w/ plan/DART':>13s}"
+    )
     for name in TASKS:
         s = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
-        rtf: list[float] = []
+        outs = []
         records: list[StepRecord] = []
-        run_simulation(s, _discard)  # untimed warm-up: loads the compiled kernels
-        for i in range(args.repeat):
-            sink = records.append if i == 0 else _discard
-            rtf.append(run_simulation(s, sink).real_time_factor)
+        run_simulation(s, records.append)  # untimed warm-up: loads the compiled kernels
         commands = [(r.tau_applied, r.thrust_applied) for r in records]
         robot = load_robot(s)
         arm = DartArm(robot, s.sim.step_hz)
+        initial = _initial_state(s)
         dart_times = []
-        for _ in range(args.repeat):
-            arm.set_state(*_initial_state(s))
+        for _ in range(args.repeat):  # interleaved: a change of the machine's load hits both
+            outs.append(run_simulation(s, _discard))
+            arm.set_state(*initial)
             t0 = time.perf_counter()
             for tau, lam in commands:
                 arm.apply(tau, lam)
                 arm.step()
             dart_times.append((time.perf_counter() - t0) / len(commands))
-        rtf_med = statistics.median(rtf)
+        rtf_med = statistics.median(o.real_time_factor for o in outs)
+        rtf_plan = statistics.median(o.real_time_factor_with_plan for o in outs)
+        plan_us = statistics.median(o.plan_time / o.steps * 1e6 for o in outs)
         dart_med = statistics.median(dart_times)
+        dart_rtf = 1.0 / (dart_med * s.sim.step_hz)
         print(
-            f"{name:20s} {rtf_med:16.2f} {1e6 / (rtf_med * s.rate_hz):9.1f} "
-            f"{1.0 / (dart_med * s.sim.step_hz):9.1f} {1e6 * dart_med:9.1f}"
+            f"{name:20s} {rtf_med:9.2f} {1e6 / (rtf_med * s.rate_hz):8.1f} {plan_us:13.1f} "
+            f"{rtf_plan:12.2f} {dart_rtf:9.1f} {1e6 * dart_med:8.1f} {rtf_med / dart_rtf:10.3f} "
+            f"{rtf_plan / dart_rtf:13.3f}"
         )
     s = load_scenario(ROOT / "scenarios" / f"{TASKS[0]}.yaml")
     total, parts = breakdown(s)

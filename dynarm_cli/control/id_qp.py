@@ -149,6 +149,8 @@ class TorqueThrustID:
         self._labels = tuple(f"tau.{n}" for n in robot.joint_names) + tuple(
             f"thrust.{n}" for n in robot.rotor_names
         )
+        #: Active-limit labels by the bytes of daqp's activity codes (see ``_direct_result``).
+        self._active_labels: dict[bytes, tuple[str, ...]] = {}
         self._lo = np.concatenate([limits.tau_min, limits.thrust_min])
         self._hi = np.concatenate([limits.tau_max, limits.thrust_max])
         #: Return the unconstrained optimum (one Nr×Nr solve) when it meets every limit: it is
@@ -292,10 +294,16 @@ class TorqueThrustID:
         active: tuple[str, ...] = ()
         if n_active:
             codes = out[4 * nq :]
-            active = tuple(
-                f"{self._labels[i]}:{'max' if codes[i] > 0 else 'min'}"
-                for i in np.flatnonzero(codes)
-            )
+            key = codes.tobytes()  # the same limits bind on runs of steps: label them once
+            cached = self._active_labels.get(key)
+            if cached is None:
+                cached = tuple(
+                    f"{self._labels[i]}:{'max' if codes[i] > 0 else 'min'}"
+                    for i in np.flatnonzero(codes)
+                )
+                if len(self._active_labels) < 4096:
+                    self._active_labels[key] = cached
+            active = cached
         return IDResult(
             tau=out[:nq],
             thrust=thrust,
