@@ -399,6 +399,7 @@ def test_writer_interrupted_inside_a_step_finishes_the_step(tmp_path: Path) -> N
             real_add(*args)
 
         log._writer.add_message = add_then_interrupt  # type: ignore[method-assign]
+        log._appender = None  # message by message through add_message (the appender: below)
         for rec in records:
             log.write_step(rec)
             written += 1
@@ -409,6 +410,35 @@ def test_writer_interrupted_inside_a_step_finishes_the_step(tmp_path: Path) -> N
     assert_log_equals(read, meta, records[:8])
     assert read.partial_note == ""
     assert verify_log(tmp_path / "sim.partial.mcap").ok
+
+
+def test_writer_interrupted_inside_the_step_appender_finishes_the_step(tmp_path: Path) -> None:
+    """The same with the appender that writes a whole step at once (log/mcap_fast.py)."""
+    import signal
+
+    from dynarm_cli.log import McapLogWriter
+
+    meta = make_meta(4, 2, kind="sim")
+    records = make_records(meta, 12, seed=5, sim=True)
+    path = tmp_path / "sim.mcap"
+    written = 0
+    with pytest.raises(KeyboardInterrupt), McapLogWriter(path, meta, keep_partial=True) as log:
+        assert log._appender is not None
+        real_add = log._appender.add_messages
+
+        def add_then_interrupt(messages: Any, t_ns: int, seq: int) -> None:
+            if seq == 7:
+                signal.raise_signal(signal.SIGINT)
+            real_add(messages, t_ns, seq)
+
+        log._appender.add_messages = add_then_interrupt  # type: ignore[method-assign]
+        for rec in records:
+            log.write_step(rec)
+            written += 1
+    assert written == 7
+    read = read_log(tmp_path / "sim.partial.mcap")
+    assert not read.complete
+    assert_log_equals(read, meta, records[:8])
 
 
 def test_writer_failing_inside_the_mcap_library_keeps_nothing(tmp_path: Path) -> None:
@@ -434,6 +464,7 @@ def test_writer_failing_inside_the_mcap_library_keeps_nothing(tmp_path: Path) ->
             real_add(*args)
 
         log._writer.add_message = add_then_fail  # type: ignore[method-assign]
+        log._appender = None  # message by message through add_message
         for rec in records:
             log.write_step(rec)
     assert list(tmp_path.iterdir()) == []

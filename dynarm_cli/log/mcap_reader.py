@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import mmap
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -43,6 +44,7 @@ from dynarm_cli.log.mcap_decode import (
     iter_raw,
     typestore,
 )
+from dynarm_cli.log.mcap_fast import iter_chunk_messages
 from dynarm_cli.log.mcap_file import MCAP_MAGIC, mcap_truncation
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
@@ -207,6 +209,25 @@ def metadata_to_meta(path: Path, data: dict[str, str], scenario_yaml: str) -> Lo
         raise format_error(path, f"'{METADATA_NAME}' metadata is inconsistent: {exc}") from exc
 
 
+def iter_messages(
+    buf: Any, summary: Any, path: Path, reader: Any, channels: list[Channel]
+) -> Iterator[tuple[str, int, int, bytes]]:
+    """``(topic, log_time, sequence, CDR bytes)`` of ``channels`` in file order: straight from
+    the indexed chunks (:func:`~dynarm_cli.log.mcap_fast.iter_chunk_messages`), or through the
+    ``mcap`` reader for a log without chunk indexes."""
+    if not summary.chunk_indexes:
+        yield from iter_raw(path, reader, [c.topic for c in channels])
+        return
+    wanted = {c.topic for c in channels}
+    topic_of = {cid: c.topic for cid, c in summary.channels.items() if c.topic in wanted}
+    offsets = [ci.chunk_start_offset for ci in summary.chunk_indexes]
+    try:
+        for cid, log_time, sequence, data in iter_chunk_messages(buf, offsets, set(topic_of)):
+            yield topic_of[cid], log_time, sequence, data
+    except Exception as exc:
+        raise corrupt_error(path, exc) from exc
+
+
 def read_log(path: Path) -> LogData:
     """Read a whole dynarm log, checking its integrity.
 
@@ -301,7 +322,7 @@ def read_log(path: Path) -> LogData:
             wanted.append(channel)
 
         series = {c.topic: ChannelSeries(c, [], [], []) for c in wanted}
-        for topic, log_time, sequence, raw in iter_raw(path, reader, [c.topic for c in wanted]):
+        for topic, log_time, sequence, raw in iter_messages(log.buf, summary, path, reader, wanted):
             s = series[topic]
             s.log_times.append(log_time)
             s.sequences.append(sequence)

@@ -57,6 +57,7 @@ from dynarm_cli.log.channels import (
     Channel,
 )
 from dynarm_cli.log.integrity import scenario_sha256
+from dynarm_cli.log.mcap_fast import ChunkAppender
 from dynarm_cli.log.records import (
     JOINT_LIMIT_FIELDS,
     OPTIONAL_FIELDS,
@@ -217,6 +218,7 @@ class McapLogWriter:
         self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
         self._emitters: list[tuple[int, _Emit]] = []
         self._file: IO[bytes] | None = None
+        self._appender: ChunkAppender | None = None
         check_replaceable(self.path)
         self._tmp = create_temp(self.path)
         try:
@@ -243,6 +245,10 @@ class McapLogWriter:
                 enable_data_crcs=True,
             )
             self._writer.start(profile="ros2", library=_LIBRARY)
+            # add_message's work for a whole step in one call (the same bytes; log/mcap_fast.py)
+            self._appender = (
+                ChunkAppender(self._writer) if ChunkAppender.supports(self._writer) else None
+            )
             self._schemas = {
                 # schema name = ROS 2 type ``pkg/msg/Name``, as ``ros2 bag`` writes it
                 t: self._writer.register_schema(t, "ros2msg", msgdefs[t])
@@ -403,11 +409,13 @@ class McapLogWriter:
             stamp = cdr.stamp_bytes(t_ns)
             # Encode every message before writing any, so a failure never leaves half a step.
             encoded = [(channel_id, emit(stamp, rec)) for channel_id, emit in self._emitters]
-            add = self._writer.add_message
             seq = self._steps
             try:
-                for channel_id, data in encoded:
-                    add(channel_id, t_ns, data, t_ns, seq)
+                if self._appender is not None:
+                    self._appender.add_messages(encoded, t_ns, seq)
+                else:
+                    for channel_id, data in encoded:
+                        self._writer.add_message(channel_id, t_ns, data, t_ns, seq)
             except BaseException:
                 self._broken = True  # the MCAP writer's state is unknown: keep nothing
                 raise
