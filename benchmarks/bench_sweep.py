@@ -2,9 +2,10 @@
 
 Run: ``python benchmarks/bench_sweep.py [--points N] [--repeat R] [--rate HZ]``.
 
-The sweep plans the Fig. 5 task (1 s, ``--rate`` Hz, default 200) at ``--points`` log-spaced thrust
-weights (default 16), into a fresh directory each repeat (no resume), without the report. Figures,
-medians over the repeats:
+The sweep plans the Fig. 5 task (1 s, ``--rate`` Hz, default 1000) at ``--points`` log-spaced
+thrust weights (default 16), into a fresh directory each repeat (no resume), without the report.
+The 1- and 2-worker sweeps alternate repeat by repeat, so a change of the machine's load hits
+both. Figures, medians over the repeats:
 
 - ``run [s]``: the whole :func:`~dynarm_cli.sweep.api.run_sweep` call (validation of every point,
   worker start-up, the points, the table);
@@ -66,7 +67,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--points", type=int, default=16)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--rate", type=float, default=200.0)
+    parser.add_argument("--rate", type=float, default=1000.0)
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     print(
@@ -78,18 +79,25 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         directory = Path(tmp)
         sweep_path = _sweep_file(directory, args.points, args.rate)
+        runs: dict[int, list[tuple[float, float]]] = {1: [], 2: []}
+        for k in range(args.repeat):
+            for workers in (1, 2):
+                runs[workers].append(_once(sweep_path, directory / f"out-{workers}-{k}", workers))
         for workers in (1, 2):
-            runs = [
-                _once(sweep_path, directory / f"out-{workers}-{k}", workers)
-                for k in range(args.repeat)
-            ]
-            total = statistics.median(r[0] for r in runs)
-            phase = statistics.median(r[1] for r in runs)
+            total = statistics.median(r[0] for r in runs[workers])
+            phase = statistics.median(r[1] for r in runs[workers])
             throughput[workers] = args.points / phase
             print(
                 f"{workers:7d} {total:8.2f} {phase:10.2f} {args.points / phase:7.2f} "
                 f"{args.points / total:9.2f}"
             )
+        pairs = [
+            (args.points / two[1]) / (args.points / one[1])
+            for one, two in zip(runs[1], runs[2], strict=True)
+        ]
+        print(
+            f"scaling of each repeat (2 vs 1, side by side): {', '.join(f'{p:.2f}' for p in pairs)}"
+        )
     print(f"scaling 2 vs 1 worker: {throughput[2] / throughput[1]:.2f}x (2.00 = perfect)")
     if hasattr(os, "getloadavg"):
         load = os.getloadavg()[0]

@@ -85,6 +85,7 @@ PRELOAD_MODULES: tuple[str, ...] = (
     "dynarm_cli.pipeline.simulate",
     "dynarm_cli.log",
     "dynarm_cli.metrics.summary",
+    "dynarm_cli.sweep.preload",  # last: runs the warm-up (a few steps of a plan and a simulation)
 )
 
 
