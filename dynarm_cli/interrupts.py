@@ -21,6 +21,7 @@ stop. Library code never prints; :func:`add_note` lets a layer say what it kept 
 
 from __future__ import annotations
 
+import _signal
 import contextlib
 import signal
 import threading
@@ -149,10 +150,12 @@ class _Deferred:
         state = _STATE
         if state.depth == 0 and state.handling == 0:
             # no handle_signals(): hold signals with our handler for the section's duration
-            saved = {s: signal.getsignal(s) for s in HANDLED_SIGNALS}
+            # _signal: the C functions behind signal.getsignal/signal, without the enum
+            # conversions of their wrappers (this runs twice per log step)
+            saved = {s: _signal.getsignal(s) for s in HANDLED_SIGNALS}
             self._saved = {s: h for s, h in saved.items() if h is not None}
             for s in self._saved:
-                signal.signal(s, _on_signal)
+                _signal.signal(s, _on_signal)
         state.depth += 1
 
     def __exit__(
@@ -171,7 +174,7 @@ class _Deferred:
         saved, self._saved = self._saved, None
         if saved is not None:
             for s, handler in saved.items():
-                signal.signal(s, handler)
+                _signal.signal(s, handler)
             if pending is not None:
                 signal.raise_signal(pending)  # to the restored handler (default: KeyboardInterrupt)
             return

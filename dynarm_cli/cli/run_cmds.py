@@ -244,4 +244,7 @@ def run(
         files = run_suite(runs, out_dir, step)
     for f in files:
         typer.echo(f"log: {f.log}")
-    _write_report([load_log(f.log) for f in files], out_dir, formats)
+    # the logs as their summaries read them back (the same as load_log of each file)
+    _write_report(
+        [f.dataset if f.dataset is not None else load_log(f.log) for f in files], out_dir, formats
+    )

@@ -48,9 +48,7 @@ class ChunkAppender:
         self._chunk_size = writer._Writer__chunk_size
         self._finalize = writer._Writer__finalize_chunk
         self._builder = writer._Writer__chunk_builder
-        from mcap.records import MessageIndex
-
-        self._index_type = MessageIndex
+        self._index_type = _message_index_type()
 
     @staticmethod
     def supports(writer: Any) -> bool:
@@ -131,6 +129,23 @@ class ChunkAppender:
             buf.write(data)
             if offset + 31 + len(data) > self._chunk_size:
                 self._finalize()
+
+
+def _message_index_type() -> Any:
+    """``mcap.records.MessageIndex`` whose ``write`` packs all its (time, offset) entries in
+    one ``struct`` call instead of two ``write8`` calls each (the same bytes)."""
+    from mcap.opcode import Opcode
+    from mcap.records import MessageIndex
+
+    class PackedMessageIndex(MessageIndex):
+        def write(self, stream: Any) -> None:
+            n = len(self.records)
+            stream.start_record(Opcode.MESSAGE_INDEX)
+            stream.write(struct.pack("<HI", self.channel_id, n * 16))
+            stream.write(struct.pack(f"<{2 * n}Q", *[v for pair in self.records for v in pair]))
+            stream.finish_record()
+
+    return PackedMessageIndex
 
 
 def _decompress(compression: str, data: bytes | memoryview, size: int) -> bytes:

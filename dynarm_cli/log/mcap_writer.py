@@ -367,7 +367,7 @@ class McapLogWriter:
                 if name in OPTIONAL_FIELDS:
                     continue
                 raise ValueError(f"StepRecord.{name} is None")
-            shape = np.shape(value)
+            shape = value.shape if type(value) is np.ndarray else np.shape(value)
             if shape != (self._sizes[size_class],):
                 raise ValueError(
                     f"StepRecord.{name} at t={rec.t} has shape {shape}, "

@@ -34,6 +34,7 @@ from dynarm_cli.log import McapLogWriter, partial_log_path
 from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+from dynarm_cli.runs.dataset import Dataset
 from dynarm_cli.runs.sources.dynarm import load_log
 from dynarm_cli.scenario import Scenario
 
@@ -50,6 +51,8 @@ class RunFiles:
     log: Path
     summary_path: Path
     summary: RunSummary
+    #: the log as read back for the summary (what :func:`load_log` of ``log`` returns)
+    dataset: Dataset | None = None
 
 
 def remove_superseded(out_dir: Path, log_path: Path) -> None:
@@ -59,9 +62,10 @@ def remove_superseded(out_dir: Path, log_path: Path) -> None:
 
 
 def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) -> RunFiles:
-    summary = summarize(load_log(log_path), timing)
+    dataset = load_log(log_path)
+    summary = summarize(dataset, timing)
     write_summary(summary, out_dir / SUMMARY)
-    return RunFiles(log_path, out_dir / SUMMARY, summary)
+    return RunFiles(log_path, out_dir / SUMMARY, summary, dataset)
 
 
 def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
