@@ -223,10 +223,11 @@ def run(
     Writes the logs and the report (report.pdf, report.html) to reports/<name>/ unless -o is given.
     """
     from dynarm_cli.pipeline.outputs import check_output
-    from dynarm_cli.pipeline.suite import load_suite, run_suite, scenario_suite
+    from dynarm_cli.pipeline.suite import load_suite, scenario_suite
     from dynarm_cli.resources import paper_suite_file
     from dynarm_cli.runs.sources.dynarm import load_log
     from dynarm_cli.scenario import load_scenario
+    from dynarm_cli.sweep.suite_pool import run_suite_parallel
 
     formats = _formats(fmt)
     name, runs = (
@@ -241,7 +242,9 @@ def run(
         def step(i: int, n: int, label: str) -> None:
             bar.update(task, completed=i, total=n, description=f"{name}: {label}")
 
-        files = run_suite(runs, out_dir, step)
+        # the runs side by side on the cores (the paper suite; plan + simulate of one
+        # scenario stay in order)
+        files = run_suite_parallel(runs, out_dir, step)
     for f in files:
         typer.echo(f"log: {f.log}")
     # the logs as their summaries read them back (the same as load_log of each file)

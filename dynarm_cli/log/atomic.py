@@ -196,6 +196,13 @@ def discard(tmp: Path) -> None:
                 tmp.unlink()
 
 
+def record_committed(entries: list[Committed]) -> None:
+    """Record files another process committed for this one (a worker's run, see
+    :mod:`dynarm_cli.sweep.suite_pool`) as :func:`commit` records its own."""
+    for journal in _journals:
+        journal.extend(entries)
+
+
 @contextlib.contextmanager
 def recorded_outputs() -> Iterator[list[Committed]]:
     """Collect every file :func:`commit` renames into place while the block runs, in order."""

@@ -30,6 +30,7 @@ from dynarm_cli.report.select import (
     describe_logs,
     plan_report,
 )
+from dynarm_cli.report.side_by_side import write_side_by_side
 from dynarm_cli.report.tables import (
     METRIC_COLUMNS,
     PROVENANCE_COLUMNS,
@@ -447,11 +448,22 @@ def build_report(
             raise ReportError(f"no figure can be drawn from the {len(logs)} log(s) ({why})")
         if "pdf" in fmts:
             files["pdf"] = out_dir / FORMATS["pdf"]
-            cover = _cover_page(title, rows, prov, ctx.skipped)
-            _write_pdf(files["pdf"], title, date, cover, drawn)
         if "html" in fmts:
             files["html"] = out_dir / FORMATS["html"]
+
+        def pdf() -> None:
+            cover = _cover_page(title, rows, prov, ctx.skipped)
+            _write_pdf(files["pdf"], title, date, cover, drawn)
+
+        def html() -> None:
             _write_html(files["html"], title, rows, prov, drawn, ctx.skipped)
+
+        if len(files) == 2:  # the HTML's SVG in a forked process beside the PDF
+            write_side_by_side(html, files["html"], pdf)
+        elif "pdf" in files:
+            pdf()
+        else:
+            html()
     return ReportResult(
         files=tuple(files[f] for f in fmts),
         figures=tuple(d.planned.spec.key for d in drawn),

@@ -150,9 +150,15 @@ def _init_worker(sweep_pid: int) -> None:
 
 
 def _stop_pool(pool: ProcessPoolExecutor, in_flight: Sequence[PointTask]) -> None:
+    """:func:`stop_pool` with the directories of the points in flight."""
+    stop_pool(pool, [task.point_dir for task in in_flight])
+
+
+def stop_pool(pool: ProcessPoolExecutor, directories: Sequence[Path]) -> None:
     """Terminate the pool's workers (SIGTERM, then SIGKILL after :data:`TERMINATE_TIMEOUT`),
     drop the queued work without waiting, and remove the temporary files the killed workers
-    left in their points' directories. Bounded: never waits for a point to finish."""
+    left in ``directories`` (those of the work in flight). Bounded: never waits for the work
+    to finish."""
     # ProcessPoolExecutor has no public terminate before Python 3.14 (terminate_workers()).
     processes = list((getattr(pool, "_processes", None) or {}).values())
     for proc in processes:
@@ -168,8 +174,9 @@ def _stop_pool(pool: ProcessPoolExecutor, in_flight: Sequence[PointTask]) -> Non
             proc.join(TERMINATE_TIMEOUT)
     pool.shutdown(wait=False, cancel_futures=True)
     _stop_helpers()
-    for task in in_flight:
-        remove_stale_temps(task.point_dir)
+    for directory in directories:
+        if directory.is_dir():
+            remove_stale_temps(directory)
 
 
 def _stop_helpers() -> None:
