@@ -22,33 +22,34 @@ def _write(path: Path, text: str) -> None:
         tmp.write_text(text, encoding="utf-8")
 
 
-def test_forked_writer_writes_and_is_recorded_here(tmp_path: Path) -> None:
+def test_forked_render_is_committed_after_here(tmp_path: Path) -> None:
     a, b = tmp_path / "a.html", tmp_path / "b.pdf"
     with recorded_outputs() as written:
-        write_side_by_side(lambda: _write(a, "A"), a, lambda: _write(b, "B"))
+        write_side_by_side(lambda p: p.write_text("A"), a, lambda: _write(b, "B"))
     assert a.read_text() == "A" and b.read_text() == "B"
-    assert {c.path for c in written} == {a, b}
+    assert [c.path for c in written] == [b, a]  # the forked file after this one, as serially
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.html", "b.pdf"]
 
 
-def test_a_failing_forked_writer_raises_here(tmp_path: Path) -> None:
+def test_a_failing_forked_render_raises_here(tmp_path: Path) -> None:
     calls = []
 
-    def broken() -> None:
+    def broken(_path: Path) -> None:
         calls.append(1)
         raise ReportError("no space for the SVG")
 
     with pytest.raises(ReportError, match="no space for the SVG"):
         write_side_by_side(broken, tmp_path / "a.html", lambda: _write(tmp_path / "b", "B"))
     assert calls == [1]  # the forked attempt ran in the child; this one here
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b"]
 
 
-def test_an_interrupt_here_stops_the_forked_writer(tmp_path: Path) -> None:
+def test_an_interrupt_here_leaves_no_forked_file(tmp_path: Path) -> None:
     import time
 
-    def slow() -> None:
-        with atomic_write(tmp_path / "a.html") as tmp:
-            tmp.write_text("partial")
-            time.sleep(30)
+    def slow(path: Path) -> None:
+        path.write_text("partial")
+        time.sleep(30)
 
     def interrupted() -> None:
         time.sleep(0.3)
@@ -58,14 +59,31 @@ def test_an_interrupt_here_stops_the_forked_writer(tmp_path: Path) -> None:
     with pytest.raises(KeyboardInterrupt):
         write_side_by_side(slow, tmp_path / "a.html", interrupted)
     assert time.monotonic() - t0 < 5
-    assert list(tmp_path.iterdir()) == []  # its temporary file removed
+    assert list(tmp_path.iterdir()) == []  # neither the file nor its temporary
+
+
+def test_a_finished_forked_render_is_not_committed_when_here_fails(tmp_path: Path) -> None:
+    def fails() -> None:
+        import time
+
+        time.sleep(0.5)  # the forked render is done by then
+        raise ReportError("PDF failed")
+
+    with pytest.raises(ReportError, match="PDF failed"):
+        write_side_by_side(lambda p: p.write_text("A"), tmp_path / "a.html", fails)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_one_core_runs_both_here(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(side_by_side, "_cores", lambda: 1)
     order: list[str] = []
-    write_side_by_side(lambda: order.append("forked"), tmp_path / "a", lambda: order.append("here"))
-    assert order == ["here", "forked"]
+
+    def render(path: Path) -> None:
+        order.append("forked")
+        path.write_text("A")
+
+    write_side_by_side(render, tmp_path / "a", lambda: order.append("here"))
+    assert order == ["here", "forked"] and (tmp_path / "a").read_text() == "A"
 
 
 def test_parallel_suite_gives_the_serial_results(tmp_path: Path) -> None:

@@ -350,7 +350,8 @@ def _write_html(
     figures: Sequence[DrawnFigure],
     skipped: Sequence[Skipped],
 ) -> None:
-    """One self-contained HTML file: inline SVG figures, metrics, skipped list, provenance."""
+    """One self-contained HTML file: inline SVG figures, metrics, skipped list, provenance;
+    written to ``path`` directly (the caller's temporary file)."""
     parts = [
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n',
         '<meta name="viewport" content="width=device-width, initial-scale=1">\n',
@@ -393,8 +394,7 @@ def _write_html(
     )
     parts.append(_html_table(PROVENANCE_COLUMNS, prov.rows))
     parts.append("</section>\n</main>\n</body>\n</html>\n")
-    with atomic_write(path) as tmp:
-        tmp.write_text("".join(parts), encoding="utf-8")
+    path.write_text("".join(parts), encoding="utf-8")
 
 
 # ------------------------------------------------------------------------------------------
@@ -455,15 +455,16 @@ def build_report(
             cover = _cover_page(title, rows, prov, ctx.skipped)
             _write_pdf(files["pdf"], title, date, cover, drawn)
 
-        def html() -> None:
-            _write_html(files["html"], title, rows, prov, drawn, ctx.skipped)
+        def html(target: Path) -> None:
+            _write_html(target, title, rows, prov, drawn, ctx.skipped)
 
-        if len(files) == 2:  # the HTML's SVG in a forked process beside the PDF
+        if len(files) == 2:  # the HTML's SVG rendered in a forked process beside the PDF
             write_side_by_side(html, files["html"], pdf)
         elif "pdf" in files:
             pdf()
         else:
-            html()
+            with atomic_write(files["html"]) as tmp:
+                html(tmp)
     return ReportResult(
         files=tuple(files[f] for f in fmts),
         figures=tuple(d.planned.spec.key for d in drawn),
