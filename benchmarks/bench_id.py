@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 import warnings
 from collections.abc import Callable
@@ -41,6 +42,9 @@ from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.build import id_limits, id_weights, load_robot
 from dynarm_cli.pipeline.plan import run_plan
 from dynarm_cli.scenario import Scenario, load_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import emit
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = {"dynarm3": "fig5_case_C", "dynarm4x2": "dynarm4x2_swing"}
@@ -196,6 +200,9 @@ def bench_id(repeat: int) -> None:
                 f"{robot_name:10s} {name:26s} {med:8.1f} {p95:8.1f} {auth_med / med:7.2f} "
                 f"{dl:12.2e} {med * scale:8.1f}"
             )
+            if name == "dynarm daqp/reduced":
+                emit(f"id_ratio_{robot_name}", auth_med / med)
+                emit(f"id_us_{robot_name}", med)
 
 
 def bench_plan(repeat: int) -> None:
@@ -253,6 +260,7 @@ def bench_cli_startup(repeat: int) -> None:
         )
         times.append(time.perf_counter() - t0)
     print(f"\n`dynarm --help`: {1e3 * statistics.median(times):.0f} ms (median of {repeat})")
+    emit("help_ms", 1e3 * statistics.median(times))
 
 
 def main() -> None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -34,6 +35,9 @@ from dynarm_cli.pipeline.simulate import run_simulation
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario, load_scenario
 from dynarm_cli.sim.dart_sim import DartArm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import emit
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ("fig5_case_C", "fig8_figure_eight")
@@ -150,6 +154,10 @@ def main() -> None:
             f"{rtf_plan:12.2f} {dart_rtf:9.1f} {1e6 * dart_med:8.1f} {rtf_med / dart_rtf:10.3f} "
             f"{rtf_plan / dart_rtf:13.3f}"
         )
+        emit(f"sim_ratio_{name}", rtf_med / dart_rtf)
+        emit(f"sim_ratio_plan_{name}", rtf_plan / dart_rtf)
+        emit(f"sim_rtf_{name}", rtf_med)
+        emit(f"dart_rtf_{name}", dart_rtf)
     s = load_scenario(ROOT / "scenarios" / f"{TASKS[0]}.yaml")
     total, parts = breakdown(s)
     print(f"\nWhere a closed-loop step of {TASKS[0]} goes (one instrumented run), µs per step:")

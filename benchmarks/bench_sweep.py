@@ -20,12 +20,16 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import tempfile
 import time
 import warnings
 from pathlib import Path
 
 from dynarm_cli.sweep import LocalEngine, SweepProgress, default_workers, load_sweep, run_sweep
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import emit
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -99,6 +103,8 @@ def main() -> None:
             f"scaling of each repeat (2 vs 1, side by side): {', '.join(f'{p:.2f}' for p in pairs)}"
         )
     print(f"scaling 2 vs 1 worker: {throughput[2] / throughput[1]:.2f}x (2.00 = perfect)")
+    emit(f"sweep_scaling_{args.rate:g}hz", throughput[2] / throughput[1])
+    emit(f"sweep_pair_median_{args.rate:g}hz", statistics.median(pairs))
     if hasattr(os, "getloadavg"):
         load = os.getloadavg()[0]
         print(f"1-min load average at the end: {load:.2f} (other processes skew the ratio)")

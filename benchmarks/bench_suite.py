@@ -1,0 +1,65 @@
+"""Paper suite benchmark: ``dynarm run`` (11 runs of Figs. 5-9 and the report), warm.
+
+Run: ``python benchmarks/bench_suite.py [--repeat N]``. One untimed run first (compiled kernels
+and the OS file cache warm), then N timed runs of ``python -m dynarm_cli.cli run -o DIR`` into
+fresh directories, as a user types it; prints the median wall time [s] and the CPU time of the
+command and its child processes [s] (what it costs a machine whose cores are busy).
+Nothing is carried from one run to the next but the kernels' numba cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import emit
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _once(out: Path) -> tuple[float, float]:
+    """(wall [s], CPU of the children [s]) of one ``dynarm run``."""
+    before = os.times()
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "dynarm_cli.cli", "run", "-o", str(out)],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    wall = time.perf_counter() - t0
+    after = os.times()
+    cpu = (after.children_user - before.children_user) + (
+        after.children_system - before.children_system
+    )
+    return wall, cpu
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        _once(Path(tmp) / "warm")
+        runs = [_once(Path(tmp) / f"run{k}") for k in range(args.repeat)]
+    wall = statistics.median(r[0] for r in runs)
+    cpu = statistics.median(r[1] for r in runs)
+    print(
+        f"`dynarm run` (paper suite, warm): {wall:.2f} s wall, {cpu:.2f} s CPU (median of "
+        f"{args.repeat}; each: {', '.join(f'{r[0]:.2f}' for r in runs)} s)"
+    )
+    if hasattr(os, "getloadavg"):
+        print(f"1-min load average at the end: {os.getloadavg()[0]:.2f}")
+    emit("suite_s", wall)
+    emit("suite_cpu_s", cpu)
+
+
+if __name__ == "__main__":
+    main()
