@@ -59,7 +59,7 @@ def _initial_state(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
 PARTS = (
     ("targets", "ClosedLoopPlanner.cycle", "planner per cycle (J, J̇q̇, J⁺v, eq. 7/8, B)"),
     ("pinocchio", "rnea", "RNEA"),
-    ("controllers", "FeedforwardPolicy.compute", "ID (integrated)"),
+    ("id_qp", "TorqueThrustID.solve", "ID (integrated)"),
     ("controllers", "JointTorqueController.command", "joint PD + saturation"),
     ("dart", "DartArm.state", "DART state read"),
     ("dart", "DartArm.apply", "DART apply (τ, rotor wrenches)"),
@@ -74,7 +74,7 @@ def breakdown(s: Scenario) -> tuple[float, dict[str, float]]:
     """
     import pinocchio
 
-    from dynarm_cli.control import controllers
+    from dynarm_cli.control import controllers, id_qp
     from dynarm_cli.planning import targets
     from dynarm_cli.sim import dart_sim
 
@@ -82,6 +82,7 @@ def breakdown(s: Scenario) -> tuple[float, dict[str, float]]:
         "targets": targets,
         "pinocchio": pinocchio,
         "controllers": controllers,
+        "id_qp": id_qp,
         "dart": dart_sim,
     }
     spent: dict[str, float] = {}

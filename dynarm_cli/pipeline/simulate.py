@@ -160,6 +160,7 @@ def run_simulation(
     q_hi = robot.q_upper + cfg.joint_limit_margin
     lam_state: np.ndarray | None = None
     direct_thrust = n_sub == 1 and alpha == 1.0 and noise_thrust == 0.0
+    direct_id = cfg.controller == "integrated"
     flagged_run = 0
     wall = 0.0
     for k, t in enumerate(times):
@@ -190,16 +191,20 @@ def run_simulation(
             jr = planner.step(refs[k], float(t), q=q_m, qd=qd_m)
             q_des, qd_des, qdd_des = jr.q_des, jr.qd_des, jr.qdd_des
             terms = compute_dynamics_terms(robot, data, q_m, qd_m, qdd_des)
-        ff = policy.compute(terms, q_m, float(t))
-        flagged_run = flagged_run + 1 if ff.result.flagged else 0
+        if direct_id:  # integrated: FeedforwardPolicy.compute is the ID's result itself
+            res = ident.solve(terms, float(t))
+            tau_ff, thrust_cmd = res.tau, res.thrust
+        else:
+            ff = policy.compute(terms, q_m, float(t))
+            res, tau_ff, thrust_cmd = ff.result, ff.tau, ff.thrust
+        flagged_run = flagged_run + 1 if res.flagged else 0
         if flagged_run > cfg.max_flagged_steps:
             raise SimulationDivergedError(
                 f"t={t:.4f} s: the ID found no solution within the limits for "
                 f"{flagged_run} consecutive steps (sim.max_flagged_steps {cfg.max_flagged_steps}); "
-                f"binding limits: {', '.join(ff.result.active_limits)}"
+                f"binding limits: {', '.join(res.active_limits)}"
             )
-        tau_cmd, tau_applied = joints.command(ff.tau, q_des, qd_des, q_m, qd_m)
-        thrust_cmd = ff.thrust
+        tau_cmd, tau_applied = joints.command(tau_ff, q_des, qd_des, q_m, qd_m)
         target = np.minimum(np.maximum(thrust_cmd, lam_lo), lam_hi)
         if direct_thrust:  # one physics step, no rotor lag, no thrust noise
             arm.apply(tau_applied, target)
@@ -241,7 +246,6 @@ def run_simulation(
                 f"t={t:.4f} s: end-effector error {ee_err:.3f} m exceeds sim.max_ee_error "
                 f"{cfg.max_ee_error:g} m"
             )
-        res = ff.result
         sink(
             StepRecord(
                 t=float(t),
