@@ -32,7 +32,14 @@ from dynarm_cli.scenario import (
     WaypointsTask,
     scenario_to_yaml,
 )
-from dynarm_cli.trajectory import Circle, FigureEight, MinimumJerk, Trajectory, Waypoints
+from dynarm_cli.trajectory import (
+    Circle,
+    FigureEight,
+    Lemniscate,
+    MinimumJerk,
+    Trajectory,
+    Waypoints,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -69,9 +76,26 @@ def per_name_vector(
     return values
 
 
+def robot_base(s: Scenario, robot: RobotModel) -> str:
+    """The base of the run: the scenario's ``base`` if set, else the robot file's."""
+    return s.base if s.base is not None else robot.spec.base
+
+
 def load_robot(s: Scenario) -> RobotModel:
-    """The scenario's robot; robot-file problems are reported against the robot file."""
-    return RobotModel.from_file(s.robot_file)
+    """The scenario's robot; robot-file problems are reported against the robot file.
+
+    A floating base (``base: floating``) is rejected here: the floating model and the flight ID
+    (:mod:`dynarm_cli.model.floating`, :mod:`dynarm_cli.control.flight_qp`) are not wired into
+    ``plan``/``simulate`` yet.
+    """
+    robot = RobotModel.from_file(s.robot_file)
+    if robot_base(s, robot) == "floating":
+        where = f"{s.source}: base" if s.base is not None else f"{robot.spec_path}: base"
+        raise ScenarioError(
+            f"{where}: 'floating': plan and simulate do not fly yet (the floating-base model "
+            "and flight ID are library functions so far) (allowed here: fixed)"
+        )
+    return robot
 
 
 def build_trajectory(s: Scenario) -> Trajectory:
@@ -91,6 +115,15 @@ def build_trajectory(s: Scenario) -> Trajectory:
                 laps=task.laps,
                 ramp_time=task.ramp_time,
                 start_angle=task.start_angle,
+            )
+        if isinstance(task, FigureEightTask) and task.shape == "lemniscate":
+            return Lemniscate(
+                center=np.array(task.center),
+                radius=task.radius,
+                speed=task.speed,
+                plane=task.plane,
+                laps=task.laps,
+                ramp_time=task.ramp_time,
             )
         if isinstance(task, FigureEightTask):
             return FigureEight(
@@ -228,6 +261,7 @@ def log_meta(s: Scenario, robot: RobotModel, kind: str) -> LogMeta:
             "on_infeasible": s.id.on_infeasible,
             "acceleration": s.planner.acceleration,
             "vectoring": s.planner.vectoring,
+            "acceleration_step_threshold": repr(float(s.planner.acceleration_step_threshold)),
             "robot_file": str(s.robot_file),
             "source": s.source,
             **(_sim_settings(s) if kind == "sim" else {}),

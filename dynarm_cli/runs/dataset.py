@@ -87,6 +87,29 @@ class TopicUse:
     type_source: str = ""
 
 
+@dataclass(frozen=True)
+class LinkFrames:
+    """The run's TF frames on the dataset grid (quantities ``link_pos`` and ``link_quat``).
+
+    Attributes:
+        names: frame names (the TF root's descendants, parents before children).
+        parents: the parent frame of each (the TF root for its children).
+        position: ``(N, L, 3)`` frame origins in the TF root frame [m] (NaN before a frame's
+            first transform).
+        orientation: ``(N, L, 4)`` unit quaternions ``[x, y, z, w]`` (renormalised after
+            resampling).
+    """
+
+    names: tuple[str, ...]
+    parents: tuple[str, ...]
+    position: np.ndarray
+    orientation: np.ndarray
+
+    def index(self, name: str) -> int:
+        """Column of frame ``name``."""
+        return self.names.index(name)
+
+
 @dataclass
 class Dataset:
     """A run on one time grid (see the module docstring).
@@ -111,6 +134,7 @@ class Dataset:
         log: the original log when the input was a dynarm MCAP log.
         scenario_yaml: the scenario text a dynarm log embeds (``""`` for bags).
         t_ns: absolute grid times [ns] (int64).
+        tf_parents: TF frame → parent frame of the frames of ``link_pos`` (empty without TF).
     """
 
     name: str
@@ -131,6 +155,7 @@ class Dataset:
     log: LogData | None = None
     t_ns: np.ndarray | None = None
     scenario_yaml: str = ""
+    tf_parents: dict[str, str] = field(default_factory=dict)
 
     @property
     def grid_ns(self) -> np.ndarray:
@@ -201,6 +226,25 @@ class Dataset:
             if label in index:
                 out[:, j] = q.values[:, index[label]]
         return out
+
+    def link_frames(self) -> LinkFrames | None:
+        """The TF frames of the run (``None`` when it has no ``/tf``)."""
+        pos, quat = self.quantities.get("link_pos"), self.quantities.get("link_quat")
+        if pos is None or quat is None or not pos.labels:
+            return None
+        names: list[str] = []
+        for label in pos.labels:
+            frame = label.rsplit(".", 1)[0]
+            if frame not in names:
+                names.append(frame)
+        p = self.get("link_pos", [f"{n}.{a}" for n in names for a in "xyz"])
+        q = self.get("link_quat", [f"{n}.{a}" for n in names for a in ("qx", "qy", "qz", "qw")])
+        p = p.reshape(self.n_steps, len(names), 3)
+        q = q.reshape(self.n_steps, len(names), 4)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+        parents = tuple(self.tf_parents.get(n, "") for n in names)
+        return LinkFrames(tuple(names), parents, p, q)
 
     def dt(self) -> np.ndarray:
         """Time each grid row stands for [s]: the spacing to the next row (last: the median)."""

@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 from pydantic import Field, StrictBool, StrictInt, StrictStr, field_validator
 
+from dynarm_cli.scenario.expect import Bound, check_expect_key
 from dynarm_cli.scenario.tasks import Task
 from dynarm_cli.scenario.values import (
     Frozen,
@@ -38,6 +39,7 @@ __all__ = [
     "IKConfig",
     "JointPD",
     "Limits",
+    "LogConfig",
     "ModelMismatch",
     "PlannerConfig",
     "Scenario",
@@ -45,6 +47,7 @@ __all__ = [
     "SensorNoise",
     "SimConfig",
     "Weights",
+    "spec_keys",
 ]
 
 TABLE_III_WEIGHTS: dict[str, tuple[float, float]] = {
@@ -105,6 +108,11 @@ class PlannerConfig(Frozen):
     ik: IKConfig = Field(default_factory=IKConfig, description="mapping")
     vectoring: Literal["vertical", "hold"] = Field(
         default="vertical", description="vertical (thrust axes along world +z) or hold"
+    )
+    acceleration_step_threshold: PositiveReal = Field(
+        default=1.0,
+        description="reference-acceleration step between control steps that plan reports, "
+        "number > 0 [m/s^2]",
     )
 
 
@@ -231,6 +239,21 @@ class Limits(Frozen):
     )
 
 
+DEFAULT_TF_RATE_HZ: float = 100.0
+"""Default ``log.tf_rate_hz`` [Hz]: Foxglove draws smoothly at 100 Hz, and the robot-drawing
+channels then cost a few µs per 1 kHz control step (docs/log-format.md)."""
+
+
+class LogConfig(Frozen):
+    """What the run's log carries beyond the per-step channels (docs/log-format.md)."""
+
+    tf_rate_hz: NonNegativeReal = Field(
+        default=DEFAULT_TF_RATE_HZ,
+        le=MAX_RATE_HZ,
+        description="rate of /tf and the thrust markers, 0 = static channels only [Hz]",
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # Scenario
 # --------------------------------------------------------------------------------------------
@@ -244,6 +267,10 @@ class ScenarioSpec(Frozen):
         min_length=1,
         description="a builtin robot name or a path to a robot YAML relative to the scenario",
     )
+    base: Literal["fixed", "floating"] | None = Field(
+        default=None,
+        description="fixed, floating or null (null: the robot file's base)",
+    )
     rate_hz: PositiveReal = Field(
         default=1000.0, ge=MIN_RATE_HZ, le=MAX_RATE_HZ, description="10 <= number <= 100000 [Hz]"
     )
@@ -254,6 +281,20 @@ class ScenarioSpec(Frozen):
     id: IDConfig = Field(default_factory=IDConfig, description="mapping")
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
     limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
+    log: LogConfig = Field(default_factory=LogConfig, description="mapping with key tf_rate_hz")
+    expect: dict[str, Bound] = Field(
+        default_factory=dict,
+        description='mapping summary metric -> {min, max} (docs/sweeps.md, "Gates in CI")',
+    )
+
+    @field_validator("expect", mode="before")
+    @classmethod
+    def _expect_keys(cls, value: object) -> object:
+        """Check the metric names' syntax (the names themselves: dynarm_cli.metrics.expect)."""
+        if isinstance(value, dict):
+            for key in value:
+                check_expect_key(key)
+        return value
 
     @field_validator("task")
     @classmethod
@@ -301,8 +342,18 @@ class Scenario(ScenarioSpec):
         return self.id.weights_resolved()
 
     def spec_dict(self) -> dict[str, Any]:
-        """The file-level keys as plain YAML/JSON data (lists, floats, strings)."""
-        return self.model_dump(mode="json", include=set(ScenarioSpec.model_fields))
+        """The file-level keys as plain YAML/JSON data (lists, floats, strings); an empty
+        ``expect`` is left out (see :func:`spec_keys`)."""
+        return self.model_dump(mode="json", include=spec_keys(self))
+
+
+def spec_keys(spec: ScenarioSpec) -> set[str]:
+    """The file-level keys written out for ``spec``: every key, ``expect`` only when it has
+    bounds (so a scenario without expectations has the canonical YAML and hash it always had)."""
+    keys = set(ScenarioSpec.model_fields)
+    if not spec.expect:
+        keys.discard("expect")
+    return keys
 
 
 DERIVED_KEYS = frozenset(Scenario.model_fields) - frozenset(ScenarioSpec.model_fields)
