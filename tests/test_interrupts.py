@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import pickle
 import signal
 import subprocess
@@ -209,3 +210,21 @@ def test_writer_interrupted_between_steps_keeps_a_named_partial(tmp_path: Path) 
     assert exception_notes(info.value) == [f"partial log kept: {partial} (6 steps)"]
     read = read_log(partial)
     assert not read.complete and read.n_steps == 6 and read.error == "Interrupted: SIGTERM"
+
+
+def test_an_interrupt_lost_inside_a_library_error_still_ends_as_interrupted(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A C extension can turn the Interrupted into another error (matplotlib: "ValueError:
+    Invalid affine transformation matrix") with no trace of it: the signal still decides."""
+    from dynarm_cli.cli import main as cli_main
+
+    def run(_argv: object) -> int:
+        # cleared below us, as C code clears a pending exception
+        with contextlib.suppress(BaseException):
+            signal.raise_signal(signal.SIGINT)
+        raise ValueError("Invalid affine transformation matrix")
+
+    monkeypatch.setattr(cli_main, "_run", run)
+    assert cli_main.main([]) == 130
+    assert capsys.readouterr().err.startswith("dynarm: interrupted (SIGINT)")

@@ -75,7 +75,13 @@ def main(argv: list[str] | None = None) -> int:
         except BaseException as exc:
             interrupted = interrupt_in_chain(exc)
             if interrupted is None:
-                raise
+                # an interrupt raised inside a C extension can come out as another error with
+                # the Interrupted lost (matplotlib's path code turns it into "ValueError:
+                # Invalid affine transformation matrix"): the signal still decides
+                signum = received_signal()
+                if signum is None:
+                    raise
+                interrupted = Interrupted(signum)
             # an interrupt, or an error of a clean-up it caused: the interrupt is the outcome
             print(interrupted_line(interrupted, written), file=sys.stderr)
             return interrupted.exit_code
