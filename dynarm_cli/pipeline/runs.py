@@ -40,6 +40,7 @@ from dynarm_cli.pipeline.flight_runs import flight_to_files
 from dynarm_cli.pipeline.flight_setup import is_flight
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+from dynarm_cli.runs.dataset import Dataset
 from dynarm_cli.runs.sources.dynarm import load_log
 from dynarm_cli.scenario import Scenario
 
@@ -56,6 +57,8 @@ class RunFiles:
     log: Path
     summary_path: Path
     summary: RunSummary
+    #: the log as read back for the summary (what :func:`load_log` of ``log`` returns)
+    dataset: Dataset | None = None
 
 
 def remove_superseded(out_dir: Path, log_path: Path) -> None:
@@ -77,9 +80,10 @@ def _writer(s: Scenario, log_path: Path, meta: LogMeta) -> McapLogWriter:
 
 
 def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) -> RunFiles:
-    summary = summarize(load_log(log_path), timing)
+    dataset = load_log(log_path)
+    summary = summarize(dataset, timing)
     write_summary(summary, out_dir / SUMMARY)
-    return RunFiles(log_path, out_dir / SUMMARY, summary)
+    return RunFiles(log_path, out_dir / SUMMARY, summary, dataset)
 
 
 def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from dynarm_cli import __version__
-from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.report.paper_tables import TextTable
 from dynarm_cli.report.select import Skipped
 from dynarm_cli.report.tables import METRIC_COLUMNS, PROVENANCE_COLUMNS, Provenance
@@ -194,7 +193,8 @@ def write_html(
     extra_sections: Sequence[HtmlSection] = (),
 ) -> None:
     """One self-contained HTML file: metrics, Tables II/III, inline SVG figures, any
-    ``extra_sections`` (after the figures), skipped list, provenance. Written atomically."""
+    ``extra_sections`` (after the figures), skipped list, provenance. Written to ``path``
+    directly: the caller passes its temporary file (:mod:`dynarm_cli.report.side_by_side`)."""
     contents = (
         '<li><a href="#metrics">Metrics</a></li>'
         + "".join(f'<li><a href="#{_esc(t.key)}">{_esc(t.title)}</a></li>' for t in tables)
@@ -253,5 +253,4 @@ def write_html(
     hash_tips = {(r, 3): h for r, h in enumerate(prov.hashes) if h}
     parts.append(_html_table(PROVENANCE_COLUMNS, prov.rows, wrap=(1, 8), cell_tips=hash_tips))
     parts.append("</section>\n</main>\n</body>\n</html>\n")
-    with atomic_write(path) as tmp:
-        tmp.write_text("".join(parts), encoding="utf-8")
+    path.write_text("".join(parts), encoding="utf-8")

@@ -31,6 +31,7 @@ from dynarm_cli.report.select import (
     describe_logs,
     plan_report,
 )
+from dynarm_cli.report.side_by_side import write_side_by_side
 from dynarm_cli.report.tables import metrics_rows, provenance
 
 if TYPE_CHECKING:
@@ -183,13 +184,25 @@ def build_report(
             raise ReportError(f"no figure can be drawn from the {len(logs)} log(s) ({why})")
         if "pdf" in fmts:
             files["pdf"] = out_dir / FORMATS["pdf"]
+        if "html" in fmts:
+            files["html"] = out_dir / FORMATS["html"]
+
+        def pdf() -> None:
             pages = [cover_page(title, rows, prov, ctx.skipped)]
             if tables:
                 pages.append(tables_page(tables))
             write_pdf(files["pdf"], title, date, pages, drawn)
-        if "html" in fmts:
-            files["html"] = out_dir / FORMATS["html"]
-            write_html(files["html"], title, rows, prov, tables, drawn, ctx.skipped, extra_sections)
+
+        def html(target: Path) -> None:
+            write_html(target, title, rows, prov, tables, drawn, ctx.skipped, extra_sections)
+
+        if len(files) == 2:  # the HTML's SVG rendered in a forked process beside the PDF
+            write_side_by_side(html, files["html"], pdf)
+        elif "pdf" in files:
+            pdf()
+        else:
+            with atomic_write(files["html"]) as tmp:
+                html(tmp)
     return ReportResult(
         files=tuple(files[f] for f in fmts),
         figures=tuple(d.planned.spec.key for d in drawn),
