@@ -58,6 +58,7 @@ class JointLimits:
     rated: float  # [N m]
     peak: float  # [N m]  (URDF effort = peak)
     velocity: float  # [rad/s]
+    motor_constant: float | None = None  # [N m/sqrt(W)] at the joint output (power model)
 
 
 @dataclass
@@ -134,6 +135,7 @@ class RobotParams:
     thrust_max: float  # [N]
     sigma: float  # [m] counter-torque coefficient magnitude, sign alternates per rotor
     prop_radius: float  # [m]
+    figure_of_merit: float  # overall rotor figure of merit (power model, docs/robots.md)
 
 
 def build(p: RobotParams) -> tuple[str, str]:
@@ -192,9 +194,10 @@ def build(p: RobotParams) -> tuple[str, str]:
     u.fixed("ee_mount", parent, "ee", origin)
 
     def jl(name: str, lim: JointLimits, indent: str) -> str:
+        km = "" if lim.motor_constant is None else f", motor_constant: {lim.motor_constant:g}"
         return (
             f"{indent}- {{name: {name}, rated_torque: {lim.rated:g}, peak_torque: {lim.peak:g}, "
-            f"velocity: {lim.velocity:g}}}"
+            f"velocity: {lim.velocity:g}{km}}}"
         )
 
     lines = [
@@ -205,6 +208,9 @@ def build(p: RobotParams) -> tuple[str, str]:
         "# Skeleton joints move the end effector; order as written here is the order used in reports.",
         "skeleton_joints:",
         *[jl(n, lim, "  ") for n, lim in skeleton],
+        "# Power model of `dynarm tune` (docs/robots.md): motor_constant k_m [N m/sqrt(W)],",
+        "# rotor diameter [m] and figure_of_merit, air_density [kg/m^3].",
+        "air_density: 1.225",
         "# Rotors in this order (never sorted); thrust along the rotor frame's +z, counter-torque",
         "# sigma*lambda about it; sigma [m] signed by the propeller's spin direction.",
         "rotors:",
@@ -216,6 +222,8 @@ def build(p: RobotParams) -> tuple[str, str]:
             "    thrust_min: 0.0",
             f"    thrust_max: {p.thrust_max:g}",
             f"    sigma: {sigma:g}",
+            f"    diameter: {2 * p.prop_radius:g}",
+            f"    figure_of_merit: {p.figure_of_merit:g}",
             "    vectoring_joints:",
             *[jl(n, lim, "      ") for n, lim in vectoring],
         ]
@@ -224,6 +232,14 @@ def build(p: RobotParams) -> tuple[str, str]:
 
 HALF_PI = math.pi / 2
 XL430 = JointLimits(-HALF_PI, HALF_PI, 1.4, 1.4, 57 * 2 * math.pi / 60)  # XL430-W250 @ 11.1 V
+
+# Power model (docs/robots.md, "Power model"): assumptions, not datasheet values.
+# Joint motor constant k_m at the output such that the rated torque costs 30 W of copper loss:
+# k_m = rated / sqrt(30 W) (20 N m -> 3.65 N m/sqrt(W); 15 N m -> 2.74 N m/sqrt(W)).
+KM_20NM = round(20.0 / math.sqrt(30.0), 3)
+KM_15NM = round(15.0 / math.sqrt(30.0), 3)
+# Overall rotor figure of merit (aerodynamic ~0.65 of small propellers x ~0.8 motor + ESC).
+FIGURE_OF_MERIT = 0.5
 
 DYNARM3 = RobotParams(
     name="dynarm3",
@@ -240,17 +256,18 @@ DYNARM3 = RobotParams(
     rotor_positions=(0.5,),
     gimbal_axes=("x", "y"),
     root_limits=(
-        JointLimits(-math.pi, math.pi, 20.0, 60.0, 18.8),
-        JointLimits(-HALF_PI, HALF_PI, 20.0, 60.0, 18.8),
+        JointLimits(-math.pi, math.pi, 20.0, 60.0, 18.8, KM_20NM),
+        JointLimits(-HALF_PI, HALF_PI, 20.0, 60.0, 18.8, KM_20NM),
     ),
     link_limits=(
-        JointLimits(-math.pi, math.pi, 20.0, 56.0, 6.9),
-        JointLimits(-HALF_PI, HALF_PI, 20.0, 56.0, 6.9),
+        JointLimits(-math.pi, math.pi, 20.0, 56.0, 6.9, KM_20NM),
+        JointLimits(-HALF_PI, HALF_PI, 20.0, 56.0, 6.9, KM_20NM),
     ),
     gimbal_limits=XL430,
     thrust_max=38.0,
     sigma=0.0156,
     prop_radius=0.1143,
+    figure_of_merit=FIGURE_OF_MERIT,
 )
 
 DYNARM4X2 = RobotParams(
@@ -268,17 +285,18 @@ DYNARM4X2 = RobotParams(
     rotor_positions=(0.3, 0.8),
     gimbal_axes=("x",),
     root_limits=(
-        JointLimits(-math.pi, math.pi, 20.0, 60.0, 18.8),
-        JointLimits(-HALF_PI, HALF_PI, 20.0, 60.0, 18.8),
+        JointLimits(-math.pi, math.pi, 20.0, 60.0, 18.8, KM_20NM),
+        JointLimits(-HALF_PI, HALF_PI, 20.0, 60.0, 18.8, KM_20NM),
     ),
     link_limits=(
-        JointLimits(-math.pi, math.pi, 15.0, 40.0, 6.9),
-        JointLimits(-HALF_PI, HALF_PI, 15.0, 40.0, 6.9),
+        JointLimits(-math.pi, math.pi, 15.0, 40.0, 6.9, KM_15NM),
+        JointLimits(-HALF_PI, HALF_PI, 15.0, 40.0, 6.9, KM_15NM),
     ),
     gimbal_limits=XL430,
     thrust_max=20.0,
     sigma=0.012,
     prop_radius=0.0889,
+    figure_of_merit=FIGURE_OF_MERIT,
 )
 
 ROBOTS = (DYNARM3, DYNARM4X2)

@@ -204,7 +204,7 @@ def test_report_format_is_checked(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "unknown format docx (allowed: pdf, html" in err
 
 
-def test_sweep_and_tune_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_sweep_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "sweep"
     assert (
         main(
@@ -228,21 +228,6 @@ def test_sweep_and_tune_commands(tmp_path: Path, capsys: pytest.CaptureFixture[s
         == 0
     )
     assert "8 reused" in capsys.readouterr().out
-    tune_out = tmp_path / "tune"
-    code = main(
-        [
-            "tune",
-            str(ROOT / "scenarios/fig5_case_C.yaml"),
-            "--grid-points",
-            "4",
-            "--no-refine",
-            "-o",
-            str(tune_out),
-        ]
-    )
-    assert code == 0
-    assert "chosen: W1 = 1.0 E, W2 = " in capsys.readouterr().out
-    assert (tune_out / "tuned.yaml").is_file()
 
 
 def test_sweep_engine_options_are_exclusive(capsys: pytest.CaptureFixture[str]) -> None:

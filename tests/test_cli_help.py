@@ -116,7 +116,7 @@ def test_choices_are_printed_whole(
             "'docx'",
             "'csv', 'parquet', 'rosbag1', 'rosbag2'",
         ),
-        (["tune", "--objective", "speed"], "'--objective'", "'speed'", "'electric_power'"),
+        (["tune", "--mode", "fly"], "'--mode'", "'fly'", "'plan', 'simulate'"),
     ],
 )
 def test_bad_choice_is_one_line(

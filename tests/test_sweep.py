@@ -1,4 +1,4 @@
-"""Sweeps (``dynarm sweep``) and weight tuning (``dynarm tune``).
+"""Sweeps (``dynarm sweep``; ``dynarm tune`` is in tests/test_tune.py).
 
 Expansion and schema errors run without executing points. The run tests use the shipped 8-point
 ``scenarios/sweeps/ci_sweep.yaml`` (the Fig. 5 task at 200 Hz, ~0.3 s per point) or small variants,
@@ -10,7 +10,6 @@ spawned workers as ``tests.test_sweep``) that kill their worker process with ``o
 from __future__ import annotations
 
 import json
-import math
 import os
 import textwrap
 from collections.abc import Iterator
@@ -29,7 +28,6 @@ from dynarm_cli.sweep import (
     SweepEngineError,
     SweepError,
     SweepProgress,
-    TuneError,
     expand_points,
     load_sweep,
     make_engine,
@@ -605,97 +603,3 @@ def test_unreachable_scheduler(tmp_path: Path) -> None:
     engine = DaskEngine(scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
     with pytest.raises(SweepEngineError, match="cannot connect to the Dask scheduler"):
         run_sweep(CI_SWEEP, tmp_path / "out", engine=engine, report=False)
-
-
-# --------------------------------------------------------------------------------------------
-# tune
-# --------------------------------------------------------------------------------------------
-
-
-def test_tune_peak_torque_ratio(tmp_path: Path) -> None:
-    from dynarm_cli.scenario import load_scenario, parse_scenario
-    from dynarm_cli.sweep.tune import PowerModel, tune, tuned_scenario, write_tune_outputs
-
-    base = load_scenario(FIG5)
-    data = base.spec_dict()
-    data["rate_hz"] = 200.0
-    s = parse_scenario(data, base.source, base.base_dir)
-    result = tune(s, "peak_torque_ratio", bounds=(1e-3, 10.0), grid_points=5, refine_evaluations=5)
-    feasible = [e for e in result.evaluations if e.feasible]
-    infeasible = [e for e in result.evaluations if not e.feasible]
-    assert result.w2 is not None and result.best is not None
-    assert result.value == min(e.objective for e in feasible if e.objective is not None)
-    # Smaller W2 lowers the torque until a rotor saturates: the optimum sits at that boundary,
-    # between the largest infeasible and the smallest feasible grid point (0.001 ... 0.1).
-    assert any("rotor thrust at its maximum" in v for e in infeasible for v in e.violations)
-    assert max(e.w2 for e in infeasible) < result.w2 < 0.1
-    assert result.best.peak_torque_ratio is not None and result.best.peak_torque_ratio < 0.2
-    assert {e.stage for e in result.evaluations} == {"grid", "refine"}
-    tuned = tuned_scenario(s, result)
-    assert tuned.weights_resolved() == (1.0, result.w2)
-    paths = write_tune_outputs(result, s, tmp_path)
-    saved = json.loads(paths["json"].read_text())
-    assert saved["w2"] == result.w2 and len(saved["evaluations"]) == len(result.evaluations)
-    assert paths["svg"].read_text().lstrip().startswith("<?xml")
-    assert "thrust: " in paths["scenario"].read_text()
-    assert math.isclose(PowerModel().rotor_coefficient, 3.434, rel_tol=1e-3)
-    assert temp_files(tmp_path) == []
-
-
-def test_tune_power_objective_reads_the_run() -> None:
-    """``electric_power`` of a run (a Dataset through the dynarm adapter): k λ^1.5 over the rotors
-    plus R τ² / K_t² over the skeleton joints; a plan's ID thrust and torque, a simulation's
-    applied ones. The energy is that power over the run's duration (N steps of 1 / rate)."""
-    import dataclasses
-
-    from dynarm_cli.runs.sources.dynarm import dataset_from_log
-    from dynarm_cli.scenario import load_scenario, parse_scenario
-    from dynarm_cli.sweep.tune import PowerModel, evaluate_weights, run_in_memory
-
-    base = load_scenario(FIG5)
-    data = base.spec_dict()
-    data["rate_hz"] = 200.0
-    s = parse_scenario(data, base.source, base.base_dir)
-    plan = run_in_memory(s, "plan")
-    log = plan.log
-    assert log is not None and log.n_steps > 100
-    model = PowerModel()
-    skeleton = [log.meta.joint_names.index(n) for n in log.meta.skeleton_joints]
-    assert 0 < len(skeleton) < len(log.meta.joint_names)  # the gimbals draw no power
-
-    def expected(thrust: np.ndarray, tau: np.ndarray) -> float:
-        rotors = model.rotor_coefficient * np.sum(np.clip(thrust, 0.0, None) ** 1.5, axis=1)
-        joints = model.joint_coefficient * np.sum(tau[:, skeleton] ** 2, axis=1)
-        return float(np.mean(rotors + joints))
-
-    duration = float(log.t[-1] - log.t[0]) + 1.0 / log.meta.rate_hz
-    sim_log = dataclasses.replace(log, tau_applied=2.0 * log.tau, thrust_applied=0.5 * log.thrust)
-    sim = dataset_from_log(sim_log)
-    for mode, run, want in (
-        ("plan", plan, expected(log.thrust, log.tau)),
-        ("plan", sim, expected(log.thrust, log.tau)),  # a plan's power: the ID's, not applied
-        ("simulate", sim, expected(0.5 * log.thrust, 2.0 * log.tau)),
-    ):
-        e = evaluate_weights(
-            s, 0.1, objective="electric_power", mode=mode, runner=lambda *_, r=run: r
-        )
-        assert e.objective == e.mean_power
-        assert e.mean_power == pytest.approx(want, rel=1e-12), mode
-        assert e.energy == pytest.approx(want * duration, rel=1e-12), mode
-    # a run that stopped early is infeasible (its summary says so)
-    cut = dataset_from_log(dataclasses.replace(log, complete=False, error="stopped"))
-    e = evaluate_weights(s, 0.1, objective="electric_power", runner=lambda *_: cut)
-    assert not e.feasible and "incomplete run" in e.violations
-
-
-def test_tune_rejects_bad_requests() -> None:
-    from dynarm_cli.scenario import load_scenario
-    from dynarm_cli.sweep.tune import PowerModel, tune
-
-    s = load_scenario(FIG5)
-    with pytest.raises(TuneError, match="unknown objective 'speed'"):
-        tune(s, "speed")
-    with pytest.raises(TuneError, match="0 < low < high"):
-        tune(s, bounds=(1.0, 0.1))
-    with pytest.raises(TuneError, match="rotor_radius: must be a finite number > 0"):
-        PowerModel(rotor_radius=0.0)

@@ -191,14 +191,6 @@ class Controller(str, enum.Enum):
     quasi_static = "quasi_static"
 
 
-class Objective(str, enum.Enum):
-    """Objectives of ``dynarm tune``."""
-
-    peak_torque_ratio = "peak_torque_ratio"
-    electric_power = "electric_power"
-    peak_thrust_ratio = "peak_thrust_ratio"
-
-
 class Mode(str, enum.Enum):
     """Plan or simulate."""
 

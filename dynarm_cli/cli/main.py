@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     "run_cmds",
     "log_cmds",
     "sweep_cmds",
+    "tune_cmds",
     "design_cmds",
     "robot_cmds",
     "setup_cmds",

@@ -6,6 +6,11 @@ welded at angle 0, e.g. the propeller joints of an imported robot) and the rotor
 written* (never sorted): each rotor's frame (thrust along its +z), thrust bounds [N], signed
 counter-torque coefficient sigma [m] and its thrust-vectoring joints. Every joint carries both limit
 sets (rated and peak torque [N·m]) and a velocity limit [rad/s]; the scenario selects the set.
+
+Optional power-model keys (``dynarm tune``'s ``energy`` objective, docs/robots.md): a joint's
+``motor_constant`` k_m [N·m/√W] (copper loss τ²/k_m² at the joint output), a rotor's
+``diameter`` [m] and ``figure_of_merit`` (momentum-theory power λ^{3/2}/√(2ρA)/FoM), and the
+robot's ``air_density`` ρ [kg/m³] (default 1.225: sea level, 15 °C).
 """
 
 from __future__ import annotations
@@ -33,6 +38,10 @@ def _finite(v: float) -> float:
     return v
 
 
+def _finite_or_none(v: float | None) -> float | None:
+    return None if v is None else _finite(v)
+
+
 class JointEntry(_Strict):
     """One actuated joint and its limits."""
 
@@ -40,8 +49,11 @@ class JointEntry(_Strict):
     rated_torque: float = Field(gt=0)  # [N·m]
     peak_torque: float = Field(gt=0)  # [N·m]
     velocity: float = Field(gt=0)  # [rad/s]
+    #: Motor constant k_m at the joint output [N·m/√W]: copper loss τ²/k_m² (power model only).
+    motor_constant: float | None = Field(default=None, gt=0)
 
     _f = field_validator("rated_torque", "peak_torque", "velocity")(_finite)
+    _fk = field_validator("motor_constant")(_finite_or_none)
 
     @model_validator(mode="after")
     def _rated_le_peak(self) -> JointEntry:
@@ -61,8 +73,13 @@ class RotorEntry(_Strict):
     thrust_max: float = Field(gt=0)  # [N]
     sigma: float  # [m]
     vectoring_joints: tuple[JointEntry, ...] = ()
+    #: Propeller diameter [m] (power model only): disk area A = π d² / 4.
+    diameter: float | None = Field(default=None, gt=0)
+    #: Figure of merit FoM in (0, 1] (power model only): P = λ^{3/2} / √(2ρA) / FoM.
+    figure_of_merit: float | None = Field(default=None, gt=0, le=1)
 
     _f = field_validator("thrust_min", "thrust_max", "sigma")(_finite)
+    _fp = field_validator("diameter", "figure_of_merit")(_finite_or_none)
 
     @model_validator(mode="after")
     def _min_le_max(self) -> RotorEntry:
@@ -83,6 +100,8 @@ class RobotSpec(_Strict):
     rotors: tuple[RotorEntry, ...] = Field(min_length=1)
     #: Root of the robot: welded to the world (the paper's arm) or a free-flyer (flight, issue #15).
     base: Literal["fixed", "floating"] = "fixed"
+    #: Air density ρ [kg/m³] of the rotor power model (sea level, 15 °C).
+    air_density: float = Field(default=1.225, gt=0)
 
     @field_validator("xacro_args", mode="before")
     @classmethod

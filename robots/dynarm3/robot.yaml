@@ -4,12 +4,15 @@ urdf: dynarm3.urdf
 end_effector_frame: ee
 # Skeleton joints move the end effector; order as written here is the order used in reports.
 skeleton_joints:
-  - {name: joint1_yaw, rated_torque: 20, peak_torque: 60, velocity: 18.8}
-  - {name: joint1_pitch, rated_torque: 20, peak_torque: 60, velocity: 18.8}
-  - {name: joint2_yaw, rated_torque: 20, peak_torque: 56, velocity: 6.9}
-  - {name: joint2_pitch, rated_torque: 20, peak_torque: 56, velocity: 6.9}
-  - {name: joint3_yaw, rated_torque: 20, peak_torque: 56, velocity: 6.9}
-  - {name: joint3_pitch, rated_torque: 20, peak_torque: 56, velocity: 6.9}
+  - {name: joint1_yaw, rated_torque: 20, peak_torque: 60, velocity: 18.8, motor_constant: 3.651}
+  - {name: joint1_pitch, rated_torque: 20, peak_torque: 60, velocity: 18.8, motor_constant: 3.651}
+  - {name: joint2_yaw, rated_torque: 20, peak_torque: 56, velocity: 6.9, motor_constant: 3.651}
+  - {name: joint2_pitch, rated_torque: 20, peak_torque: 56, velocity: 6.9, motor_constant: 3.651}
+  - {name: joint3_yaw, rated_torque: 20, peak_torque: 56, velocity: 6.9, motor_constant: 3.651}
+  - {name: joint3_pitch, rated_torque: 20, peak_torque: 56, velocity: 6.9, motor_constant: 3.651}
+# Power model of `dynarm tune` (docs/robots.md): motor_constant k_m [N m/sqrt(W)],
+# rotor diameter [m] and figure_of_merit, air_density [kg/m^3].
+air_density: 1.225
 # Rotors in this order (never sorted); thrust along the rotor frame's +z, counter-torque
 # sigma*lambda about it; sigma [m] signed by the propeller's spin direction.
 rotors:
@@ -18,6 +21,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 38
     sigma: 0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal1_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal1_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -26,6 +31,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 38
     sigma: -0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal2_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal2_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -34,6 +41,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 38
     sigma: 0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal3_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal3_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}

@@ -4,14 +4,17 @@ urdf: dynarm4x2.urdf
 end_effector_frame: ee
 # Skeleton joints move the end effector; order as written here is the order used in reports.
 skeleton_joints:
-  - {name: joint1_yaw, rated_torque: 20, peak_torque: 60, velocity: 18.8}
-  - {name: joint1_pitch, rated_torque: 20, peak_torque: 60, velocity: 18.8}
-  - {name: joint2_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9}
-  - {name: joint2_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9}
-  - {name: joint3_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9}
-  - {name: joint3_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9}
-  - {name: joint4_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9}
-  - {name: joint4_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9}
+  - {name: joint1_yaw, rated_torque: 20, peak_torque: 60, velocity: 18.8, motor_constant: 3.651}
+  - {name: joint1_pitch, rated_torque: 20, peak_torque: 60, velocity: 18.8, motor_constant: 3.651}
+  - {name: joint2_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint2_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint3_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint3_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint4_yaw, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint4_pitch, rated_torque: 15, peak_torque: 40, velocity: 6.9, motor_constant: 2.739}
+# Power model of `dynarm tune` (docs/robots.md): motor_constant k_m [N m/sqrt(W)],
+# rotor diameter [m] and figure_of_merit, air_density [kg/m^3].
+air_density: 1.225
 # Rotors in this order (never sorted); thrust along the rotor frame's +z, counter-torque
 # sigma*lambda about it; sigma [m] signed by the propeller's spin direction.
 rotors:
@@ -20,6 +23,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: 0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal1_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust2
@@ -27,6 +32,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: -0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal2_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust3
@@ -34,6 +41,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: 0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal3_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust4
@@ -41,6 +50,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: -0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal4_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust5
@@ -48,6 +59,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: 0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal5_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust6
@@ -55,6 +68,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: -0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal6_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust7
@@ -62,6 +77,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: 0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal7_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
   - name: thrust8
@@ -69,5 +86,7 @@ rotors:
     thrust_min: 0.0
     thrust_max: 20
     sigma: -0.012
+    diameter: 0.1778
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal8_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}

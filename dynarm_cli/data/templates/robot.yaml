@@ -23,26 +23,36 @@ skeleton_joints:
     rated_torque: 20          # continuous torque [N·m] (id.torque_limits: rated)
     peak_torque: 60           # short-time torque [N·m] (id.torque_limits: peak, the default)
     velocity: 18.8            # velocity limit [rad/s]
+    motor_constant: 3.651     # optional, power model of `dynarm tune`: k_m at the joint output
+                              # [N·m/√W], copper loss τ²/k_m² (docs/robots.md, "Power model")
   - name: joint1_pitch
     rated_torque: 20
     peak_torque: 60
     velocity: 18.8
+    motor_constant: 3.651
   - name: joint2_yaw
     rated_torque: 20
     peak_torque: 56
     velocity: 6.9
+    motor_constant: 3.651
   - name: joint2_pitch
     rated_torque: 20
     peak_torque: 56
     velocity: 6.9
+    motor_constant: 3.651
   - name: joint3_yaw
     rated_torque: 20
     peak_torque: 56
     velocity: 6.9
+    motor_constant: 3.651
   - name: joint3_pitch
     rated_torque: 20
     peak_torque: 56
     velocity: 6.9
+    motor_constant: 3.651
+
+# Air density ρ [kg/m³] of the rotor power model (optional; 1.225: sea level, 15 °C).
+air_density: 1.225
 
 # Rotors, in this order (never sorted). Each thrusts along the +z axis of its frame and makes a
 # counter-torque sigma * thrust about that axis (paper eq. 1).
@@ -52,6 +62,8 @@ rotors:
     thrust_min: 0.0           # smallest thrust [N] (>= 0: propellers do not reverse)
     thrust_max: 38            # largest thrust [N]
     sigma: 0.0156             # counter-torque coefficient [m]; its sign is the spin direction
+    diameter: 0.2286          # optional, power model: propeller diameter [m] (9 inch)
+    figure_of_merit: 0.5      # optional, power model: P = λ^1.5 / √(2ρA) / FoM, 0 < FoM <= 1
     # Joints that tilt the rotor (thrust vectoring), from the link outwards: a roll about the
     # link's x axis, then optionally a pitch about the rolled y axis; [] for a fixed rotor.
     # The rotor frame must be moved by the last of them. Each has the limits of a joint above.
@@ -63,6 +75,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 38
     sigma: -0.0156            # spins the other way
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal2_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal2_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -71,6 +85,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 38
     sigma: 0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal3_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal3_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}

@@ -1,177 +1,203 @@
-"""What ``dynarm tune`` searches and returns: objectives, the power model, evaluations, result."""
+"""What ``dynarm tune`` searches and returns: settings, objective terms, evaluations, result."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
-from typing import Any
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
 
-import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from dynarm_cli.config import validate_model
 from dynarm_cli.sweep.errors import TuneError
 
-#: Objective name -> description (units).
+#: Objective term -> description (units); every term is smaller-is-better except
+#: ``thrust_margin``, which enters the weighted sum with a minus sign (it is maximised).
 OBJECTIVES: dict[str, str] = {
-    "peak_torque_ratio": "max over skeleton joints of peak |τ| / rated torque [-]",
-    "electric_power": "mean electrical power of rotors (k λ^1.5) and joint copper losses "
-    "(R τ² / K_t²) [W]",
-    "peak_thrust_ratio": "max over rotors of peak λ / λ_max [-]",
+    "energy": "electrical energy of rotors (momentum theory) and joints (motor constants) [J]",
+    "peak_torque": "max over skeleton joints of peak |τ| / rated torque [-]",
+    "thrust_margin": "min over rotors and steps of (λ_max − λ) / λ_max [-] (maximised)",
+    "tracking_error": "max end-effector position error [m]",
 }
-#: Default search range of W2 (with W1 = 1: a decade beyond Table III's 0.01 … 10 each way).
-DEFAULT_BOUNDS: tuple[float, float] = (1e-3, 1e2)
-#: Default tracking-error bound [m] per mode.
+#: An objective term's name.
+ObjectiveTerm = Literal["energy", "peak_torque", "thrust_margin", "tracking_error"]
+
+
+def _default_objective() -> dict[ObjectiveTerm, float]:
+    return {"energy": 1.0}
+
+
+#: Optimisers: scipy's bounded Powell and Nelder–Mead, and seeded differential evolution.
+METHODS: tuple[str, ...] = ("powell", "nelder-mead", "differential_evolution")
+#: Default tracking-error bound [m] per mode (the IK accuracy of a plan; a closed loop's).
 DEFAULT_TRACKING_BOUND: dict[str, float] = {"plan": 1e-3, "simulate": 1e-2}
-#: Objective value given to infeasible points during the refinement.
+#: Objective value given to infeasible points inside the search.
 INFEASIBLE_PENALTY = 1e12
 
 
-@dataclass(frozen=True)
-class PowerModel:
-    """Electrical power model of the ``electric_power`` objective.
-
-    Rotor ``i``: ``P_i = k_λ λ_i^{3/2}`` [W] with ``k_λ = 1 / (FM · η · sqrt(2 ρ π r²))``
-    (ideal momentum theory for a hovering propeller of radius ``r``, figure of merit ``FM``,
-    motor + ESC efficiency ``η``). Skeleton joint ``j``: copper loss ``P_j = R τ_j² / K_t²`` [W]
-    with ``K_t`` the torque constant referred to the joint output (motor ``k_t`` × gear ratio).
-    Thrust-vectoring servos and mechanical work are neglected.
-
-    The defaults are generic values for the paper's class of robot (38 N rotors: a 15-inch
-    propeller; 20 N·m rated geared joint motors), not measured data; pass your own.
+class TuneSettings(BaseModel):
+    """The request of ``dynarm tune`` (CLI options; docs/design.md, "dynarm tune").
 
     Attributes:
-        air_density: ρ [kg/m³] (1.225: sea level, 15 °C).
-        rotor_radius: propeller radius r [m] (0.19: 15-inch propeller).
-        figure_of_merit: FM [-] (0.65).
-        drive_efficiency: motor × ESC efficiency η [-] (0.85).
-        joint_resistance: winding resistance R [Ω] (0.3).
-        joint_torque_constant: K_t at the joint output [N·m/A] (2.0).
+        objective: term -> weight > 0 (a single term or a weighted mix).
+        mode: score each weight set by a plan or a simulation.
+        method: the optimiser (:data:`METHODS`).
+        seed: seed of the stochastic optimiser (same seed, same history).
+        max_evaluations: budget of runs, Table III's included.
+        bounds: ``(low, high)`` of every weight, ``0 < low < high``.
+        max_tracking_error: end-effector error bound [m]; ``None``: per mode default.
+        mechanical_power: add the positive joint mechanical power to the energy.
+        tune_torque: search W1 of the skeleton joints (else held).
+        tune_thrust: search W2 of the rotors (else held).
     """
 
-    air_density: float = 1.225
-    rotor_radius: float = 0.19
-    figure_of_merit: float = 0.65
-    drive_efficiency: float = 0.85
-    joint_resistance: float = 0.3
-    joint_torque_constant: float = 2.0
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    def __post_init__(self) -> None:
-        """All constants must be finite and > 0."""
-        for name, value in asdict(self).items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise TuneError(f"power model: {name}: must be a finite number > 0, got {value!r}")
+    objective: dict[ObjectiveTerm, float] = Field(default_factory=_default_objective, min_length=1)
+    mode: Literal["plan", "simulate"] = "plan"
+    method: Literal["powell", "nelder-mead", "differential_evolution"] = "powell"
+    seed: int = Field(default=0, ge=0)
+    max_evaluations: int = Field(default=200, ge=1)
+    bounds: tuple[float, float] = (1e-4, 1e3)
+    max_tracking_error: float | None = Field(default=None, gt=0)
+    mechanical_power: bool = False
+    tune_torque: bool = True
+    tune_thrust: bool = True
+
+    @field_validator("objective")
+    @classmethod
+    def _weights_positive(cls, v: dict[str, float]) -> dict[str, float]:
+        for key, weight in v.items():
+            if not (math.isfinite(weight) and weight > 0):
+                raise ValueError(f"weight of {key} must be a finite number > 0, got {weight}")
+        return v
+
+    @field_validator("bounds")
+    @classmethod
+    def _bounds_ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
+        low, high = v
+        if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
+            raise ValueError(f"must satisfy 0 < low < high, got {low}, {high}")
+        return v
+
+    @model_validator(mode="after")
+    def _check(self) -> TuneSettings:
+        if not (self.tune_torque or self.tune_thrust):
+            raise ValueError("nothing to tune: tune_torque and tune_thrust are both off")
+        return self
 
     @property
-    def rotor_coefficient(self) -> float:
-        """``k_λ`` [W/N^1.5] (about 3.43 with the defaults)."""
-        area = math.pi * self.rotor_radius**2
-        return 1.0 / (
-            self.figure_of_merit * self.drive_efficiency * math.sqrt(2 * self.air_density * area)
-        )
+    def tracking_bound(self) -> float:
+        """The tracking-error bound [m] in force."""
+        if self.max_tracking_error is not None:
+            return self.max_tracking_error
+        return DEFAULT_TRACKING_BOUND[self.mode]
 
-    @property
-    def joint_coefficient(self) -> float:
-        """``R / K_t²`` [W/(N·m)²] (0.075 with the defaults)."""
-        return self.joint_resistance / self.joint_torque_constant**2
 
-    def power(self, thrust: np.ndarray, tau_skeleton: np.ndarray) -> np.ndarray:
-        """Total power per step [W] from thrust ``(N, Nr)`` [N] and skeleton torque ``(N, J)``."""
-        lam = np.clip(thrust, 0.0, None)
-        rotors = self.rotor_coefficient * np.sum(lam**1.5, axis=1)
-        joints = self.joint_coefficient * np.sum(tau_skeleton**2, axis=1)
-        return np.asarray(rotors + joints, dtype=np.float64)
+def tune_settings(data: dict[object, object], source: str = "dynarm tune") -> TuneSettings:
+    """Validate a tune request; a bad value is one :class:`TuneError` line naming the key."""
+    return validate_model(TuneSettings, data, source, error=TuneError)
+
+
+def parse_objective(text: str) -> dict[str, float]:
+    """``energy`` or ``energy=1,peak_torque=0.5`` -> term -> weight (unknown names are left to
+    :func:`tune_settings`, which lists the allowed ones)."""
+    out: dict[str, float] = {}
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        name, sep, value = part.partition("=")
+        try:
+            weight = float(value) if sep else 1.0
+        except ValueError:
+            raise TuneError(
+                f"--objective: {part!r}: weight is not a number "
+                f"(allowed: TERM or TERM=WEIGHT, TERM one of {', '.join(OBJECTIVES)})"
+            ) from None
+        out[name.strip()] = weight
+    if not out:
+        raise TuneError(f"--objective: empty (allowed: {', '.join(OBJECTIVES)}, or TERM=WEIGHT,…)")
+    return out
 
 
 @dataclass(frozen=True)
 class TuneEvaluation:
-    """One evaluated thrust weight.
+    """One evaluated weight set.
 
     Attributes:
-        w2: thrust weight (W2 = w2 · E).
-        stage: ``"grid"`` or ``"refine"``.
+        index: evaluation number (0-based, order made).
+        stage: ``"table_iii:<case>"``, ``"start"`` or ``"search"``.
+        torque: W1 diagonal, joint -> weight.
+        thrust: W2 diagonal, rotor -> weight.
         feasible: every constraint holds.
-        objective: objective value (``None`` when the run failed).
-        violations: the constraints violated (text), empty when feasible.
-        peak_torque_ratio: max skeleton peak |τ| / rated [-].
-        peak_skeleton_abs_tau: max skeleton peak |τ| [N·m].
+        objective: weighted objective (``None`` when the run failed).
+        terms: every objective term (:data:`OBJECTIVES`) of the run.
+        mean_power: mean electrical power [W].
+        peak_abs_tau: max skeleton peak |τ| [N·m].
         max_thrust: max λ [N].
-        peak_thrust_ratio: max λ / λ_max [-].
-        mean_power: mean electrical power [W] (:class:`PowerModel`).
-        energy: electrical energy over the run [J].
-        tracking_error: max end-effector position error [m].
+        violations: the constraints violated (text), empty when feasible.
         error: the error of a run that failed, else ``None``.
     """
 
-    w2: float
+    index: int
     stage: str
+    torque: dict[str, float]
+    thrust: dict[str, float]
     feasible: bool
     objective: float | None
-    violations: tuple[str, ...] = ()
-    peak_torque_ratio: float | None = None
-    peak_skeleton_abs_tau: float | None = None
-    max_thrust: float | None = None
-    peak_thrust_ratio: float | None = None
+    terms: dict[str, float | None]
     mean_power: float | None = None
-    energy: float | None = None
-    tracking_error: float | None = None
+    peak_abs_tau: float | None = None
+    max_thrust: float | None = None
+    violations: tuple[str, ...] = ()
     error: str | None = None
 
 
 @dataclass(frozen=True)
 class TuneResult:
-    """Outcome of :func:`tune`.
+    """Outcome of :func:`~dynarm_cli.sweep.tune.search.tune`.
 
     Attributes:
         scenario_name: the tuned scenario.
-        objective: objective name (:data:`OBJECTIVES`).
-        mode: ``"plan"`` or ``"simulate"``.
-        w1: the torque weight held fixed (as in the scenario: number, list or mapping).
-        w2: the chosen thrust weight (W2 = w2 · E), ``None`` when no evaluated point is feasible.
-        best: the evaluation of the chosen weight.
-        evaluations: every evaluation, in the order made.
-        bounds: the W2 search range.
-        max_tracking_error: the tracking-error bound used [m].
-        power_model: the power model constants.
+        settings: the request.
+        best: the best feasible evaluation, ``None`` when none is feasible.
+        evaluations: every evaluation, in the order made (the search history).
+        power_model: the power constants used (JSON form).
+        optimizer_message: scipy's termination message.
+        tuned_joints: the joints whose W1 was searched (the skeleton joints, or none).
     """
 
     scenario_name: str
-    objective: str
-    mode: str
-    w1: Any
-    w2: float | None
+    settings: TuneSettings
     best: TuneEvaluation | None
     evaluations: tuple[TuneEvaluation, ...]
-    bounds: tuple[float, float]
-    max_tracking_error: float
-    power_model: PowerModel = field(default_factory=PowerModel)
+    power_model: dict[str, Any]
+    optimizer_message: str
+    tuned_joints: tuple[str, ...] = ()
 
     @property
     def value(self) -> float | None:
-        """Objective at the chosen weight."""
+        """Objective at the chosen weights."""
         return self.best.objective if self.best is not None else None
 
-    def curve(self) -> list[TuneEvaluation]:
-        """The evaluations sorted by W2 (the searched curve)."""
-        return sorted(self.evaluations, key=lambda e: e.w2)
+    def table_iii(self) -> dict[str, TuneEvaluation]:
+        """Table III case -> its evaluation (when the search evaluated them)."""
+        return {
+            e.stage.split(":", 1)[1]: e for e in self.evaluations if e.stage.startswith("table_iii")
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description of the result."""
-        pm = self.power_model
         return {
             "scenario": self.scenario_name,
-            "objective": self.objective,
-            "objective_description": OBJECTIVES[self.objective],
-            "mode": self.mode,
-            "w1": self.w1,
-            "w2": self.w2,
-            "value": self.value,
+            "settings": self.settings.model_dump(mode="json"),
+            "objective_terms": {k: OBJECTIVES[k] for k in self.settings.objective},
+            "tracking_bound": self.settings.tracking_bound,
+            "power_model": self.power_model,
+            "optimizer_message": self.optimizer_message,
             "feasible": self.best is not None,
-            "bounds": list(self.bounds),
-            "max_tracking_error": self.max_tracking_error,
-            "power_model": {
-                **asdict(pm),
-                "rotor_coefficient": pm.rotor_coefficient,
-                "joint_coefficient": pm.joint_coefficient,
-            },
+            "value": self.value,
             "best": asdict(self.best) if self.best is not None else None,
-            "evaluations": [asdict(e) for e in self.curve()],
+            "table_iii": {case: e.objective for case, e in self.table_iii().items()},
+            "evaluations": len(self.evaluations),
         }

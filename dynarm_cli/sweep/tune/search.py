@@ -1,32 +1,32 @@
-"""The search of ``dynarm tune``: run a scenario per thrust weight, score it, refine the best.
+"""The search of ``dynarm tune``: per-joint W1 and per-rotor W2 by a scipy optimiser.
 
-Each run is a :class:`~dynarm_cli.runs.dataset.Dataset` (the log through the dynarm adapter,
-:func:`~dynarm_cli.runs.sources.dynarm.dataset_from_log`). Scores come from its typed summary
-(:func:`~dynarm_cli.metrics.summary.summarize`: peaks, ratios, saturation, tracking) and its
-electrical power (:func:`_power`); see the package docstring for the objectives, constraints and
-search.
+Each evaluation runs the scenario with one weight set (plan or simulation, through the public
+pipeline entry points) and scores it (:func:`evaluate_weights`). :func:`tune` first evaluates
+Table III's cases A–D and the scenario's own weights, starts the optimiser from the best feasible
+of them, and searches ``log10`` of the weights inside the bounds. Infeasible points count as
+:data:`INFEASIBLE_PENALTY`. The chosen weights are the best feasible point evaluated, so the
+tuned objective is never worse than any Table III case or the start.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dynarm_cli.errors import DynarmError
-from dynarm_cli.scenario import Scenario, parse_scenario
+from dynarm_cli.scenario import TABLE_III_WEIGHTS, Scenario, parse_scenario
 from dynarm_cli.sweep.errors import TuneError
 from dynarm_cli.sweep.tune.model import (
-    DEFAULT_BOUNDS,
-    DEFAULT_TRACKING_BOUND,
     INFEASIBLE_PENALTY,
-    OBJECTIVES,
-    PowerModel,
+    ObjectiveTerm,
     TuneEvaluation,
     TuneResult,
+    TuneSettings,
 )
+from dynarm_cli.sweep.tune.power import PowerModel
 
 if TYPE_CHECKING:
     from dynarm_cli.metrics.summary import RunSummary
@@ -57,43 +57,47 @@ Runner = Callable[[Scenario, str], "Dataset"]
 """Runs a scenario in a mode and returns the run (default :func:`run_in_memory`)."""
 
 
-def _with_w2(s: Scenario, w2: float) -> Scenario:
-    """``s`` with ``id.weights = {torque: W1 of s, thrust: w2}`` (and ``id.case`` cleared)."""
+def with_weights(s: Scenario, torque: dict[str, float], thrust: dict[str, float]) -> Scenario:
+    """``s`` with ``id.weights = {torque: …, thrust: …}`` (per name) and ``id.case`` cleared."""
     data = s.spec_dict()
-    w1, _ = s.weights_resolved()
-    torque = list(w1) if isinstance(w1, tuple) else w1
-    data["id"] = {**data["id"], "case": None, "weights": {"torque": torque, "thrust": float(w2)}}
+    data["id"] = {
+        **data["id"],
+        "case": None,
+        "weights": {"torque": dict(torque), "thrust": dict(thrust)},
+    }
     return parse_scenario(data, s.source, s.base_dir)
 
 
-def _power(
-    run: Dataset, summary: RunSummary, mode: str, power: PowerModel
-) -> tuple[float | None, float | None]:
-    """Mean electrical power [W] and energy [J] of one run (:class:`PowerModel`).
+def energy_of_run(run: Dataset, power: PowerModel, mode: str) -> tuple[float | None, float | None]:
+    """Electrical energy [J] and mean power [W] of a run (:class:`PowerModel`).
 
-    Thrust is the ID's (``thrust_id``) and torque the ID's (``tau``) over the skeleton joints (as
-    the summary groups them); simulations use the applied thrust (``thrust_applied``) and torque
-    (``tau_meas``). The energy is the mean power times the time the run's rows stand for
-    (:meth:`~dynarm_cli.runs.dataset.Dataset.dt`). ``None`` for an empty run; the energy is
-    ``None`` for a single row, whose duration is unknown.
+    Plans use the ID's thrust (``thrust_id``), torque (``tau``) and velocity (``qd_id``);
+    simulations the applied ones (``thrust_applied``, ``tau_meas``, ``qd_meas``) where logged.
+    Each row stands for its :meth:`~dynarm_cli.runs.dataset.Dataset.dt`. ``None`` for an empty run.
     """
     if run.n_steps == 0:
         return None, None
-    skeleton = [name for name, j in summary.joints.items() if j.group == "skeleton"]
     sim = mode == "simulate"
-    tau_name = "tau_meas" if sim and run.has("tau_meas") else "tau"
-    lam_name = "thrust_applied" if sim and run.has("thrust_applied") else "thrust_id"
-    p = power.power(run.get(lam_name, run.rotor_names), run.get(tau_name, skeleton))
-    mean = float(np.mean(p))
-    return mean, mean * float(np.sum(run.dt())) if run.n_steps > 1 else None
+
+    def pick(sim_name: str, plan_name: str) -> str:
+        return sim_name if sim and run.has(sim_name) else plan_name
+
+    thrust = run.get(pick("thrust_applied", "thrust_id"), list(power.rotor_names))
+    tau = run.get(pick("tau_meas", "tau"), list(power.joint_names))
+    qd = run.get(pick("qd_meas", "qd_id"), list(power.joint_names)) if power.mechanical else None
+    p = power.rotor_power(thrust).sum(axis=1) + power.joint_power(tau, qd).sum(axis=1)
+    dt = run.dt()
+    energy = float(np.sum(p * dt))
+    return energy, energy / float(np.sum(dt))
 
 
-def _violations(summary: RunSummary, mode: str, bound: float) -> list[str]:
-    """The constraints a run violates (see the module docstring)."""
+def _violations(summary: RunSummary, mode: str, bound: float, error: float | None) -> list[str]:
+    """The constraints a run violates (docs/design.md, "dynarm tune")."""
     out: list[str] = []
-    totals = summary.totals
-    if totals.flagged_steps:
-        out.append(f"{totals.flagged_steps} flagged ID step(s)")
+    if not summary.complete:
+        out.append("incomplete run")
+    if summary.totals.flagged_steps:
+        out.append(f"{summary.totals.flagged_steps} flagged ID step(s)")
     at_limit = [n for n, j in summary.joints.items() if j.steps_at_limit]
     if at_limit:
         out.append("joint torque at its limit: " + ", ".join(at_limit))
@@ -105,203 +109,227 @@ def _violations(summary: RunSummary, mode: str, bound: float) -> list[str]:
         for what, count in (("torque", sat.torque.command), ("thrust", sat.thrust.command)):
             if count:
                 out.append(f"{count} step(s) with a saturated {what} command")
-    error = _tracking_error(summary, mode)
     if error is not None and error > bound:
         out.append(f"tracking error {1e3 * error:.3g} mm > {1e3 * bound:.3g} mm")
     return out
 
 
-def _tracking_error(summary: RunSummary, mode: str) -> float | None:
-    """Max end-effector error [m]: closed loop (simulations) or of the plan."""
-    if mode == "simulate":
-        return summary.tracking.ee_pos_error_max if summary.tracking is not None else None
-    return summary.totals.max_ee_pos_error
+def weighted_objective(
+    terms: dict[str, float | None], weights: Mapping[ObjectiveTerm, float]
+) -> float | None:
+    """``Σ w_k term_k`` (``thrust_margin`` with a minus sign); ``None`` if a term is missing."""
+    total = 0.0
+    for name, w in weights.items():
+        value = terms.get(name)
+        if value is None:
+            return None
+        total += -w * value if name == "thrust_margin" else w * value
+    return total
 
 
 def evaluate_weights(
     s: Scenario,
-    w2: float,
+    torque: dict[str, float],
+    thrust: dict[str, float],
+    settings: TuneSettings,
+    power: PowerModel | None,
     *,
-    objective: str = "peak_torque_ratio",
-    mode: str = "plan",
-    max_tracking_error: float | None = None,
-    power: PowerModel | None = None,
-    stage: str = "grid",
+    index: int = 0,
+    stage: str = "search",
     runner: Runner = run_in_memory,
 ) -> TuneEvaluation:
-    """Run ``s`` with ``W2 = w2 · E`` (W1 as in ``s``) and score it.
-
-    A run that raises a :class:`~dynarm_cli.errors.DynarmError` (infeasible ID, divergence) is an
-    infeasible evaluation with ``error`` set.
-    """
+    """Run ``s`` with the weights and score it. A run that raises a
+    :class:`~dynarm_cli.errors.DynarmError` is an infeasible evaluation with ``error`` set."""
     from dynarm_cli.metrics.summary import summarize
 
-    _check_objective(objective)
-    power = power or PowerModel()
-    bound = DEFAULT_TRACKING_BOUND[mode] if max_tracking_error is None else max_tracking_error
+    mode = settings.mode
+    common = {"index": index, "stage": stage, "torque": dict(torque), "thrust": dict(thrust)}
     try:
-        run = runner(_with_w2(s, w2), mode)
+        run = runner(with_weights(s, torque, thrust), mode)
     except DynarmError as exc:
-        message = " ".join(str(exc).split())
         return TuneEvaluation(
-            w2=w2,
-            stage=stage,
+            **common,  # type: ignore[arg-type]
             feasible=False,
             objective=None,
+            terms=dict.fromkeys(("energy", "peak_torque", "thrust_margin", "tracking_error")),
             violations=(f"run failed: {type(exc).__name__}",),
-            error=message,
+            error=" ".join(str(exc).split()),
         )
     summary = summarize(run)
-    mean_power, energy = _power(run, summary, mode, power)
-    candidates = {
-        "peak_torque_ratio": summary.peak_skeleton_tau_ratio_rated(),
-        "peak_thrust_ratio": summary.peak_thrust_ratio(),
-        "electric_power": mean_power,
+    energy, mean_power = energy_of_run(run, power, mode) if power is not None else (None, None)
+    ratio = summary.peak_thrust_ratio()
+    if mode == "simulate":
+        error = summary.tracking.ee_pos_error_max if summary.tracking is not None else None
+    else:
+        error = summary.totals.max_ee_pos_error
+    terms: dict[str, float | None] = {
+        "energy": energy,
+        "peak_torque": summary.peak_skeleton_tau_ratio_rated(),
+        "thrust_margin": None if ratio is None else 1.0 - ratio,
+        "tracking_error": error,
     }
-    violations = _violations(summary, mode, bound)
-    if not summary.complete:
-        violations.append("incomplete run")
-    error = _tracking_error(summary, mode)
+    violations = _violations(summary, mode, settings.tracking_bound, error)
+    objective = weighted_objective(terms, settings.objective)
     return TuneEvaluation(
-        w2=w2,
-        stage=stage,
-        feasible=not violations,
-        objective=candidates[objective],
-        violations=tuple(violations),
-        peak_torque_ratio=candidates["peak_torque_ratio"],
-        peak_skeleton_abs_tau=summary.peak_skeleton_abs_tau(),
-        max_thrust=summary.max_thrust_used(),
-        peak_thrust_ratio=candidates["peak_thrust_ratio"],
+        **common,  # type: ignore[arg-type]
+        feasible=not violations and objective is not None,
+        objective=objective,
+        terms=terms,
         mean_power=mean_power,
-        energy=energy,
-        tracking_error=error,
+        peak_abs_tau=summary.peak_skeleton_abs_tau(),
+        max_thrust=summary.max_thrust_used(),
+        violations=tuple(violations),
     )
 
 
-def _check_objective(objective: str) -> None:
-    """Reject an unknown objective."""
-    if objective not in OBJECTIVES:
-        raise TuneError(
-            f"--objective: unknown objective {objective!r} (allowed: {', '.join(OBJECTIVES)})"
-        )
+class _BudgetSpentError(Exception):
+    """Raised inside the objective when ``max_evaluations`` is reached (ends the optimiser)."""
 
 
 def tune(
     s: Scenario,
-    objective: str = "peak_torque_ratio",
+    settings: TuneSettings | None = None,
     *,
-    mode: str = "plan",
-    bounds: tuple[float, float] = DEFAULT_BOUNDS,
-    grid_points: int = 11,
-    refine: bool = True,
-    refine_evaluations: int = 8,
-    xatol: float = 0.02,
-    max_tracking_error: float | None = None,
-    power: PowerModel | None = None,
     runner: Runner = run_in_memory,
     progress: Callable[[TuneEvaluation], None] | None = None,
 ) -> TuneResult:
-    """Choose W2 (W1 held) minimising ``objective`` subject to the constraints.
+    """Choose per-joint W1 (skeleton joints) and per-rotor W2 minimising the objective.
 
     Args:
-        s: the scenario (robot, task, ID settings).
-        objective: one of :data:`OBJECTIVES`.
-        mode: ``"plan"`` (open-loop ID) or ``"simulate"`` (closed loop in DART).
-        bounds: ``(low, high)`` of W2, ``0 < low < high``.
-        grid_points: log-spaced W2 values of the coarse search (>= 2).
-        refine: refine around the best feasible grid point with a bounded Brent search on
-            ``log10 W2``.
-        refine_evaluations: most evaluations of the refinement.
-        xatol: refinement tolerance on ``log10 W2`` (0.02: 5 %).
-        max_tracking_error: end-effector error bound [m]; ``None``: :data:`DEFAULT_TRACKING_BOUND`.
-        power: constants of the ``electric_power`` objective (default :class:`PowerModel`).
-        runner: runs one scenario (default :func:`run_in_memory`; tests may pass a stub).
+        s: the scenario (robot, task, ID settings); its own weights are the fallback start.
+        settings: the request (:class:`TuneSettings`; default: energy, Powell, 200 runs).
+        runner: runs one scenario (default :func:`run_in_memory`).
         progress: called after every evaluation.
 
     Returns:
-        A :class:`TuneResult`; ``w2`` is ``None`` when no evaluated weight is feasible.
+        A :class:`TuneResult` with the whole search history; ``best`` is ``None`` when no
+        evaluated weight set is feasible.
 
     Raises:
-        TuneError: unknown objective or mode, bad bounds or grid size.
+        TuneError: the objective needs power constants the robot file lacks.
     """
-    _check_objective(objective)
-    if mode not in ("plan", "simulate"):
-        raise TuneError(f"--mode: invalid value {mode!r} (allowed: plan, simulate)")
-    low, high = (float(b) for b in bounds)
-    if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
-        raise TuneError(f"--bounds: must satisfy 0 < low < high, got {low!r}, {high!r}")
-    if grid_points < 2:
-        raise TuneError(f"--grid-points: must be >= 2, got {grid_points}")
-    power = power or PowerModel()
-    bound = DEFAULT_TRACKING_BOUND[mode] if max_tracking_error is None else max_tracking_error
-    evaluations: list[TuneEvaluation] = []
-    cache: dict[float, TuneEvaluation] = {}
+    from scipy.optimize import differential_evolution, minimize
 
-    def evaluate(w2: float, stage: str) -> TuneEvaluation:
-        w2 = float(f"{w2:.12g}")
-        if w2 in cache:
-            return cache[w2]
+    from dynarm_cli.pipeline.build import id_weights, load_robot
+
+    settings = settings or TuneSettings()
+    robot = load_robot(s)
+    power: PowerModel | None
+    try:
+        power = PowerModel.from_spec(
+            robot.spec, str(robot.spec_path), mechanical=settings.mechanical_power
+        )
+    except TuneError:
+        if "energy" in settings.objective:
+            raise
+        power = None
+    base = id_weights(s, robot)
+    torque0 = dict(zip(robot.joint_names, map(float, base.torque), strict=True))
+    thrust0 = dict(zip(robot.rotor_names, map(float, base.thrust), strict=True))
+    names: list[tuple[str, str]] = []
+    if settings.tune_torque:
+        names += [("torque", n) for n in robot.skeleton_joints]
+    if settings.tune_thrust:
+        names += [("thrust", n) for n in robot.rotor_names]
+    lo, hi = (math.log10(b) for b in settings.bounds)
+    evaluations: list[TuneEvaluation] = []
+    cache: dict[tuple[float, ...], TuneEvaluation] = {}
+
+    def weights_of(x: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+        torque, thrust = dict(torque0), dict(thrust0)
+        for (kind, name), value in zip(names, x, strict=True):
+            (torque if kind == "torque" else thrust)[name] = float(f"{10.0**value:.10g}")
+        return torque, thrust
+
+    def x_of(torque: dict[str, float], thrust: dict[str, float]) -> np.ndarray:
+        return np.array(
+            [math.log10((torque if k == "torque" else thrust)[n]) for k, n in names], dtype=float
+        )
+
+    def evaluate(torque: dict[str, float], thrust: dict[str, float], stage: str) -> TuneEvaluation:
+        key = tuple(round(v, 9) for v in (*torque.values(), *thrust.values()))
+        if key in cache:
+            return cache[key]
+        if len(evaluations) >= settings.max_evaluations:
+            raise _BudgetSpentError
         ev = evaluate_weights(
             s,
-            w2,
-            objective=objective,
-            mode=mode,
-            max_tracking_error=bound,
-            power=power,
+            torque,
+            thrust,
+            settings,
+            power,
+            index=len(evaluations),
             stage=stage,
             runner=runner,
         )
-        cache[w2] = ev
+        cache[key] = ev
         evaluations.append(ev)
         if progress is not None:
             progress(ev)
         return ev
 
-    exponents = np.linspace(math.log10(low), math.log10(high), grid_points)
-    grid = [evaluate(10.0**x, "grid") for x in exponents]
-    feasible = [i for i, e in enumerate(grid) if e.feasible and e.objective is not None]
-    if feasible and refine and refine_evaluations > 0:
-        from scipy.optimize import minimize_scalar
+    def score(ev: TuneEvaluation) -> float:
+        return (
+            float(ev.objective) if ev.feasible and ev.objective is not None else INFEASIBLE_PENALTY
+        )
 
-        best_i = min(feasible, key=lambda i: (grid[i].objective, grid[i].w2))
-        lo = exponents[max(best_i - 1, 0)]
-        hi = exponents[min(best_i + 1, len(exponents) - 1)]
+    message = "budget spent before the search"
+    try:
+        for case, (w1, w2) in TABLE_III_WEIGHTS.items():
+            evaluate(dict.fromkeys(torque0, w1), dict.fromkeys(thrust0, w2), f"table_iii:{case}")
+        start = evaluate(torque0, thrust0, "start")
+        seeds = [e for e in evaluations if e.feasible and e.objective is not None]
+        first = min(seeds, key=lambda e: (e.objective, e.index)) if seeds else start
+        x0 = np.clip(x_of(first.torque, first.thrust), lo, hi)
 
-        def f(x: float) -> float:
-            ev = evaluate(10.0**x, "refine")
-            if ev.feasible and ev.objective is not None:
-                return float(ev.objective)
-            return INFEASIBLE_PENALTY
+        def f(x: np.ndarray) -> float:
+            return score(evaluate(*weights_of(np.clip(x, lo, hi)), "search"))
 
-        if hi > lo:
-            minimize_scalar(
+        bounds = [(lo, hi)] * len(names)
+        remaining = settings.max_evaluations - len(evaluations)
+        if remaining <= 0:
+            raise _BudgetSpentError
+        # scipy counts cached points too: its own cap is loose, the budget is ours (new runs).
+        cap = 10 * remaining
+        if settings.method == "differential_evolution":
+            out = differential_evolution(
                 f,
-                bounds=(float(lo), float(hi)),
-                method="bounded",
-                options={"xatol": xatol, "maxiter": refine_evaluations},
+                bounds,
+                rng=np.random.default_rng(settings.seed),
+                x0=x0,
+                maxiter=max(1, cap // (15 * len(names))),
+                polish=False,
+                tol=1e-3,
             )
-    candidates = [e for e in evaluations if e.feasible and e.objective is not None]
-    best = min(candidates, key=lambda e: (e.objective, e.w2)) if candidates else None
-    w1, _ = s.weights_resolved()
+        else:
+            method = "Powell" if settings.method == "powell" else "Nelder-Mead"
+            options: dict[str, float | int] = {"maxfev": cap, "xtol": 1e-2, "ftol": 1e-6}
+            if method == "Nelder-Mead":
+                options = {"maxfev": cap, "xatol": 1e-2, "fatol": 1e-6}
+            out = minimize(f, x0, method=method, bounds=bounds, options=options)
+        message = str(out.message)
+    except _BudgetSpentError:
+        message = f"stopped: max_evaluations ({settings.max_evaluations}) reached"
+    feasible = [e for e in evaluations if e.feasible and e.objective is not None]
+    best = min(feasible, key=lambda e: (e.objective, e.index)) if feasible else None
     return TuneResult(
         scenario_name=s.name,
-        objective=objective,
-        mode=mode,
-        w1=list(w1) if isinstance(w1, tuple) else w1,
-        w2=best.w2 if best is not None else None,
+        settings=settings,
         best=best,
         evaluations=tuple(evaluations),
-        bounds=(low, high),
-        max_tracking_error=bound,
-        power_model=power,
+        power_model=power.to_dict() if power is not None else {},
+        optimizer_message=message,
+        tuned_joints=robot.skeleton_joints if settings.tune_torque else (),
     )
 
 
 def tuned_scenario(s: Scenario, result: TuneResult) -> Scenario:
     """``s`` with the chosen weights (``id.weights``), or ``TuneError`` when none was feasible."""
-    if result.w2 is None:
+    if result.best is None:
+        lo, hi = result.settings.bounds
         raise TuneError(
-            f"{s.source}: no feasible W2 in [{result.bounds[0]:g}, {result.bounds[1]:g}] "
-            f"(allowed: widen --bounds, relax --max-tracking-error, or change the task)"
+            f"{s.source}: no feasible weights in [{lo:g}, {hi:g}] after "
+            f"{len(result.evaluations)} runs (allowed: widen --bounds, raise --max-evaluations, "
+            "relax --max-tracking-error, or change the task)"
         )
-    return _with_w2(s, result.w2)
+    return with_weights(s, result.best.torque, result.best.thrust)
