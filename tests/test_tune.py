@@ -101,6 +101,17 @@ def test_energy_of_a_run_is_the_power_summed_over_its_steps() -> None:
     energy, mean_power = energy_of_run(run, model, "plan")
     assert energy == pytest.approx(float(p.sum()) / 50.0, rel=1e-12)
     assert mean_power == pytest.approx(float(p.mean()), rel=1e-12)
+    # a simulation's energy is that of the applied thrust and torque, a plan's the ID's
+    from dynarm_cli.runs.sources.dynarm import dataset_from_log
+
+    sim = dataset_from_log(
+        dataclasses.replace(log, tau_applied=2.0 * log.tau, thrust_applied=0.5 * log.thrust)
+    )
+    p_sim = (c_r * np.clip(0.5 * log.thrust, 0, None) ** 1.5).sum(axis=1) + (
+        c_j * (2.0 * log.tau[:, idx]) ** 2
+    ).sum(axis=1)
+    assert energy_of_run(sim, model, "simulate")[0] == pytest.approx(float(p_sim.sum()) / 50.0)
+    assert energy_of_run(sim, model, "plan")[0] == pytest.approx(energy)
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,3 +287,22 @@ def test_tune_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "dynarm tune: method: invalid value 'bfgs' (allowed: powell" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_tpe_is_seeded_and_needs_optuna(monkeypatch: pytest.MonkeyPatch) -> None:
+    """optuna's TPE (the noisy-objective option): the same seed gives the same history; without
+    optuna one line says how to install it."""
+    s = _at_rate(20.0)
+    settings = TuneSettings(method="tpe", seed=3, tune_torque=False, max_evaluations=15)
+    monkeypatch.setitem(__import__("sys").modules, "optuna", None)
+    with pytest.raises(TuneError, match=r"optuna not installed .*pip install 'dynarm\[tune\]'"):
+        tune(s, settings)
+    monkeypatch.undo()
+    pytest.importorskip("optuna")
+    runner = _synthetic_runner(run_in_memory(s, "plan").log)
+    a = tune(s, settings, runner=runner)  # type: ignore[arg-type]
+    b = tune(s, settings, runner=runner)  # type: ignore[arg-type]
+    assert [e.thrust for e in a.evaluations] == [e.thrust for e in b.evaluations]
+    assert len(a.evaluations) == 15 and a.best is not None
+    assert a.best.objective is not None
+    assert all(a.best.objective <= e.objective for e in a.table_iii().values() if e.feasible)  # type: ignore[operator]

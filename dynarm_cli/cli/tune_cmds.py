@@ -28,7 +28,9 @@ def tune(
     method: Annotated[
         str,
         typer.Option(
-            "--method", metavar="METHOD", help="powell, nelder-mead or differential_evolution."
+            "--method",
+            metavar="METHOD",
+            help="powell, nelder-mead, differential_evolution or tpe (optuna).",
         ),
     ] = "powell",
     max_evaluations: Annotated[

@@ -27,8 +27,9 @@ def _default_objective() -> dict[ObjectiveTerm, float]:
     return {"energy": 1.0}
 
 
-#: Optimisers: scipy's bounded Powell and Nelder–Mead, and seeded differential evolution.
-METHODS: tuple[str, ...] = ("powell", "nelder-mead", "differential_evolution")
+#: Optimisers: scipy's bounded Powell and Nelder–Mead, seeded differential evolution, and
+#: optuna's seeded TPE (optional extra ``dynarm[tune]``; for noisy simulation objectives).
+METHODS: tuple[str, ...] = ("powell", "nelder-mead", "differential_evolution", "tpe")
 #: Default tracking-error bound [m] per mode (the IK accuracy of a plan; a closed loop's).
 DEFAULT_TRACKING_BOUND: dict[str, float] = {"plan": 1e-3, "simulate": 1e-2}
 #: Objective value given to infeasible points inside the search.
@@ -55,7 +56,7 @@ class TuneSettings(BaseModel):
 
     objective: dict[ObjectiveTerm, float] = Field(default_factory=_default_objective, min_length=1)
     mode: Literal["plan", "simulate"] = "plan"
-    method: Literal["powell", "nelder-mead", "differential_evolution"] = "powell"
+    method: Literal["powell", "nelder-mead", "differential_evolution", "tpe"] = "powell"
     seed: int = Field(default=0, ge=0)
     max_evaluations: int = Field(default=200, ge=1)
     bounds: tuple[float, float] = (1e-4, 1e3)

@@ -213,6 +213,8 @@ def tune(
     from dynarm_cli.pipeline.build import id_weights, load_robot
 
     settings = settings or TuneSettings()
+    if settings.method == "tpe":
+        _require_optuna()
     robot = load_robot(s)
     power: PowerModel | None
     try:
@@ -291,7 +293,10 @@ def tune(
             raise _BudgetSpentError
         # scipy counts cached points too: its own cap is loose, the budget is ours (new runs).
         cap = 10 * remaining
-        if settings.method == "differential_evolution":
+        if settings.method == "tpe":
+            # the first trial is the (already evaluated, cached) start
+            message = _run_tpe(f, x0, bounds, settings.seed, remaining + 1)
+        elif settings.method == "differential_evolution":
             out = differential_evolution(
                 f,
                 bounds,
@@ -307,7 +312,8 @@ def tune(
             if method == "Nelder-Mead":
                 options = {"maxfev": cap, "xatol": 1e-2, "fatol": 1e-6}
             out = minimize(f, x0, method=method, bounds=bounds, options=options)
-        message = str(out.message)
+        if settings.method != "tpe":
+            message = str(out.message)
     except _BudgetSpentError:
         message = f"stopped: max_evaluations ({settings.max_evaluations}) reached"
     feasible = [e for e in evaluations if e.feasible and e.objective is not None]
@@ -321,6 +327,40 @@ def tune(
         optimizer_message=message,
         tuned_joints=robot.skeleton_joints if settings.tune_torque else (),
     )
+
+
+def _require_optuna() -> None:
+    """One line when the optional optimiser is asked for and missing."""
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise TuneError(
+            "--method tpe: optuna not installed (allowed: pip install 'dynarm[tune]', "
+            "or --method powell, nelder-mead, differential_evolution)"
+        ) from None
+
+
+def _run_tpe(
+    f: Callable[[np.ndarray], float],
+    x0: np.ndarray,
+    bounds: list[tuple[float, float]],
+    seed: int,
+    trials: int,
+) -> str:
+    """optuna's TPE sampler (seeded, one worker: deterministic) over the box, the start first."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    names = [f"x{i}" for i in range(len(bounds))]
+    study = optuna.create_study(sampler=optuna.samplers.TPESampler(seed=seed))
+    study.enqueue_trial(dict(zip(names, map(float, x0), strict=True)))
+
+    def objective(trial: optuna.Trial) -> float:
+        x = [trial.suggest_float(n, lo, hi) for n, (lo, hi) in zip(names, bounds, strict=True)]
+        return f(np.array(x))
+
+    study.optimize(objective, n_trials=trials, catch=())
+    return f"TPE: {len(study.trials)} trials"
 
 
 def tuned_scenario(s: Scenario, result: TuneResult) -> Scenario:
