@@ -41,7 +41,7 @@ def tune_figure(result: TuneResult) -> Figure:
     ax.plot([i for i, _ in ok], [v for _, v in ok], "o", ms=3, color="C0", label="run")
     ax.plot([i for i, _ in bad], [v for _, v in bad], "x", ms=4, color="C3", label="infeasible")
     if best:
-        ax.step([i for i, _ in best], [v for _, v in best], where="post", color="C2",
+        ax.step([i for i, _ in best], [v for _, v in best], where="post", color="C2", zorder=3,
                 label="best so far")  # fmt: skip
     for case, e in result.table_iii().items():
         if e.objective is not None:
