@@ -38,6 +38,7 @@ COMMAND_MODULES = (
     "log_cmds",
     "animate_cmds",
     "sweep_cmds",
+    "tune_cmds",
     "design_cmds",
     "robot_cmds",
     "setup_cmds",

@@ -5,12 +5,15 @@ end_effector_frame: ee
 base: floating
 # Skeleton joints move the end effector; order as written here is the order used in reports.
 skeleton_joints:
-  - {name: joint2_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9}
-  - {name: joint2_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9}
-  - {name: joint3_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9}
-  - {name: joint3_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9}
-  - {name: joint4_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9}
-  - {name: joint4_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9}
+  - {name: joint2_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint2_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint3_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint3_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint4_yaw, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+  - {name: joint4_pitch, rated_torque: 15, peak_torque: 30, velocity: 6.9, motor_constant: 2.739}
+# Power model of `dynarm tune` (docs/robots.md): motor_constant k_m [N m/sqrt(W)],
+# rotor diameter [m] and figure_of_merit, air_density [kg/m^3].
+air_density: 1.225
 # Rotors in this order (never sorted); thrust along the rotor frame's +z, counter-torque
 # sigma*lambda about it; sigma [m] signed by the propeller's spin direction.
 rotors:
@@ -19,6 +22,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 30
     sigma: 0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal1_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal1_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -27,6 +32,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 30
     sigma: -0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal2_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal2_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -35,6 +42,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 30
     sigma: 0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal3_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal3_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
@@ -43,6 +52,8 @@ rotors:
     thrust_min: 0.0
     thrust_max: 30
     sigma: -0.0156
+    diameter: 0.2286
+    figure_of_merit: 0.5
     vectoring_joints:
       - {name: gimbal4_roll, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
       - {name: gimbal4_pitch, rated_torque: 1.4, peak_torque: 1.4, velocity: 5.96903}
