@@ -142,8 +142,33 @@ def entry() -> None:
     Once :func:`main` has returned, the outcome is decided and its files are in place: a SIGINT /
     SIGTERM during the interpreter's shutdown is ignored, so the exit code is the command's (not
     a silent -15 after a finished run).
+
+    An interrupted command (130 / 143) skips the interpreter's teardown (:func:`exit_now`): with
+    the pipeline, numba and Dask loaded, freeing the modules takes 0.4–2 s of a busy machine,
+    longer than the 2 s an interrupt may take; the command has already closed its files, its
+    workers and its clusters.
     """
     code = main()
     for s in HANDLED_SIGNALS:
         signal.signal(s, signal.SIG_IGN)
+    if code in INTERRUPTED_CODES:
+        exit_now(code)
     sys.exit(code)
+
+
+#: Exit codes of an interrupted command: 128 + the signal.
+INTERRUPTED_CODES = frozenset(128 + int(s) for s in HANDLED_SIGNALS)
+
+
+def exit_now(code: int) -> None:
+    """Flush the standard streams and the log handlers, then end the process with ``code``
+    without the interpreter's teardown (``os._exit``)."""
+    import contextlib
+    import logging
+    import os
+
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # closed, a broken pipe: nothing to say
+            stream.flush()
+    os._exit(code)

@@ -20,7 +20,7 @@ import os
 import socket
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -193,6 +193,19 @@ def _reused_result(task: PointTask, status: str) -> PointResult:
     )
 
 
+def _add_finished_on_disk(to_run: list[PointTask], results: dict[int, PointResult]) -> None:
+    """Count the points of an interrupted run that finished on disk but whose result never
+    reached this process (it was on its way when the engine stopped), so that the manifest and
+    the interrupt's line count what a resume will reuse."""
+    for task in to_run:
+        if task.index not in results:
+            previous = finished_status(task)
+            if previous is not None:
+                results[task.index] = replace(
+                    _reused_result(task, previous), reused=False, attempts=1
+                )
+
+
 def _record_failure(task: PointTask, result: PointResult) -> None:
     """Write ``error.json`` for a failure the worker could not record (its process died)."""
     existing = read_json(task.point_dir / ERROR_FILE)
@@ -360,6 +373,7 @@ def run_sweep(
         status = "complete"
     except (Interrupted, KeyboardInterrupt) as exc:
         status = "interrupted"
+        _add_finished_on_disk(to_run, results)
         done = counts(None)
         add_note(
             exc,

@@ -35,7 +35,7 @@ from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, Future, ProcessPo
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from dynarm_cli.log.atomic import process_running, remove_stale_temps
 from dynarm_cli.sweep.errors import SweepEngineError
@@ -346,66 +346,129 @@ class DaskEngine:
             return f"dask scheduler {self.scheduler}"
         return f"dask LocalCluster, {self.local_workers or default_workers()} worker(s)"
 
-    def _client(self, stack: contextlib.ExitStack) -> object:
-        """Connect to (or start) the cluster; the stack closes it."""
+    def _start_cluster(self) -> Any:
+        """Start the ``LocalCluster`` of ``--dask-local`` (its workers ignore SIGINT:
+        :func:`~dynarm_cli.sweep.dask_support.dask_setup`)."""
         import logging
 
         import dask
-        from distributed import Client, LocalCluster
+        from distributed import LocalCluster
 
-        if self.scheduler is not None:
-            try:
-                return stack.enter_context(
-                    Client(self.scheduler, timeout=self.connect_timeout, set_as_default=False)
-                )
-            except (OSError, TimeoutError, ValueError) as exc:
-                detail = " ".join(str(exc).split()) or type(exc).__name__
-                raise SweepEngineError(
-                    f"--scheduler: cannot connect to the Dask scheduler {self.scheduler}: {detail}"
-                ) from None
-        with dask.config.set({"distributed.scheduler.allowed-failures": self.retries}):
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=self.local_workers or default_workers(),
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",
-                    silence_logs=logging.ERROR,
-                )
+        from dynarm_cli.sweep import dask_support
+
+        failures = {"distributed.scheduler.allowed-failures": self.retries}
+        with dask_support.abandon_on_interrupt(), dask.config.set(failures):
+            return LocalCluster(
+                n_workers=self.local_workers or default_workers(),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=logging.ERROR,
+                preload=["dynarm_cli.sweep.dask_support"],
             )
-        return stack.enter_context(Client(cluster, set_as_default=False))
+
+    def _connect(self, cluster: Any) -> Any:
+        """A client of ``cluster`` (``--dask-local``) or of :attr:`scheduler`."""
+        from distributed import Client
+
+        if cluster is not None:
+            return Client(cluster, set_as_default=False)
+        try:
+            return Client(self.scheduler, timeout=self.connect_timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            detail = " ".join(str(exc).split()) or type(exc).__name__
+            raise SweepEngineError(
+                f"--scheduler: cannot connect to the Dask scheduler {self.scheduler}: {detail}"
+            ) from None
 
     def run(
         self, tasks: Sequence[PointTask], point_fn: PointFunction, on_result: ResultCallback
     ) -> None:
-        """Submit every task and hand results on as they complete."""
+        """Submit every task and hand results on as they complete.
+
+        On an interrupt (or a raising callback) the sweep stops promptly (docs/sweeps.md,
+        "Interrupts"): with ``--dask-local`` the cluster's worker processes are terminated
+        (:func:`~dynarm_cli.sweep.dask_support.terminate_local_workers`), the temporary files
+        of the points they ran removed, and the client and the cluster closed with short
+        timeouts; with ``--scheduler`` this sweep's futures are cancelled (running points stop
+        at their next step: :func:`~dynarm_cli.sweep.dask_support.run_cancellable`), the
+        client is closed and the cluster is left running.
+        """
         if not tasks:
             return
-        from distributed import Client, as_completed
+        from dynarm_cli.sweep import dask_support
+
+        cluster = self._start_cluster() if self.scheduler is None else None
+        try:
+            client = self._connect(cluster)
+            pending: dict[str, PointTask] = {}
+            futures: list[Any] = []
+            try:
+                self._submit_and_collect(client, tasks, point_fn, on_result, pending, futures)
+            except BaseException:
+                with dask_support.quiet_distributed():
+                    self._stop(cluster, client, futures, pending)
+                raise
+            client.close()
+        except BaseException:
+            if cluster is not None:
+                with dask_support.quiet_distributed(), contextlib.suppress(Exception):
+                    dask_support.terminate_local_workers(cluster)  # a no-op after _stop
+                    cluster.close(timeout=dask_support.CLOSE_TIMEOUT)
+                _stop_helpers()  # the resource tracker, once no worker process is left
+            raise
+        if cluster is not None:
+            cluster.close()
+
+    @staticmethod
+    def _stop(cluster: Any, client: Any, futures: list[Any], pending: dict[str, PointTask]) -> None:
+        """Stop an interrupted run promptly (see :meth:`run`); bounded, raises nothing."""
+        from dynarm_cli.sweep import dask_support
+
+        if cluster is not None:
+            killed = dask_support.terminate_local_workers(cluster)
+            dask_support.remove_temps_of([t.point_dir for t in pending.values()], killed)
+        else:
+            dask_support.cancel_and_drain(client, futures, list(pending))
+        with contextlib.suppress(Exception):
+            client.close(timeout=dask_support.CLOSE_TIMEOUT)
+
+    def _submit_and_collect(
+        self,
+        client: Any,
+        tasks: Sequence[PointTask],
+        point_fn: PointFunction,
+        on_result: ResultCallback,
+        pending: dict[str, PointTask],
+        futures: list[Any],
+    ) -> None:
+        """Submit every task (``pending``: key -> task not handed on yet; ``futures``: every
+        future) and hand each result on as it completes."""
+        from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        with contextlib.ExitStack() as stack:
-            client = self._client(stack)
-            assert isinstance(client, Client)
-            token = uuid.uuid4().hex[:8]
-            by_key: dict[str, PointTask] = {}
-            futures = []
-            for task in tasks:
-                key = f"dynarm-point-{task.point_id}-{token}"
-                futures.append(
-                    client.submit(point_fn, task, key=key, retries=self.retries, pure=False)
+        from dynarm_cli.sweep.dask_support import run_cancellable
+
+        token = uuid.uuid4().hex[:8]
+        for task in tasks:
+            key = f"dynarm-point-{task.point_id}-{token}"
+            pending[key] = task
+            futures.append(
+                client.submit(
+                    run_cancellable, point_fn, task, key, key=key, retries=self.retries, pure=False
                 )
-                by_key[key] = task
-            for fut in as_completed(futures, loop=client.loop):
-                task = by_key[str(fut.key)]
-                try:
-                    result = fut.result()
-                except KilledWorker as exc:
-                    result = _died(task, self.retries + 1, " ".join(str(exc).split()))
-                except Exception as exc:
-                    result = failed_result(task, exc, attempts=self.retries + 1)
-                fut.release()
-                on_result(result)
+            )
+        for fut in as_completed(futures, loop=client.loop):
+            task = pending[str(fut.key)]
+            try:
+                result = fut.result()
+            except KilledWorker as exc:
+                result = _died(task, self.retries + 1, " ".join(str(exc).split()))
+            except Exception as exc:
+                result = failed_result(task, exc, attempts=self.retries + 1)
+            fut.release()
+            del pending[str(fut.key)]
+            on_result(result)
 
 
 def make_engine(

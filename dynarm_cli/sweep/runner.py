@@ -17,16 +17,20 @@ previous state or the complete new file, never a truncated one. Stale ``point.js
 point runs (:func:`clean_point_dir`).
 
 :func:`run_point` never raises for a failing point (the failure is recorded and returned); only
-``KeyboardInterrupt``/``SystemExit`` propagate.
+``KeyboardInterrupt``/``SystemExit`` propagate, and :class:`PointCancelled` when the engine
+abandons the point (:func:`cancel_check`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import socket
 import time
 import traceback
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -40,9 +44,11 @@ __all__ = [
     "POINTS_DIR",
     "POINT_FILE",
     "SUMMARY_FILE",
+    "PointCancelled",
     "PointResult",
     "PointStatus",
     "PointTask",
+    "cancel_check",
     "clean_point_dir",
     "finished_status",
     "log_file_name",
@@ -61,6 +67,29 @@ ERROR_FILE = "error.json"
 SUMMARY_FILE = "summary.json"
 
 PointStatus = Literal["ok", "failed"]
+
+
+class PointCancelled(BaseException):
+    """The engine abandoned the running point (its Dask future was cancelled: the sweep was
+    interrupted). Raised at the point's next step; the point keeps nothing (no log, partial or
+    not, no record) and runs again when the sweep resumes. A ``BaseException``: it is not a
+    failure of the point, and :func:`run_point` does not record it."""
+
+
+_CANCEL_CHECK: ContextVar[Callable[[], bool] | None] = ContextVar("_CANCEL_CHECK", default=None)
+
+
+@contextlib.contextmanager
+def cancel_check(cancelled: Callable[[], bool]) -> Iterator[None]:
+    """While the block runs (in this thread / context), :func:`run_point` calls ``cancelled()``
+    before the point starts and at every step of its plan or simulation, and stops with
+    :class:`PointCancelled` once it returns true. Used by the Dask engine; ``cancelled`` must
+    be cheap (it runs once per step)."""
+    token = _CANCEL_CHECK.set(cancelled)
+    try:
+        yield
+    finally:
+        _CANCEL_CHECK.reset(token)
 
 
 def log_file_name(mode: str) -> str:
@@ -231,14 +260,33 @@ def failed_result(
     )
 
 
-def _execute(task: PointTask, out: Path) -> RunSummary:
+def _execute(
+    task: PointTask, out: Path, progress: Callable[[int, int], None] | None = None
+) -> RunSummary:
     """Run the point's plan or simulation, write the log and return its summary."""
     from dynarm_cli.pipeline.runs import plan_to_files, simulate_to_files
     from dynarm_cli.scenario import parse_scenario
 
     s = parse_scenario(task.spec, task.source, Path(task.base_dir))
     run = simulate_to_files if task.mode == "simulate" else plan_to_files
-    return run(s, out).summary
+    return run(s, out, progress).summary
+
+
+def _stop_when(task: PointTask, cancelled: Callable[[], bool]) -> Callable[[int, int], None]:
+    """The per-step progress callback raising :class:`PointCancelled` once ``cancelled()``."""
+
+    def step(done: int, total: int) -> None:
+        if cancelled():
+            raise PointCancelled(f"point {task.point_id} cancelled at step {done} of {total}")
+
+    return step
+
+
+def _discard_cancelled(task: PointTask, out: Path) -> None:
+    """Remove what a cancelled point wrote: the partial log its writer keeps on any stop."""
+    from dynarm_cli.log import partial_log_path
+
+    partial_log_path(out / log_file_name(task.mode)).unlink(missing_ok=True)
 
 
 def run_point(task: PointTask) -> PointResult:
@@ -249,13 +297,20 @@ def run_point(task: PointTask) -> PointResult:
     or a diverged simulation, and unexpected ones) are recorded in ``error.json`` and returned
     as a ``"failed"`` result.
     """
+    cancelled = _CANCEL_CHECK.get()
+    if cancelled is not None and cancelled():
+        raise PointCancelled(f"point {task.point_id} cancelled before it started")
     out = task.point_dir
     out.mkdir(parents=True, exist_ok=True)
     clean_point_dir(out)
     started = utc_now()
     t0 = time.perf_counter()
     try:
-        _execute(task, out)  # writes the log and summary.json
+        # writes the log and summary.json
+        _execute(task, out, None if cancelled is None else _stop_when(task, cancelled))
+    except PointCancelled:
+        _discard_cancelled(task, out)
+        raise
     except Exception as exc:
         result = failed_result(task, exc, wall_time=time.perf_counter() - t0)
         record = _worker_record(task, started, result.wall_time)
