@@ -355,3 +355,16 @@ def test_an_interrupted_sweep_counts_the_points_finished_on_disk(tmp_path: Path)
     assert f"sweep {out}: 1 of 8 points done, kept" in exception_notes(info.value)[0]
     manifest = json.loads((out / "sweep.json").read_text())
     assert (manifest["status"], manifest["ok"], manifest["reused"]) == ("interrupted", 1, 0)
+
+
+def test_the_stop_silences_every_dask_logger_and_restores_them() -> None:
+    import logging
+
+    from dynarm_cli.sweep.dask_support import quiet_distributed
+
+    client_log = logging.getLogger("distributed.client")  # Dask sets its level: warning
+    level = client_log.level
+    with quiet_distributed():
+        assert not client_log.isEnabledFor(logging.CRITICAL)
+        assert not logging.getLogger("distributed.scheduler").isEnabledFor(logging.CRITICAL)
+    assert client_log.level == level

@@ -199,19 +199,29 @@ def remove_temps_of(point_dirs: Iterable[Path], dead_pids: Iterable[int]) -> lis
     return removed
 
 
+#: Loggers silenced by :func:`quiet_distributed`, with every logger below them.
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
 @contextlib.contextmanager
 def quiet_distributed() -> Iterator[None]:
     """Silence Dask's loggers while an interrupted sweep stops: the scheduler and the client
     report the cancelled gathers and the closed connections the stop causes on purpose
-    (``Couldn't gather keys``, ``Stream is closed``), which would break the one line."""
-    loggers = [logging.getLogger(name) for name in ("distributed", "tornado", "asyncio")]
+    (``Couldn't gather keys``, ``Stream is closed``), which would break the one line. Dask sets
+    levels on sub-loggers (``distributed.client: warning``), so each one is set, and restored."""
+    names = [
+        name
+        for name in [*_DASK_LOGGERS, *logging.root.manager.loggerDict]
+        if name.split(".")[0] in _DASK_LOGGERS
+    ]
+    loggers = [logging.getLogger(name) for name in dict.fromkeys(names)]
     levels = [logger.level for logger in loggers]
     for logger in loggers:
         logger.setLevel(logging.CRITICAL + 1)
     try:
         yield
     finally:
-        for logger, level in zip(loggers, levels, strict=False):
+        for logger, level in zip(loggers, levels, strict=True):
             logger.setLevel(level)
 
 
