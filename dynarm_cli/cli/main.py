@@ -162,11 +162,21 @@ INTERRUPTED_CODES = frozenset(128 + int(s) for s in HANDLED_SIGNALS)
 
 def exit_now(code: int) -> None:
     """Flush the standard streams and the log handlers, then end the process with ``code``
-    without the interpreter's teardown (``os._exit``)."""
+    without the interpreter's teardown (``os._exit``).
+
+    multiprocessing's finalizers of priority >= 0 still run (what its exit hook runs first):
+    they release the semaphores of the queues a Dask nanny left, which the resource tracker
+    would otherwise report as leaked on stderr once this process is gone.
+    """
     import contextlib
     import logging
     import os
 
+    mp_util = sys.modules.get("multiprocessing.util")
+    run_finalizers = getattr(mp_util, "_run_finalizers", None)  # private API, hence the guard
+    if callable(run_finalizers):
+        with contextlib.suppress(Exception):
+            run_finalizers(0)
     logging.shutdown()
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError):  # closed, a broken pipe: nothing to say
