@@ -26,7 +26,7 @@ from typing import Any
 
 from dynarm_cli.interrupts import Interrupted, add_note
 from dynarm_cli.log.atomic import atomic_write, process_running
-from dynarm_cli.sweep.engines import Engine, LocalEngine, PointFunction
+from dynarm_cli.sweep.engines import Engine, LocalEngine, PointFunction, stop_process_helpers
 from dynarm_cli.sweep.points import SweepPoint, expand_points
 from dynarm_cli.sweep.runner import (
     ERROR_FILE,
@@ -373,6 +373,7 @@ def run_sweep(
         status = "complete"
     except (Interrupted, KeyboardInterrupt) as exc:
         status = "interrupted"
+        stop_process_helpers()  # e.g. interrupted in the report: the pool's forkserver is idle
         _add_finished_on_disk(to_run, results)
         done = counts(None)
         add_note(

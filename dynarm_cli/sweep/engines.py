@@ -50,6 +50,7 @@ __all__ = [
     "ResultCallback",
     "default_workers",
     "make_engine",
+    "stop_process_helpers",
 ]
 
 PointFunction = Callable[[PointTask], PointResult]
@@ -199,6 +200,13 @@ def _stop_helpers() -> None:
         if callable(stop):
             with contextlib.suppress(Exception):
                 stop()
+
+
+def stop_process_helpers() -> None:
+    """Stop this process's multiprocessing helpers (forkserver; the resource tracker when no
+    multiprocessing child is left) now rather than at exit: what an interrupted sweep calls,
+    in whatever phase (points, table, report), so that no child process outlives it."""
+    _stop_helpers()
 
 
 class Engine(Protocol):
