@@ -11,8 +11,9 @@ the thrust vectors):
 * ``/dynarm/flight/thrust_vec/<rotor>`` — ``geometry_msgs/msg/Vector3Stamped``, frame ``world``:
   the thrust vector each rotor exerts [N].
 
-``base_pose`` / ``base_twist`` are the state the flight ID used (plan: the planned state; sim: the
-measured one), ``_target`` the held base pose, ``_meas`` (simulator only) the DART state.
+``base_pose`` / ``base_twist`` are the plan's state in a plan and the true DART state in a
+simulation, ``_target`` the held base pose, ``_meas`` (simulator only) the state the controller
+measured (the true one plus ``sim.sensor_noise``; equal to it without noise).
 """
 
 from __future__ import annotations

@@ -30,6 +30,7 @@ from dynarm_cli.pipeline.build import (
     planner_settings,
     robot_base,
 )
+from dynarm_cli.pipeline.flight_realism import base_noise_realism
 from dynarm_cli.pipeline.limits import check_run_size
 from dynarm_cli.planning.joint_planner import JointPlanner
 from dynarm_cli.scenario import Scenario
@@ -124,7 +125,10 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
             "flight.base_position": repr(list(s.flight.base_position)),
         }
     )
-    meta = LogMeta(**{**meta.__dict__, "settings": settings})
+    realism = dict(meta.sim_realism)
+    if kind == "sim":
+        realism.update(base_noise_realism(s.sim))
+    meta = LogMeta(**{**meta.__dict__, "settings": settings, "sim_realism": realism})
     return FlightSetup(
         robot=robot,
         model=fm,

@@ -17,8 +17,11 @@ with the base at its target (:mod:`dynarm_cli.pipeline.flight_setup`), then
   as a servo's own high-rate loop is — an explicit PD at 1 kHz on the base link's small roll
   inertia is unstable by itself, which would say nothing about the method.
 
-One DART step per cycle (``sim.step_hz`` = ``rate_hz``). A base more than 1 m from its target or
-a non-finite state raises :class:`SimulationDivergedError`.
+One DART step per cycle (``sim.step_hz`` = ``rate_hz``). The realism options (rotor lag, thrust
+and sensor noise on the joints and the base, model mismatch; :mod:`~dynarm_cli.pipeline.flight_realism`)
+apply as in the fixed-base simulation: the controller sees the measured state, the worst errors
+come from the true DART state (the measured ones alongside, ``*_meas``). A base more than 1 m from
+its target or a non-finite state raises :class:`SimulationDivergedError`.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
 from dynarm_cli.pipeline.flight_plan import gimbal_commands
+from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
 from dynarm_cli.pipeline.flight_setup import FlightSetup, flight_setup
 from dynarm_cli.pipeline.plan import Progress, StepSink
 from dynarm_cli.scenario import Scenario
@@ -50,7 +54,8 @@ MAX_BASE_ERROR = 1.0  # [m]
 
 @dataclass(frozen=True)
 class FlightSimOutcome:
-    """What a flight simulation did (worst errors over the run)."""
+    """What a flight simulation did (worst errors over the run, of the true DART state; the
+    ``*_meas`` twins of the state the controller measured)."""
 
     meta: LogMeta
     steps: int
@@ -61,6 +66,9 @@ class FlightSimOutcome:
     max_ee_error: float  # [m]
     max_thrust_ratio: float  # max λ / λ_max
     max_torque_ratio: float  # max |τ| / τ_peak over the joints
+    max_base_position_error_meas: float  # [m]
+    max_base_attitude_error_meas: float  # [rad]
+    max_ee_error_meas: float  # [m]
 
     @property
     def real_time_factor(self) -> float:
@@ -168,18 +176,22 @@ def run_flight_simulation(
         kp[gi], kd[gi] = gkp[gi], gkd[gi]
         baseline = MultirotorBaseline(setup, kp, kd)
         baseline.gimbal_cmd = ctrl.gimbal_command.copy()
-    sim = DartFlyer(robot, s.rate_hz)
+    cfg = s.sim
+    mismatch = cfg.model_mismatch
+    sim = DartFlyer(robot, s.rate_hz, mismatch.mass_scale, mismatch.inertia_scale)
     sim.set_state(q, v)
+    rng = np.random.default_rng(cfg.seed)
+    rotors = RotorThrust(cfg, 1.0 / s.rate_hz, robot.thrust_min, robot.thrust_max, rng)
     _, tau_peak = robot.torque_limits("peak")
-    worst = {"pos": 0.0, "rot": 0.0, "ee": 0.0, "thrust": 0.0, "tau": 0.0}
+    worst = dict.fromkeys(("pos", "rot", "ee", "thrust", "tau", "pos_m", "rot_m", "ee_m"), 0.0)
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     n = len(times)
     start = time.perf_counter()
     for k, t in enumerate(times):
-        q, v = sim.state()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        q_true, v_true = sim.state()
+        if not (np.all(np.isfinite(q_true)) and np.all(np.isfinite(v_true))):
             raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
-        bpos, R = fm.base_pose(q)
+        bpos, R = fm.base_pose(q_true)
         err = float(np.linalg.norm(bpos - base_pos))
         if err > MAX_BASE_ERROR:
             raise SimulationDivergedError(
@@ -187,7 +199,10 @@ def run_flight_simulation(
                 f"(allowed: {MAX_BASE_ERROR:g} m)"
             )
         jr = setup.planner.step(EEReference(pos_t[k] - base_pos, vel_t[k], acc_t[k]), float(t))
+        measured = measure(cfg, rng, q_true, v_true)
+        q, v = measured.q, measured.v
         terms = fm.compute(q, v)
+        terms_true = fm.compute(q_true, v_true) if measured.noisy else terms
         if baseline is None:
             ctrl.set_joint_reference(jr.q_des, jr.qd_des, jr.qdd_ff)
             cmd = ctrl.step(q, v, float(t))
@@ -209,14 +224,14 @@ def run_flight_simulation(
         # M q̈ + h on the joint rows at the q̈ the applied ID step decided (baseline: no ID, q̈ = 0)
         qdd_full = np.zeros(fm.nv) if applied is None else applied.qdd
         rnea_joints = (terms.mass_matrix @ qdd_full + terms.bias)[6:]
-        f_applied = lam[:, None] * terms.rotor_axis_world
+        lam_applied = rotors.apply(lam)
+        f_applied = lam_applied[:, None] * terms_true.rotor_axis_world
         gen = terms.thrust_map_axis @ lam
-        ee_vel = terms.ee_jacobian_world @ v
-        qj = fm.joints(q)
+        ee_vel = terms_true.ee_jacobian_world @ v_true
+        ee_vel_m = terms.ee_jacobian_world @ v
+        qj, qj_true = fm.joints(q), fm.joints(q_true)
         q_des = jr.q_des.copy()
         q_des[gi] = gimbal_cmd
-        pose = np.array(q[:7])
-        twist = np.array(v[:6])
         rec = FlightStepRecord(
             t=float(t),
             q=qj,
@@ -228,41 +243,45 @@ def run_flight_simulation(
             tau_by_thrust=gen[6:],
             rnea=rnea_joints,
             thrust=lam,
-            ee_pos=terms.ee_pos_world,
+            ee_pos=terms_true.ee_pos_world,
             ee_vel=ee_vel,
             ee_pos_target=pos_t[k],
             ee_vel_target=vel_t[k],
             ee_acc_target=acc_t[k],
             q_meas=qj,
             qd_meas=np.array(v[6:]),
-            q_true=qj,
-            qd_true=np.array(v[6:]),
+            q_true=qj_true,
+            qd_true=np.array(v_true[6:]),
             ee_pos_meas=terms.ee_pos_world,
-            ee_vel_meas=ee_vel,
+            ee_vel_meas=ee_vel_m,
             tau_cmd=tau,
             thrust_cmd=lam,
             tau_applied=tau,
-            thrust_applied=lam,
+            thrust_applied=lam_applied,
             status=status,
             solve_time=solve_time,
             residual=residual if np.isfinite(residual) else 0.0,
             active_limits=active,
             flagged=False,
-            base_pose=pose,
+            base_pose=np.array(q_true[:7]),
             base_pose_target=pose_target,
-            base_pose_meas=pose,
-            base_twist=twist,
+            base_pose_meas=np.array(q[:7]),
+            base_twist=np.array(v_true[:6]),
             base_twist_target=np.zeros(6),
-            base_twist_meas=twist,
+            base_twist_meas=np.array(v[:6]),
             thrust_vec=f_applied,
         )
         sink(rec)
         worst["pos"] = max(worst["pos"], err)
         worst["rot"] = max(worst["rot"], float(np.linalg.norm(pin.log3(R))))
-        worst["ee"] = max(worst["ee"], float(np.linalg.norm(terms.ee_pos_world - pos_t[k])))
+        worst["ee"] = max(worst["ee"], float(np.linalg.norm(terms_true.ee_pos_world - pos_t[k])))
+        bpos_m, R_m = fm.base_pose(q)
+        worst["pos_m"] = max(worst["pos_m"], float(np.linalg.norm(bpos_m - base_pos)))
+        worst["rot_m"] = max(worst["rot_m"], float(np.linalg.norm(pin.log3(R_m))))
+        worst["ee_m"] = max(worst["ee_m"], float(np.linalg.norm(terms.ee_pos_world - pos_t[k])))
         worst["thrust"] = max(worst["thrust"], float(np.max(lam / robot.thrust_max)))
         worst["tau"] = max(worst["tau"], float(np.max(np.abs(tau)[sk] / tau_peak[sk])))
-        sim.apply(tau if baseline is None else np.zeros(robot.nq), lam)
+        sim.apply(tau if baseline is None else np.zeros(robot.nq), lam_applied)
         sim.step()
         if progress is not None:
             progress(k + 1, n)
@@ -277,4 +296,7 @@ def run_flight_simulation(
         max_ee_error=worst["ee"],
         max_thrust_ratio=worst["thrust"],
         max_torque_ratio=worst["tau"],
+        max_base_position_error_meas=worst["pos_m"],
+        max_base_attitude_error_meas=worst["rot_m"],
+        max_ee_error_meas=worst["ee_m"],
     )

@@ -82,8 +82,20 @@ def substeps(s: Scenario) -> int:
     return n
 
 
+def check_fixed_base_noise(s: Scenario) -> None:
+    """Refuse base-state noise on a fixed base (it has no base state to measure)."""
+    noise = s.sim.sensor_noise
+    for key in ("base_position", "base_attitude", "base_velocity", "base_angular_velocity"):
+        if getattr(noise, key) != 0.0:
+            raise ScenarioError(
+                f"{s.source}: sim.sensor_noise.{key}: {getattr(noise, key):g} needs base: "
+                "floating (allowed with a fixed base: 0)"
+            )
+
+
 def prepare_simulation(s: Scenario) -> LogMeta:
     """Check everything a simulation needs without running it."""
+    check_fixed_base_noise(s)
     robot = check_plan_inputs(s)
     _pd_gains(s, robot)
     substeps(s)
@@ -95,6 +107,7 @@ def run_simulation(s: Scenario, sink: StepSink, progress: Progress | None = None
     from dynarm_cli.sim.dart_sim import DartArm
     from dynarm_cli.sim.guards import STATE_NOT_FINITE, STATE_OK, check_state
 
+    check_fixed_base_noise(s)
     robot = load_robot(s)
     cfg = s.sim
     ident = build_id(s, robot)

@@ -175,10 +175,23 @@ class JointPD(Frozen):
 
 
 class SensorNoise(Frozen):
-    """Gaussian noise on the measured joint state (standard deviations)."""
+    """Gaussian noise on the measured state (standard deviations); the ``base_*`` keys apply
+    with ``base: floating`` only (docs/flight.md, "Realism")."""
 
     q: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad]")
     qd: NonNegativeReal = Field(default=0.0, description="number >= 0 [rad/s]")
+    base_position: NonNegativeReal = Field(
+        default=0.0, description="number >= 0, per world axis [m]"
+    )
+    base_attitude: NonNegativeReal = Field(
+        default=0.0, description="number >= 0, per base axis (rotation vector) [rad]"
+    )
+    base_velocity: NonNegativeReal = Field(
+        default=0.0, description="number >= 0, per base axis [m/s]"
+    )
+    base_angular_velocity: NonNegativeReal = Field(
+        default=0.0, description="number >= 0, per base axis [rad/s]"
+    )
 
 
 class ModelMismatch(Frozen):
