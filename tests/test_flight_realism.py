@@ -13,6 +13,7 @@ from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import StepRecord
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.flight_realism import RotorThrust, lag_factor, measure
+from dynarm_cli.pipeline.flight_sim import FlightSimOutcome
 from dynarm_cli.scenario import Scenario, load_scenario
 from dynarm_cli.scenario.schema import SimConfig
 
@@ -36,13 +37,17 @@ def _hover(**sim: object) -> Scenario:
     return s.model_copy(update={"sim": cfg, "task": s.task.model_copy(update={"hold_after": 0.0})})
 
 
-def _run(s: Scenario) -> list[FlightStepRecord]:
+def _run_with_outcome(s: Scenario) -> tuple[list[FlightStepRecord], FlightSimOutcome]:
     from dynarm_cli.pipeline.flight_sim import run_flight_simulation
 
     records: list[StepRecord] = []
-    run_flight_simulation(s, records.append)
+    outcome = run_flight_simulation(s, records.append)
     assert all(isinstance(r, FlightStepRecord) for r in records)
-    return records  # type: ignore[return-value]
+    return records, outcome  # type: ignore[return-value]
+
+
+def _run(s: Scenario) -> list[FlightStepRecord]:
+    return _run_with_outcome(s)[0]
 
 
 def test_rotor_lag_one_step_is_the_implicit_euler_first_order_response() -> None:
@@ -72,7 +77,7 @@ def test_rotor_lag_in_flight_applies_the_first_order_response_of_the_command() -
 
 def test_flight_noise_is_seeded_and_only_in_the_measurement() -> None:
     noise = {"q": 0.001, "qd": 0.01, "base_position": 0.001, "base_attitude": 0.001}
-    a = _run(_hover(thrust_noise=0.5, sensor_noise=dict(noise), seed=3))
+    a, outcome = _run_with_outcome(_hover(thrust_noise=0.5, sensor_noise=dict(noise), seed=3))
     b = _run(_hover(thrust_noise=0.5, sensor_noise=dict(noise), seed=3))
     c = _run(_hover(thrust_noise=0.5, sensor_noise=dict(noise), seed=4))
     for name in ("q_meas", "qd_meas", "base_pose_meas", "thrust_applied", "base_pose"):
@@ -88,6 +93,13 @@ def test_flight_noise_is_seeded_and_only_in_the_measurement() -> None:
     assert 0.5e-3 < float(q_noise.std()) < 1.5e-3
     thrust_noise = np.array([r.thrust_applied - r.thrust_cmd for r in a])  # type: ignore[operator]
     assert 0.3 < float(thrust_noise.std()) < 0.7
+    # the flight metrics are those of the true state, the measured ones alongside
+    target = a[0].base_pose_target[:3]  # type: ignore[index]
+    true_drift = max(float(np.linalg.norm(r.base_pose[:3] - target)) for r in a)  # type: ignore[index]
+    meas_drift = max(float(np.linalg.norm(r.base_pose_meas[:3] - target)) for r in a)  # type: ignore[index]
+    assert outcome.max_base_position_error == pytest.approx(true_drift, rel=1e-12)
+    assert outcome.max_base_position_error_meas == pytest.approx(meas_drift, rel=1e-12)
+    assert outcome.max_base_position_error_meas > 2 * outcome.max_base_position_error
 
 
 def test_base_attitude_noise_is_a_rotation_of_the_stated_size() -> None:
