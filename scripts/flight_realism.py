@@ -77,12 +77,15 @@ def main() -> int:
                 print(f"| {task} | {condition} | – | – | – | – | – | diverged: {exc} |")
                 continue
             within = o.max_thrust_ratio <= 1.0 + 1e-9 and o.max_torque_ratio <= 1.0 + 1e-9
+            outcome = "within limits" if within else "LIMITS EXCEEDED"
+            if within and o.max_thrust_ratio >= 1.0 - 1e-6:
+                outcome += " (thrust saturates)"
             print(
                 f"| {task} | {condition} | {o.max_base_position_error * 1e3:.2f} "
                 f"({o.max_base_position_error_meas * 1e3:.2f}) "
                 f"| {np.degrees(o.max_base_attitude_error):.3f} | {o.max_ee_error * 1e3:.2f} "
                 f"| {o.max_thrust_ratio:.3f} | {o.max_torque_ratio:.3f} "
-                f"| {'within limits' if within else 'LIMITS EXCEEDED'} |",
+                f"| {outcome} |",
                 flush=True,
             )
             print(f"  ({task}, {condition}: {time.perf_counter() - start:.0f} s)", file=sys.stderr)
