@@ -33,12 +33,14 @@ import time
 from typing import Any
 
 import clarabel
+import daqp
 import numpy as np
 import qpsolvers
 from numpy.typing import NDArray
 from scipy import sparse
 
-from dynarm_cli.control.flight_polytope import perpendicular_basis, thrust_polytope
+from dynarm_cli.control.flight_kernels import fill_thrust_rows
+from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -63,6 +65,9 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "tol_gap_rel": 1e-10,
     "tol_feas": 1e-10,
     "max_iter": 200,
+    # Off: on these small, well-scaled KKT systems it changes x by ~1e-14 and costs ~25 % of
+    # the solve (docs/performance.md, "Flight ID step").
+    "iterative_refinement_enable": False,
 }
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
@@ -133,6 +138,14 @@ class FlightID:
         )
         self._p_rows, self._p_cols = prows, pcols
         self._p_indptr = np.concatenate([[0], np.cumsum(np.bincount(pcols, minlength=self.nx))])
+        self._kernel_layout()
+        #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
+        #: qpsolvers (the reference path).
+        self.direct_api = solver == "daqp"
+        ne, ni = self.n_eq, self.n_ineq
+        self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
+        self._daqp_sense[:ne] = 5  # equality rows: active and immutable
+        self._daqp_lower = np.full(ne + ni, -1e30)
 
     # -- structure (built once) ----------------------------------------------------------------
 
@@ -175,6 +188,45 @@ class FlightID:
         for name, size in rows.items():
             self._blocks[name] = start
             start += size
+
+    def _kernel_layout(self) -> None:
+        """Row indices and facet data of the thrust rows for :func:`fill_thrust_rows`."""
+        m, nr = self.model, self.model.nr
+        self._task_maps = {
+            "base": np.eye(6, m.nv) if m.n_base else None,
+            "joints": np.eye(m.n_joints, m.nv, m.n_base),
+        }
+        n, it, iu = m.n_joints, self._it, self._iu
+        w2 = (
+            self.weights.thrust
+            if self.thrust_model == "axis"
+            else np.repeat(self.weights.thrust, 3)
+        )
+        self._P_static = np.zeros((self.nx, self.nx))
+        self._P_static[np.arange(m.nv), np.arange(m.nv)] = 2.0 * self.weights.acceleration
+        self._P_static[it + np.arange(n), it + np.arange(n)] = 2.0 * self.weights.torque
+        self._P_static[iu + np.arange(self.nu), iu + np.arange(self.nu)] = 2.0 * w2
+        self._bases = np.zeros((nr, 3, 3))  # perpendicular_basis(n_i, roll_i) of this step
+        dir_count = np.array(self._dir_eq or [0] * nr, dtype=np.int64)
+        self._k_dir_count = dir_count
+        self._k_dir_row = self._blocks["dir_eq"] + np.concatenate([[0], np.cumsum(dir_count)[:-1]])
+        per = np.array(self._thrust_rows or [0] * nr, dtype=np.int64)
+        self._k_thrust_row = self._blocks["thrust"] + np.concatenate([[0], np.cumsum(per)[:-1]])
+        starts, counts, facets, k = [], [], [np.zeros((0, 3))], 0
+        for poly in self._polytopes:
+            starts.append(-1 if poly is None else k)
+            counts.append(0 if poly is None else poly[0].shape[0])
+            if poly is not None:
+                facets.append(poly[0])
+                k += poly[0].shape[0]
+        self._k_facet_start = np.array(starts, dtype=np.int64)
+        self._k_facet_count = np.array(counts, dtype=np.int64)
+        self._k_facets = np.ascontiguousarray(np.concatenate(facets))
+        self._k_soc_row = np.full(nr, -1, dtype=np.int64)
+        for k, (i, kind) in enumerate(self._soc):
+            if kind == "direction":
+                self._k_soc_row[i] = self.n_eq + self.n_ineq + 4 * k
+        self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
 
     def _rotor_cols(self, i: int) -> slice:
         return slice(self._iu + 3 * i, self._iu + 3 * i + 3)
@@ -262,9 +314,8 @@ class FlightID:
             if t == "ee":
                 A[r : r + 3, :nv] = Jt
             b[r : r + self._task_dim(t)] = at
-        P[:] = 0.0
+        P[:] = self._P_static
         q[:] = 0.0
-        P[np.arange(nv), np.arange(nv)] = 2.0 * self.weights.acceleration
         for t in self.soft:
             Jt, at = tasks[t]
             if Jt is None or at is None:
@@ -272,61 +323,37 @@ class FlightID:
             w = getattr(self.weights, t)
             P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
             q[:nv] -= 2.0 * Jt.T @ (w * at)
-        it, iu = self._it, self._iu
-        P[it + np.arange(m.n_joints), it + np.arange(m.n_joints)] = 2.0 * self.weights.torque
-        w2 = (
-            self.weights.thrust
-            if self.thrust_model == "axis"
-            else np.repeat(self.weights.thrust, 3)
-        )
-        P[iu + np.arange(self.nu), iu + np.arange(self.nu)] = 2.0 * w2
         if self.thrust_model == "vector":
-            self._fill_thrust_rows(terms)
+            fill_thrust_rows(
+                A,
+                terms.rotor_axis_world,
+                terms.nominal_axis_world,
+                terms.roll_axis_world,
+                self._iu,
+                self._k_dir_row,
+                self._k_dir_count,
+                self._k_thrust_row,
+                self._k_facet_start,
+                self._k_facet_count,
+                self._k_facets,
+                self.form == "polyhedral",
+                self._k_soc_row,
+                self._k_cos,
+                self._bases,
+            )
 
     def _task_terms(
         self, terms: FlightTerms, targets: FlightTargets
     ) -> dict[str, tuple[FloatArray | None, FloatArray | None]]:
-        m = self.model
-        nv, nb = m.nv, m.n_base
         out: dict[str, tuple[FloatArray | None, FloatArray | None]] = {}
-        if nb:
-            out["base"] = (np.eye(6, nv), targets.base)
+        if self.model.n_base:
+            out["base"] = (self._task_maps["base"], targets.base)
         out["ee"] = (
             terms.ee_jacobian_world,
             None if targets.ee is None else np.asarray(targets.ee) - terms.ee_drift_world,
         )
-        out["joints"] = (np.eye(m.n_joints, nv, nb), targets.joints)
+        out["joints"] = (self._task_maps["joints"], targets.joints)
         return out
-
-    def _fill_thrust_rows(self, terms: FlightTerms) -> None:
-        A, m = self._A, self.model
-        r = self._blocks["dir_eq"]
-        for i, count in enumerate(self._dir_eq):
-            cols = self._rotor_cols(i)
-            if count == 1:
-                A[r, cols] = terms.roll_axis_world[i]
-            elif count == 2:
-                basis = perpendicular_basis(terms.rotor_axis_world[i])
-                A[r : r + 2, cols] = basis[:, :2].T
-            r += count
-        r = self._blocks["thrust"]
-        for i, count in enumerate(self._thrust_rows):
-            cols, n_i = self._rotor_cols(i), terms.nominal_axis_world[i]
-            A[r, cols] = -n_i
-            poly = self._polytopes[i]
-            if self.form == "polyhedral":
-                if poly is None:
-                    A[r + 1, cols] = n_i
-                else:
-                    basis = perpendicular_basis(n_i, terms.roll_axis_world[i])
-                    A[r + 1 : r + count, cols] = poly[0] @ basis.T
-            r += count
-        r = self.n_eq + self.n_ineq
-        for i, kind in self._soc:
-            if kind == "direction":
-                cols = self._rotor_cols(i)
-                A[r, cols] = -terms.nominal_axis_world[i] / np.cos(m.rotors[i].gimbal_range)
-            r += 4
 
     def solve(self, terms: FlightTerms, targets: FlightTargets, t: float = 0.0) -> FlightIDResult:
         """(q̈, τ, f) of this step. Raises :class:`FlightInfeasibleError` when the limits and hard
@@ -335,6 +362,8 @@ class FlightID:
         self._fill(terms, targets)
         if self.solver == "clarabel":
             x, status = self._solve_clarabel(t)
+        elif self.direct_api:
+            x, status = self._solve_daqp(t)
         else:
             x, status = self._solve_qpsolvers(t)
         return self._result(terms, targets, x, status, start)
@@ -367,6 +396,23 @@ class FlightID:
         if status not in _SOLVED:
             raise FlightSolverError(f"t={t:.4f} s: flight ID: clarabel ended with status {status}")
         return np.asarray(sol.x, dtype=float), "optimal" if status == "Solved" else status
+
+    def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
+        """The polyhedral QP through daqp's own API: equality rows first (sense 5), dense."""
+        ne, rows = self.n_eq, self.n_eq + self.n_ineq
+        self._daqp_lower[:ne] = self._b[:ne]
+        x, _, exitflag, _ = daqp.solve(
+            self._P,
+            self._q,
+            self._A[:rows],
+            self._b[:rows],
+            self._daqp_lower,
+            self._daqp_sense,
+            **self._options,
+        )
+        if exitflag <= 0:
+            raise self._infeasible(t, "no solution")
+        return np.asarray(x, dtype=float), "optimal"
 
     def _solve_qpsolvers(self, t: float) -> tuple[FloatArray, str]:
         ne, ni = self.n_eq, self.n_ineq
@@ -469,11 +515,10 @@ class FlightID:
         u: FloatArray,
     ) -> tuple[str, ...]:
         lim, out = self.limits, []
-        for k, name in enumerate(self._labels):
-            if tau[k] >= lim.tau_max[k] - ACTIVE_TOL:
-                out.append(f"{name}:max")
-            elif tau[k] <= lim.tau_min[k] + ACTIVE_TOL:
-                out.append(f"{name}:min")
+        at_max = tau >= lim.tau_max - ACTIVE_TOL
+        at_min = ~at_max & (tau <= lim.tau_min + ACTIVE_TOL)
+        for k in np.flatnonzero(at_max | at_min):
+            out.append(f"{self._labels[k]}:{'max' if at_max[k] else 'min'}")
         for i, rotor in enumerate(self.model.rotors):
             label = f"thrust.{rotor.name}"
             along = float(thrust[i] @ terms.nominal_axis_world[i])
@@ -485,7 +530,7 @@ class FlightID:
                 out.append(f"{label}:min")
             poly = self._polytopes[i]
             if poly is not None:
-                basis = perpendicular_basis(terms.nominal_axis_world[i], terms.roll_axis_world[i])
+                basis = self._bases[i]  # perpendicular_basis(n_i, roll_i), from this step's fill
                 slack = poly[1] - poly[0] @ (basis.T @ thrust[i])
                 tight = slack <= ACTIVE_TOL
                 if np.any(tight & ~poly[2]) and f"{label}:max" not in out:
