@@ -108,3 +108,138 @@ def fill_thrust_rows(
         if soc_row[i] >= 0:
             for j in range(3):
                 A[soc_row[i], c + j] = -nominal_axis_world[i, j] / cos_range[i]
+
+
+@njit(cache=True, nogil=True)
+def consistent_result(
+    M: FloatArray,
+    h: FloatArray,
+    B: FloatArray,
+    x: FloatArray,
+    n_base: int,
+    col_tau: int,
+    col_u: int,
+    vector: bool,
+    rotor_axis_world: FloatArray,
+    nominal_axis_world: FloatArray,
+    qdd: FloatArray,
+    tau: FloatArray,
+    thrust: FloatArray,
+    magnitude: FloatArray,
+    along: FloatArray,
+) -> tuple[float, float, float]:
+    """The flight ID's consistency step on the backend's x = (q̈, τ, u), in place.
+
+    Writes q̈ with its base block corrected so the base rows hold (M_bb δ = −r_base), τ from the
+    joint rows, the thrust vectors (Nr, 3) (vector model: u; axis model: λ_i z_i) and their
+    magnitudes, and ``along``: f_i·n_i (vector model) or λ_i (axis model). Returns (max |δ|, residual of the returned point, residual of the backend's
+    point) [N, N·m].
+    """
+    nv, nu = M.shape[0], B.shape[1]
+    gen = np.zeros(nv)
+    for r in range(nv):
+        s = 0.0
+        for k in range(nu):
+            s += B[r, k] * x[col_u + k]
+        gen[r] = s
+    for k in range(nv):
+        qdd[k] = x[k]
+    rows = M @ qdd + h - gen
+    solver_residual = 0.0
+    for r in range(nv):
+        raw = rows[r] - (x[col_tau + r - n_base] if r >= n_base else 0.0)
+        solver_residual = max(solver_residual, abs(raw))
+    correction = 0.0
+    if n_base:
+        delta = np.linalg.solve(np.ascontiguousarray(M[:n_base, :n_base]), -rows[:n_base])
+        for k in range(n_base):
+            qdd[k] += delta[k]
+            correction = max(correction, abs(delta[k]))
+        rows = M @ qdd + h - gen
+    residual = 0.0
+    for r in range(nv):
+        if r < n_base:
+            residual = max(residual, abs(rows[r]))
+        else:
+            tau[r - n_base] = rows[r]
+    for i in range(thrust.shape[0]):
+        for j in range(3):
+            if vector:
+                thrust[i, j] = x[col_u + 3 * i + j]
+            else:
+                thrust[i, j] = x[col_u + i] * rotor_axis_world[i, j]
+        magnitude[i] = np.sqrt(thrust[i, 0] ** 2 + thrust[i, 1] ** 2 + thrust[i, 2] ** 2)
+        if vector:
+            n = nominal_axis_world[i]
+            along[i] = thrust[i, 0] * n[0] + thrust[i, 1] * n[1] + thrust[i, 2] * n[2]
+        else:
+            along[i] = x[col_u + i]
+    return correction, residual, solver_residual
+
+
+@njit(cache=True, nogil=True)
+def tight_facets(
+    thrust: FloatArray,
+    bases: FloatArray,
+    facet_start: IntArray,
+    facet_count: IntArray,
+    facets: FloatArray,
+    offsets: FloatArray,
+    through_apex: NDArray[np.bool_],
+    tol: float,
+) -> NDArray[np.bool_]:
+    """(Nr, 2): whether a magnitude facet (column 0) or a direction facet (column 1) of rotor i's
+    polytope binds within ``tol`` at its thrust: h − G (Eᵀ f) ≤ tol (E = ``bases[i]``)."""
+    out = np.zeros((thrust.shape[0], 2), dtype=np.bool_)
+    for i in range(thrust.shape[0]):
+        if facet_start[i] < 0:
+            continue
+        E, f = bases[i], thrust[i]
+        local = np.zeros(3)
+        for c in range(3):
+            local[c] = E[0, c] * f[0] + E[1, c] * f[1] + E[2, c] * f[2]
+        for k in range(facet_count[i]):
+            row = facet_start[i] + k
+            g = facets[row]
+            slack = offsets[row] - (g[0] * local[0] + g[1] * local[1] + g[2] * local[2])
+            if slack <= tol:
+                out[i, 1 if through_apex[row] else 0] = True
+    return out
+
+
+@njit(cache=True, nogil=True)
+def limit_codes(
+    tau: FloatArray,
+    tau_min: FloatArray,
+    tau_max: FloatArray,
+    magnitude: FloatArray,
+    along: FloatArray,
+    thrust_min: FloatArray,
+    thrust_max: FloatArray,
+    slack: float,
+    tol: float,
+) -> tuple[bool, IntArray, IntArray]:
+    """(outside, joint codes (n,), rotor codes (Nr,)) of a solved step.
+
+    ``outside``: a torque or a thrust magnitude leaves its limit by more than ``slack``. Codes:
+    0 free, 1 at the upper limit (within ``tol``), 2 at the lower one (τ ≤ τ_min + tol; rotors:
+    the component ``along`` the nominal axis ≤ λ_min + tol).
+    """
+    outside = False
+    joint = np.zeros(tau.shape[0], dtype=np.int64)
+    for k in range(tau.shape[0]):
+        if tau[k] > tau_max[k] + slack or tau[k] < tau_min[k] - slack:
+            outside = True
+        if tau[k] >= tau_max[k] - tol:
+            joint[k] = 1
+        elif tau[k] <= tau_min[k] + tol:
+            joint[k] = 2
+    rotor = np.zeros(magnitude.shape[0], dtype=np.int64)
+    for i in range(magnitude.shape[0]):
+        if magnitude[i] > thrust_max[i] + slack:
+            outside = True
+        if magnitude[i] >= thrust_max[i] - tol:
+            rotor[i] = 1
+        elif along[i] <= thrust_min[i] + tol:
+            rotor[i] = 2
+    return outside, joint, rotor

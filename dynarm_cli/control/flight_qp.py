@@ -39,7 +39,12 @@ import qpsolvers
 from numpy.typing import NDArray
 from scipy import sparse
 
-from dynarm_cli.control.flight_kernels import fill_thrust_rows
+from dynarm_cli.control.flight_kernels import (
+    consistent_result,
+    fill_thrust_rows,
+    limit_codes,
+    tight_facets,
+)
 from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
@@ -71,6 +76,7 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
 }
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
+_CODE = ("", "max", "min")  # limit codes of limit_codes()
 _HALF_SPACE = np.pi / 2 - 1e-9  # a gimbal range at least this is the half-space f·n ≥ 0
 
 
@@ -212,13 +218,18 @@ class FlightID:
         self._k_dir_row = self._blocks["dir_eq"] + np.concatenate([[0], np.cumsum(dir_count)[:-1]])
         per = np.array(self._thrust_rows or [0] * nr, dtype=np.int64)
         self._k_thrust_row = self._blocks["thrust"] + np.concatenate([[0], np.cumsum(per)[:-1]])
-        starts, counts, facets, k = [], [], [np.zeros((0, 3))], 0
+        starts, counts, k = [], [], 0
+        facets, offsets, apex = [np.zeros((0, 3))], [np.zeros(0)], [np.zeros(0, dtype=bool)]
         for poly in self._polytopes:
             starts.append(-1 if poly is None else k)
             counts.append(0 if poly is None else poly[0].shape[0])
             if poly is not None:
                 facets.append(poly[0])
+                offsets.append(poly[1])
+                apex.append(poly[2])
                 k += poly[0].shape[0]
+        self._k_offsets = np.concatenate(offsets)
+        self._k_apex = np.concatenate(apex)
         self._k_facet_start = np.array(starts, dtype=np.int64)
         self._k_facet_count = np.array(counts, dtype=np.int64)
         self._k_facets = np.ascontiguousarray(np.concatenate(facets))
@@ -227,6 +238,11 @@ class FlightID:
             if kind == "direction":
                 self._k_soc_row[i] = self.n_eq + self.n_ineq + 4 * k
         self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
+        self._polytope_any = any(p is not None for p in self._polytopes)
+        self._cone_gimbal = [
+            self.thrust_model == "vector" and r.gimbal_dofs > 0 and r.gimbal_range < _HALF_SPACE
+            for r in m.rotors
+        ]
 
     def _rotor_cols(self, i: int) -> slice:
         return slice(self._iu + 3 * i, self._iu + 3 * i + 3)
@@ -448,36 +464,41 @@ class FlightID:
         start: float,
     ) -> FlightIDResult:
         m = self.model
-        nv, nb = m.nv, m.n_base
-        qdd = x[:nv].copy()
-        u = x[self._iu :]
-        B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        gen_thrust = B @ u
-        raw = terms.mass_matrix @ qdd + terms.bias - gen_thrust
-        raw[nb:] -= x[self._it : self._iu]
-        correction = 0.0
-        if nb:
-            r_base = terms.mass_matrix[:nb] @ qdd + terms.bias[:nb] - gen_thrust[:nb]
-            delta = np.linalg.solve(terms.mass_matrix[:nb, :nb], -r_base)
-            qdd[:nb] += delta
-            correction = float(np.abs(delta).max())
-        rhs = terms.mass_matrix @ qdd + terms.bias - gen_thrust
-        tau = rhs[nb:].copy()
-        residual_rows = rhs.copy()
-        residual_rows[nb:] -= tau
-        if self.thrust_model == "vector":
-            thrust = u.reshape(m.nr, 3).copy()
-        else:
-            thrust = u[:, None] * terms.rotor_axis_world
-        magnitude = np.linalg.norm(thrust, axis=1)
-        lim, slack = self.limits, 1e-6
-        if (
-            np.any(tau > lim.tau_max + slack)
-            or np.any(tau < lim.tau_min - slack)
-            or np.any(magnitude > lim.thrust_max + slack)
-        ):
+        qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
+        thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
+        vector = self.thrust_model == "vector"
+        correction, residual, solver_residual = consistent_result(
+            terms.mass_matrix,
+            terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            np.ascontiguousarray(x, dtype=float),
+            m.n_base,
+            self._it,
+            self._iu,
+            vector,
+            terms.rotor_axis_world,
+            terms.nominal_axis_world,
+            qdd,
+            tau,
+            thrust,
+            magnitude,
+            along,
+        )
+        lim = self.limits
+        outside, joint, rotor_code = limit_codes(
+            tau,
+            lim.tau_min,
+            lim.tau_max,
+            magnitude,
+            along,
+            lim.thrust_min,
+            lim.thrust_max,
+            1e-6,
+            ACTIVE_TOL,
+        )
+        if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
-        active = self._active(terms, tau, thrust, magnitude, u)
+        active = self._active(joint, rotor_code, thrust, magnitude, along)
         tasks = self._task_terms(terms, targets)
         objective = float(
             tau @ (self.weights.torque * tau)
@@ -495,8 +516,8 @@ class FlightID:
             thrust=thrust,
             thrust_magnitude=magnitude,
             status=status,
-            residual=float(np.abs(residual_rows).max()),
-            solver_residual=float(np.abs(raw).max()),
+            residual=residual,
+            solver_residual=solver_residual,
             qdd_correction=correction,
             active_limits=active,
             solve_time=time.perf_counter() - start,
@@ -508,41 +529,39 @@ class FlightID:
 
     def _active(
         self,
-        terms: FlightTerms,
-        tau: FloatArray,
+        joint: NDArray[np.int64],
+        rotor_code: NDArray[np.int64],
         thrust: FloatArray,
         magnitude: FloatArray,
-        u: FloatArray,
+        along: FloatArray,
     ) -> tuple[str, ...]:
-        lim, out = self.limits, []
-        at_max = tau >= lim.tau_max - ACTIVE_TOL
-        at_min = ~at_max & (tau <= lim.tau_min + ACTIVE_TOL)
-        for k in np.flatnonzero(at_max | at_min):
-            out.append(f"{self._labels[k]}:{'max' if at_max[k] else 'min'}")
+        """Labels of the binding limits from :func:`limit_codes`' codes (1 max, 2 min)."""
+        out = [f"{self._labels[k]}:{_CODE[joint[k]]}" for k in np.flatnonzero(joint)]
+        tight = None
+        if self._polytope_any:
+            tight = tight_facets(
+                thrust,
+                self._bases,
+                self._k_facet_start,
+                self._k_facet_count,
+                self._k_facets,
+                self._k_offsets,
+                self._k_apex,
+                ACTIVE_TOL,
+            )
         for i, rotor in enumerate(self.model.rotors):
             label = f"thrust.{rotor.name}"
-            along = float(thrust[i] @ terms.nominal_axis_world[i])
-            if self.thrust_model == "axis":
-                along = float(u[i])
-            if magnitude[i] >= lim.thrust_max[i] - ACTIVE_TOL:
-                out.append(f"{label}:max")
-            elif along <= lim.thrust_min[i] + ACTIVE_TOL:
-                out.append(f"{label}:min")
-            poly = self._polytopes[i]
-            if poly is not None:
-                basis = self._bases[i]  # perpendicular_basis(n_i, roll_i), from this step's fill
-                slack = poly[1] - poly[0] @ (basis.T @ thrust[i])
-                tight = slack <= ACTIVE_TOL
-                if np.any(tight & ~poly[2]) and f"{label}:max" not in out:
+            if rotor_code[i]:
+                out.append(f"{label}:{_CODE[rotor_code[i]]}")
+            if tight is not None and self._polytopes[i] is not None:  # this step's facets
+                if tight[i, 0] and rotor_code[i] != 1:
                     out.append(f"{label}:max")
-                if np.any(tight & poly[2]) and magnitude[i] > ACTIVE_TOL:
+                if tight[i, 1] and magnitude[i] > ACTIVE_TOL:
                     out.append(f"gimbal.{rotor.name}:range")
             elif (
-                self.thrust_model == "vector"
-                and rotor.gimbal_dofs > 0
-                and rotor.gimbal_range < _HALF_SPACE
+                self._cone_gimbal[i]
                 and magnitude[i] > ACTIVE_TOL
-                and along <= magnitude[i] * np.cos(rotor.gimbal_range) + ACTIVE_TOL
+                and along[i] <= magnitude[i] * self._k_cos[i] + ACTIVE_TOL
             ):
                 out.append(f"gimbal.{rotor.name}:range")
         return tuple(out)
