@@ -15,6 +15,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SCRIPTS = (
     ("bench_id.py", "--repeat", "3"),
+    ("bench_flight.py", "--repeat", "3"),
     ("bench_plan.py", "--repeat", "3"),
     ("bench_sim.py", "--repeat", "3"),
     ("bench_report.py", "--repeat", "2"),
