@@ -1,0 +1,199 @@
+"""The flight ID's fast path (control/flight_kernels.py, daqp's own API) against its reference
+path: the numpy assembly the kernels replace, and qpsolvers' daqp, at seeded random states."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dynarm_cli.control.flight_kernels import basis_into, consistent_result
+from dynarm_cli.control.flight_polytope import perpendicular_basis
+from dynarm_cli.control.flight_qp import FlightID
+from dynarm_cli.control.flight_types import FlightLimits, FlightTargets, FlightWeights
+from dynarm_cli.model.floating import FlightModel, FlightTerms
+from dynarm_cli.model.robot import RobotModel
+from tests.conftest import ROBOT_FILES
+
+HOVER_POSTURE = {"joint1_pitch": 0.2, "joint2_yaw": 2.0, "joint3_yaw": 2.0}
+
+
+def _states(fm: FlightModel, count: int, seed: int) -> list[tuple[FlightTerms, FlightTargets]]:
+    rng = np.random.default_rng(seed)
+    robot, out = fm.robot, []
+    names = set(robot.joint_names)
+    ref = robot.posture({k: v for k, v in HOVER_POSTURE.items() if k in names})
+    for _ in range(count):
+        qj = ref + rng.uniform(-0.1, 0.1, fm.n_joints)
+        qj[robot.vectoring_idx] = rng.uniform(-0.3, 0.3, len(robot.vectoring_idx))
+        quat = np.concatenate([rng.normal(0, 0.05, 3), [1.0]])
+        q = fm.configuration(qj, rng.normal(0, 0.1, 3), quat)
+        v = rng.normal(0, 0.2, fm.nv)
+        targets = FlightTargets(
+            base=rng.normal(0, 0.5, 6),
+            ee=rng.normal(0, 0.5, 3),
+            joints=rng.normal(0, 0.5, fm.n_joints),
+        )
+        out.append((fm.compute(q, v), targets))
+    return out
+
+
+def _reference_thrust_rows(ident: FlightID, terms: FlightTerms) -> np.ndarray:
+    """The numpy assembly of the thrust rows that fill_thrust_rows replaced (verbatim)."""
+    A, m = ident._A.copy(), ident.model
+    r = ident._blocks["dir_eq"]
+    for i, count in enumerate(ident._dir_eq):
+        cols = ident._rotor_cols(i)
+        if count == 1:
+            A[r, cols] = terms.roll_axis_world[i]
+        elif count == 2:
+            basis = perpendicular_basis(terms.rotor_axis_world[i])
+            A[r : r + 2, cols] = basis[:, :2].T
+        r += count
+    r = ident._blocks["thrust"]
+    for i, count in enumerate(ident._thrust_rows):
+        cols, n_i = ident._rotor_cols(i), terms.nominal_axis_world[i]
+        A[r, cols] = -n_i
+        poly = ident._polytopes[i]
+        if ident.form == "polyhedral":
+            if poly is None:
+                A[r + 1, cols] = n_i
+            else:
+                basis = perpendicular_basis(n_i, terms.roll_axis_world[i])
+                A[r + 1 : r + count, cols] = poly[0] @ basis.T
+        r += count
+    r = ident.n_eq + ident.n_ineq
+    for i, kind in ident._soc:
+        if kind == "direction":
+            cols = ident._rotor_cols(i)
+            A[r, cols] = -terms.nominal_axis_world[i] / np.cos(m.rotors[i].gimbal_range)
+        r += 4
+    return A
+
+
+def test_basis_kernel_is_perpendicular_basis() -> None:
+    rng = np.random.default_rng(11)
+    out = np.empty((3, 3))
+    axes = [rng.normal(size=3) for _ in range(50)] + [np.eye(3)[k] for k in range(3)]
+    for axis in axes:
+        for hint in (None, rng.normal(size=3), np.zeros(3), 2.0 * axis):
+            basis_into(axis, np.zeros(3) if hint is None else hint, hint is not None, out)
+            np.testing.assert_allclose(out, perpendicular_basis(axis, hint), atol=1e-12)
+
+
+@pytest.mark.parametrize("robot_name", ["dynarm3", "dynarm4x2"])
+@pytest.mark.parametrize("form", ["cone", "polyhedral"])
+def test_thrust_rows_kernel_equals_the_numpy_assembly(robot_name: str, form: str) -> None:
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]))
+    solver = "clarabel" if form == "cone" else "daqp"
+    ident = FlightID(
+        fm,
+        FlightWeights.uniform(fm),
+        FlightLimits.of(fm),
+        form=form,
+        solver=solver,  # type: ignore[arg-type]
+    )
+    for terms, targets in _states(fm, 10, seed=5):
+        ident._fill(terms, targets)
+        np.testing.assert_allclose(ident._A, _reference_thrust_rows(ident, terms), atol=1e-12)
+
+
+def test_consistency_kernel_equals_the_numpy_step() -> None:
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES["dynarm3"]))
+    rng = np.random.default_rng(2)
+    nv, n, nr = fm.nv, fm.n_joints, fm.nr
+    for terms, _ in _states(fm, 5, seed=9):
+        for vector in (True, False):
+            B = terms.thrust_map_vector if vector else terms.thrust_map_axis
+            x = rng.normal(size=nv + n + B.shape[1])
+            qdd, tau = np.empty(nv), np.empty(n)
+            thrust, mag, along = np.empty((nr, 3)), np.empty(nr), np.empty(nr)
+            got = consistent_result(
+                terms.mass_matrix, terms.bias, B, x, 6, nv, nv + n, vector,
+                terms.rotor_axis_world, terms.nominal_axis_world, qdd, tau, thrust, mag, along,
+            )  # fmt: skip
+            # the numpy reference: correct the base block, τ from the joint rows
+            M, h, u = terms.mass_matrix, terms.bias, x[nv + n :]
+            raw = M @ x[:nv] + h - B @ u
+            raw[6:] -= x[nv : nv + n]
+            delta = np.linalg.solve(M[:6, :6], -(M[:6] @ x[:nv] + h[:6] - (B @ u)[:6]))
+            qdd_ref = x[:nv].copy()
+            qdd_ref[:6] += delta
+            rhs = M @ qdd_ref + h - B @ u
+            thrust_ref = u.reshape(nr, 3) if vector else u[:, None] * terms.rotor_axis_world
+            np.testing.assert_allclose(qdd, qdd_ref, atol=1e-12)
+            np.testing.assert_allclose(tau, rhs[6:], atol=1e-10)
+            np.testing.assert_allclose(thrust, thrust_ref, atol=1e-15)
+            np.testing.assert_allclose(mag, np.linalg.norm(thrust_ref, axis=1), atol=1e-12)
+            want_along = (
+                np.einsum("ij,ij->i", thrust_ref, terms.nominal_axis_world) if vector else u
+            )
+            np.testing.assert_allclose(along, want_along, atol=1e-12)
+            assert got[0] == pytest.approx(np.abs(delta).max(), abs=1e-12)
+            assert got[1] == pytest.approx(np.abs(rhs[:6]).max(), abs=1e-10)
+            assert got[2] == pytest.approx(np.abs(raw).max(), abs=1e-10)
+
+
+@pytest.mark.parametrize("robot_name", ["dynarm3", "dynarm4x2"])
+@pytest.mark.parametrize("thrust_model", ["vector", "axis"])
+def test_daqp_own_api_equals_qpsolvers_daqp(robot_name: str, thrust_model: str) -> None:
+    """Tight limits so torque, thrust and gimbal limits bind at some states."""
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]))
+    full = FlightLimits.of(fm)
+    lim = FlightLimits(
+        tau_min=0.1 * full.tau_min,
+        tau_max=0.1 * full.tau_max,
+        thrust_min=full.thrust_min,
+        thrust_max=0.5 * full.thrust_max,  # below hover: the magnitude facets bind
+    )
+    args = (fm, FlightWeights.uniform(fm), lim, thrust_model, "polyhedral", "daqp")
+    fast, ref = FlightID(*args, hard_tasks=()), FlightID(*args, hard_tasks=())  # type: ignore[arg-type]
+    ref.direct_api = False
+    assert fast.direct_api
+    bound = 0
+    for terms, targets in _states(fm, 12, seed=7):
+        a, b = fast.solve(terms, targets), ref.solve(terms, targets)
+        for name in ("qdd", "tau", "thrust", "thrust_magnitude"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9)
+        assert a.active_limits == b.active_limits
+        assert a.status == b.status
+        assert a.residual <= 1e-9
+        bound += bool(a.active_limits)
+    assert bound > 0  # some limit binds: the comparison covers the active set
+
+
+def test_cone_fast_path_equals_the_reference_settings() -> None:
+    """Clarabel without iterative refinement (the fast setting) against it with refinement, on
+    dynarm3: the same point to 1e-9."""
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES["dynarm3"]))
+    w, lim = FlightWeights.uniform(fm), FlightLimits.of(fm)
+    fast = FlightID(fm, w, lim, hard_tasks=("base",))
+    ref = FlightID(fm, w, lim, hard_tasks=("base",), options={"iterative_refinement_enable": True})
+    assert fast._options["iterative_refinement_enable"] is False
+    for terms, targets in _states(fm, 8, seed=4):
+        a, b = fast.solve(terms, targets), ref.solve(terms, targets)
+        for name in ("qdd", "tau", "thrust"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9)
+        assert a.active_limits == b.active_limits
+
+
+def test_cone_fast_path_is_as_accurate_as_the_reference_on_dynarm4x2() -> None:
+    """dynarm4x2's optimum is flat along some directions: at Clarabel's 1e-10 gap both settings
+    land within ~1e-6 of a tightly solved point (1e-12), the fast one no farther than the
+    reference, and with the same cost to 1e-8."""
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES["dynarm4x2"]))
+    w, lim = FlightWeights.uniform(fm), FlightLimits.of(fm)
+    on = {"iterative_refinement_enable": True}
+    fast = FlightID(fm, w, lim, hard_tasks=("base",))
+    ref = FlightID(fm, w, lim, hard_tasks=("base",), options=on)
+    tight = FlightID(
+        fm, w, lim, hard_tasks=("base",),
+        options=dict(on, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12),
+    )  # fmt: skip
+    for terms, targets in _states(fm, 8, seed=4):
+        a, b, c = (i.solve(terms, targets) for i in (fast, ref, tight))
+        assert np.abs(a.qdd - c.qdd).max() <= max(1e-6, 2.0 * np.abs(b.qdd - c.qdd).max())
+        assert np.abs(a.thrust - c.thrust).max() <= max(
+            1e-6, 2.0 * np.abs(b.thrust - c.thrust).max()
+        )
+        assert a.objective == pytest.approx(c.objective, abs=1e-8)
+        assert a.residual <= 1e-9
