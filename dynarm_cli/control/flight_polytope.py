@@ -65,6 +65,30 @@ def thrust_polytope(
     return np.ascontiguousarray(G), h, through_apex
 
 
+def stacked_facets(
+    polytopes: list[tuple[FloatArray, FloatArray, NDArray[np.bool_]] | None],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Every rotor's facets in one array for the compiled kernels: (first row per rotor, −1 for
+    none; rows per rotor; G stacked (m, 3); h stacked (m,); through_apex stacked (m,))."""
+    starts, counts, k = [], [], 0
+    facets, offsets, apex = [np.zeros((0, 3))], [np.zeros(0)], [np.zeros(0, dtype=bool)]
+    for poly in polytopes:
+        starts.append(-1 if poly is None else k)
+        counts.append(0 if poly is None else poly[0].shape[0])
+        if poly is not None:
+            facets.append(poly[0])
+            offsets.append(poly[1])
+            apex.append(poly[2])
+            k += poly[0].shape[0]
+    return (
+        np.array(starts, dtype=np.int64),
+        np.array(counts, dtype=np.int64),
+        np.ascontiguousarray(np.concatenate(facets)),
+        np.concatenate(offsets),
+        np.concatenate(apex),
+    )
+
+
 def perpendicular_basis(axis: FloatArray, hint: FloatArray | None = None) -> FloatArray:
     """Orthonormal (3, 3) [e1 e2 n] with n = ``axis``/‖axis‖; e1 along ``hint`` ⟂ n when given."""
     n = np.asarray(axis, dtype=float) / np.linalg.norm(axis)

@@ -32,20 +32,23 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import clarabel
-import daqp
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
 from scipy import sparse
 
+from dynarm_cli.control.flight_backends import (
+    active_labels,
+    build_clarabel,
+    solve_daqp,
+    solve_qpsolvers,
+)
 from dynarm_cli.control.flight_kernels import (
     consistent_result,
     fill_thrust_rows,
     limit_codes,
     tight_facets,
 )
-from dynarm_cli.control.flight_polytope import thrust_polytope
+from dynarm_cli.control.flight_polytope import stacked_facets, thrust_polytope
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -76,7 +79,6 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
 }
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
-_CODE = ("", "max", "min")  # limit codes of limit_codes()
 _HALF_SPACE = np.pi / 2 - 1e-9  # a gimbal range at least this is the half-space f·n ≥ 0
 
 
@@ -218,21 +220,13 @@ class FlightID:
         self._k_dir_row = self._blocks["dir_eq"] + np.concatenate([[0], np.cumsum(dir_count)[:-1]])
         per = np.array(self._thrust_rows or [0] * nr, dtype=np.int64)
         self._k_thrust_row = self._blocks["thrust"] + np.concatenate([[0], np.cumsum(per)[:-1]])
-        starts, counts, k = [], [], 0
-        facets, offsets, apex = [np.zeros((0, 3))], [np.zeros(0)], [np.zeros(0, dtype=bool)]
-        for poly in self._polytopes:
-            starts.append(-1 if poly is None else k)
-            counts.append(0 if poly is None else poly[0].shape[0])
-            if poly is not None:
-                facets.append(poly[0])
-                offsets.append(poly[1])
-                apex.append(poly[2])
-                k += poly[0].shape[0]
-        self._k_offsets = np.concatenate(offsets)
-        self._k_apex = np.concatenate(apex)
-        self._k_facet_start = np.array(starts, dtype=np.int64)
-        self._k_facet_count = np.array(counts, dtype=np.int64)
-        self._k_facets = np.ascontiguousarray(np.concatenate(facets))
+        (
+            self._k_facet_start,
+            self._k_facet_count,
+            self._k_facets,
+            self._k_offsets,
+            self._k_apex,
+        ) = stacked_facets(self._polytopes)
         self._k_soc_row = np.full(nr, -1, dtype=np.int64)
         for k, (i, kind) in enumerate(self._soc):
             if kind == "direction":
@@ -240,7 +234,10 @@ class FlightID:
         self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
         self._polytope_any = any(p is not None for p in self._polytopes)
         self._cone_gimbal = [
-            self.thrust_model == "vector" and r.gimbal_dofs > 0 and r.gimbal_range < _HALF_SPACE
+            self.thrust_model == "vector"
+            and self.form == "cone"
+            and r.gimbal_dofs > 0
+            and r.gimbal_range < _HALF_SPACE
             for r in m.rotors
         ]
 
@@ -391,18 +388,9 @@ class FlightID:
             shape = (self._rows, self.nx)
             A = sparse.csc_matrix((a_data, self._csc_rows, self._csc_indptr), shape=shape)
             P = sparse.csc_matrix((p_data, self._p_rows, self._p_indptr), shape=(self.nx,) * 2)
-            cones: list[Any] = [
-                clarabel.ZeroConeT(self.n_eq),
-                clarabel.NonnegativeConeT(self.n_ineq),
-            ]
-            cones += [clarabel.SecondOrderConeT(4) for _ in self._soc]
-            settings = clarabel.DefaultSettings()
-            settings.verbose = False
-            settings.presolve_enable = False
-            settings.input_sparse_dropzeros = False
-            for key, value in self._options.items():
-                setattr(settings, key, value)
-            self._clarabel = clarabel.DefaultSolver(P, self._q, A, self._b, cones, settings)
+            self._clarabel = build_clarabel(
+                P, self._q, A, self._b, self.n_eq, self.n_ineq, len(self._soc), self._options
+            )
         else:
             self._clarabel.update(P=p_data, q=self._q, A=a_data, b=self._b)
         sol = self._clarabel.solve()
@@ -414,36 +402,28 @@ class FlightID:
         return np.asarray(sol.x, dtype=float), "optimal" if status == "Solved" else status
 
     def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
-        """The polyhedral QP through daqp's own API: equality rows first (sense 5), dense."""
-        ne, rows = self.n_eq, self.n_eq + self.n_ineq
-        self._daqp_lower[:ne] = self._b[:ne]
-        x, _, exitflag, _ = daqp.solve(
+        rows = self.n_eq + self.n_ineq
+        x = solve_daqp(
             self._P,
             self._q,
             self._A[:rows],
             self._b[:rows],
+            self.n_eq,
             self._daqp_lower,
             self._daqp_sense,
-            **self._options,
+            self._options,
         )
-        if exitflag <= 0:
+        if x is None:
             raise self._infeasible(t, "no solution")
-        return np.asarray(x, dtype=float), "optimal"
+        return x, "optimal"
 
     def _solve_qpsolvers(self, t: float) -> tuple[FloatArray, str]:
-        ne, ni = self.n_eq, self.n_ineq
-        problem = qpsolvers.Problem(
-            self._P,
-            self._q,
-            G=self._A[ne : ne + ni],
-            h=self._b[ne : ne + ni],
-            A=self._A[:ne],
-            b=self._b[:ne],
+        x, found = solve_qpsolvers(
+            self._P, self._q, self._A, self._b, self.n_eq, self.n_ineq, self.solver, self._options
         )
-        sol = qpsolvers.solve_problem(problem, solver=self.solver, **self._options)
-        if sol.x is None or not sol.x.size or not np.all(np.isfinite(sol.x)):
+        if x is None:
             raise self._infeasible(t, "no solution")
-        return np.asarray(sol.x, dtype=float), "optimal" if sol.found else "unverified"
+        return x, "optimal" if found else "unverified"
 
     def _infeasible(self, t: float, status: str) -> FlightInfeasibleError:
         hard = ", ".join(self.hard) or "none"
@@ -498,7 +478,30 @@ class FlightID:
         )
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
-        active = self._active(joint, rotor_code, thrust, magnitude, along)
+        tight = None
+        if self._polytope_any:
+            tight = tight_facets(
+                thrust,
+                self._bases,
+                self._k_facet_start,
+                self._k_facet_count,
+                self._k_facets,
+                self._k_offsets,
+                self._k_apex,
+                ACTIVE_TOL,
+            )
+        active = active_labels(
+            self._labels,
+            [r.name for r in self.model.rotors],
+            joint,
+            rotor_code,
+            tight,
+            self._cone_gimbal,
+            magnitude,
+            along,
+            self._k_cos,
+            ACTIVE_TOL,
+        )
         tasks = self._task_terms(terms, targets)
         objective = float(
             tau @ (self.weights.torque * tau)
@@ -526,42 +529,3 @@ class FlightID:
             form=self.form,
             thrust_model=self.thrust_model,
         )
-
-    def _active(
-        self,
-        joint: NDArray[np.int64],
-        rotor_code: NDArray[np.int64],
-        thrust: FloatArray,
-        magnitude: FloatArray,
-        along: FloatArray,
-    ) -> tuple[str, ...]:
-        """Labels of the binding limits from :func:`limit_codes`' codes (1 max, 2 min)."""
-        out = [f"{self._labels[k]}:{_CODE[joint[k]]}" for k in np.flatnonzero(joint)]
-        tight = None
-        if self._polytope_any:
-            tight = tight_facets(
-                thrust,
-                self._bases,
-                self._k_facet_start,
-                self._k_facet_count,
-                self._k_facets,
-                self._k_offsets,
-                self._k_apex,
-                ACTIVE_TOL,
-            )
-        for i, rotor in enumerate(self.model.rotors):
-            label = f"thrust.{rotor.name}"
-            if rotor_code[i]:
-                out.append(f"{label}:{_CODE[rotor_code[i]]}")
-            if tight is not None and self._polytopes[i] is not None:  # this step's facets
-                if tight[i, 0] and rotor_code[i] != 1:
-                    out.append(f"{label}:max")
-                if tight[i, 1] and magnitude[i] > ACTIVE_TOL:
-                    out.append(f"gimbal.{rotor.name}:range")
-            elif (
-                self._cone_gimbal[i]
-                and magnitude[i] > ACTIVE_TOL
-                and along[i] <= magnitude[i] * self._k_cos[i] + ACTIVE_TOL
-            ):
-                out.append(f"gimbal.{rotor.name}:range")
-        return tuple(out)
