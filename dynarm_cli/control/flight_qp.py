@@ -232,6 +232,15 @@ class FlightID:
             if kind == "direction":
                 self._k_soc_row[i] = self.n_eq + self.n_ineq + 4 * k
         self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
+        self._fill_args = (
+            self._iu, self._k_dir_row, self._k_dir_count, self._k_thrust_row,
+            self._k_facet_start, self._k_facet_count, self._k_facets, self.form == "polyhedral",
+            self._k_soc_row, self._k_cos, self._bases,
+        )  # fmt: skip
+        self._tight_args = (
+            self._bases, self._k_facet_start, self._k_facet_count, self._k_facets,
+            self._k_offsets, self._k_apex, ACTIVE_TOL,
+        )  # fmt: skip
         self._polytope_any = any(p is not None for p in self._polytopes)
         self._cone_gimbal = [
             self.thrust_model == "vector"
@@ -338,22 +347,9 @@ class FlightID:
             q[:nv] -= 2.0 * Jt.T @ (w * at)
         if self.thrust_model == "vector":
             fill_thrust_rows(
-                A,
-                terms.rotor_axis_world,
-                terms.nominal_axis_world,
-                terms.roll_axis_world,
-                self._iu,
-                self._k_dir_row,
-                self._k_dir_count,
-                self._k_thrust_row,
-                self._k_facet_start,
-                self._k_facet_count,
-                self._k_facets,
-                self.form == "polyhedral",
-                self._k_soc_row,
-                self._k_cos,
-                self._bases,
-            )
+                A, terms.rotor_axis_world, terms.nominal_axis_world, terms.roll_axis_world,
+                *self._fill_args,
+            )  # fmt: skip
 
     def _task_terms(
         self, terms: FlightTerms, targets: FlightTargets
@@ -480,16 +476,7 @@ class FlightID:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
         tight = None
         if self._polytope_any:
-            tight = tight_facets(
-                thrust,
-                self._bases,
-                self._k_facet_start,
-                self._k_facet_count,
-                self._k_facets,
-                self._k_offsets,
-                self._k_apex,
-                ACTIVE_TOL,
-            )
+            tight = tight_facets(thrust, *self._tight_args)
         active = active_labels(
             self._labels,
             [r.name for r in self.model.rotors],
