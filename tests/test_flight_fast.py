@@ -197,3 +197,37 @@ def test_cone_fast_path_is_as_accurate_as_the_reference_on_dynarm4x2() -> None:
         )
         assert a.objective == pytest.approx(c.objective, abs=1e-8)
         assert a.residual <= 1e-9
+
+
+@pytest.mark.parametrize("robot_name", ["dynarm3", "dynarm4x2"])
+def test_compiled_rotor_terms_equal_the_numpy_formulas(robot_name: str) -> None:
+    """FlightModel.compute's compiled B_vector, axes and symmetric M against the numpy formulas
+    they replaced, from Pinocchio's data at the same state."""
+    import pinocchio as pin
+
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]))
+    rng = np.random.default_rng(13)
+    for _ in range(5):
+        q = fm.configuration(rng.uniform(-0.5, 0.5, fm.n_joints), rng.normal(size=3),
+                             np.concatenate([rng.normal(0, 0.3, 3), [1.0]]))  # fmt: skip
+        t = fm.compute(q, rng.normal(size=fm.nv))
+        M = pin.crba(fm.model, fm.data, q)
+        np.testing.assert_allclose(t.mass_matrix, np.triu(M) + np.triu(M, 1).T, atol=1e-12)
+        pin.computeJointJacobians(fm.model, fm.data, q)
+        pin.updateFramePlacements(fm.model, fm.data)
+        for i, rotor in enumerate(fm.rotors):
+            J = pin.getFrameJacobian(fm.model, fm.data, rotor.frame_id, pin.LOCAL)
+            R_wr = fm.data.oMf[rotor.frame_id].rotation
+            R_wp = fm.data.oMf[rotor.parent_frame_id].rotation
+            B_i = (J[:3] + rotor.sigma * J[3:]).T @ R_wr.T
+            np.testing.assert_allclose(t.thrust_map_vector[:, 3 * i : 3 * i + 3], B_i, atol=1e-12)
+            np.testing.assert_allclose(t.rotor_axis_world[i], R_wr[:, 2], atol=1e-15)
+            np.testing.assert_allclose(
+                t.nominal_axis_world[i], R_wp @ rotor.nominal_axis_parent, atol=1e-12
+            )
+            np.testing.assert_allclose(
+                t.roll_axis_world[i], R_wp @ rotor.roll_axis_parent, atol=1e-12
+            )
+            np.testing.assert_allclose(
+                t.rotor_pos_world[i], fm.data.oMf[rotor.frame_id].translation, atol=1e-15
+            )

@@ -36,7 +36,11 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
-from dynarm_cli.model.kernels import thrust_map_from_jacobians
+from dynarm_cli.model.kernels import (
+    symmetric_from_upper,
+    thrust_map_from_jacobians,
+    vector_thrust_terms,
+)
 from dynarm_cli.model.robot import RobotModel
 
 FloatArray = NDArray[np.float64]
@@ -148,6 +152,9 @@ class FlightModel:
         self.sigma: FloatArray = robot.sigma.copy()
         self._rotor_frames = tuple(r.frame_id for r in self.rotors)
         self._zero_v = np.zeros(self.nv)
+        self._parent_frames = tuple(r.parent_frame_id for r in self.rotors)
+        self._nominal_parent = np.array([r.nominal_axis_parent for r in self.rotors]).reshape(-1, 3)
+        self._roll_parent = np.array([r.roll_axis_parent for r in self.rotors]).reshape(-1, 3)
 
     def _frame(self, fixed_frame_id: int) -> int:
         name = self.robot.model.frames[fixed_frame_id].name
@@ -246,8 +253,7 @@ class FlightModel:
     def compute(self, q: FloatArray, v: FloatArray) -> FlightTerms:
         """All terms at (q, v): M, h, both rotor maps, rotor axes and the end-effector task terms."""
         model, data = self.model, self.data
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle
+        M = symmetric_from_upper(pin.crba(model, data, q))  # crba fills the upper triangle
         h = np.array(pin.nonLinearEffects(model, data, q, v))
         pin.computeJointJacobians(model, data, q)
         pin.forwardKinematics(model, data, q, v, self._zero_v)
@@ -258,20 +264,16 @@ class FlightModel:
             for fid in self._rotor_frames
         )
         B_axis = thrust_map_from_jacobians(jacobians, self.sigma)
-        nr = self.nr
-        B_vec = np.empty((self.nv, 3 * nr))
-        axis = np.empty((nr, 3))
-        nominal = np.empty((nr, 3))
-        roll = np.empty((nr, 3))
-        pos = np.empty((nr, 3))
-        for i, (rotor, J) in enumerate(zip(self.rotors, jacobians, strict=True)):
-            R_wr = data.oMf[rotor.frame_id].rotation
-            B_vec[:, 3 * i : 3 * i + 3] = (J[:3] + rotor.sigma * J[3:]).T @ R_wr.T
-            axis[i] = R_wr[:, 2]
-            R_wp = data.oMf[rotor.parent_frame_id].rotation
-            nominal[i] = R_wp @ rotor.nominal_axis_parent
-            roll[i] = R_wp @ rotor.roll_axis_parent
-            pos[i] = data.oMf[rotor.frame_id].translation
+        oMf = data.oMf
+        B_vec, axis, nominal, roll = vector_thrust_terms(
+            jacobians,
+            self.sigma,
+            np.array([oMf[f].rotation for f in self._rotor_frames]).reshape(-1, 3, 3),
+            np.array([oMf[f].rotation for f in self._parent_frames]).reshape(-1, 3, 3),
+            self._nominal_parent,
+            self._roll_parent,
+        )
+        pos = np.array([oMf[f].translation for f in self._rotor_frames]).reshape(-1, 3)
         aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         J_ee = np.asarray(pin.getFrameJacobian(model, data, self.ee_frame_id, aligned))
         drift = pin.getFrameClassicalAcceleration(model, data, self.ee_frame_id, aligned).linear
