@@ -36,8 +36,11 @@ from dynarm_cli.log.scene import RobotScene
 from dynarm_cli.metrics.summary import RunSummary, RunTiming, summarize, write_summary
 from dynarm_cli.model.tf_tree import robot_scene
 from dynarm_cli.pipeline.build import load_robot
+from dynarm_cli.pipeline.flight_runs import flight_to_files
+from dynarm_cli.pipeline.flight_setup import is_flight
 from dynarm_cli.pipeline.plan import prepare_plan, run_plan
 from dynarm_cli.pipeline.simulate import SimOutcome, prepare_simulation, run_simulation
+from dynarm_cli.runs.dataset import Dataset
 from dynarm_cli.runs.sources.dynarm import load_log
 from dynarm_cli.scenario import Scenario
 
@@ -54,6 +57,8 @@ class RunFiles:
     log: Path
     summary_path: Path
     summary: RunSummary
+    #: the log as read back for the summary (what :func:`load_log` of ``log`` returns)
+    dataset: Dataset | None = None
 
 
 def remove_superseded(out_dir: Path, log_path: Path) -> None:
@@ -75,13 +80,16 @@ def _writer(s: Scenario, log_path: Path, meta: LogMeta) -> McapLogWriter:
 
 
 def _summarize_to_file(log_path: Path, out_dir: Path, timing: RunTiming | None) -> RunFiles:
-    summary = summarize(load_log(log_path), timing)
+    dataset = load_log(log_path)
+    summary = summarize(dataset, timing)
     write_summary(summary, out_dir / SUMMARY)
-    return RunFiles(log_path, out_dir / SUMMARY, summary)
+    return RunFiles(log_path, out_dir / SUMMARY, summary, dataset)
 
 
 def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
     """Plan ``s`` into ``out_dir/plan.mcap`` and ``out_dir/summary.json`` (module docstring)."""
+    if is_flight(s):  # base: floating (docs/flight.md)
+        return flight_to_files(s, out_dir, "plan", progress)
     meta = prepare_plan(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / PLAN_LOG
@@ -93,6 +101,8 @@ def plan_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) 
 
 def simulate_to_files(s: Scenario, out_dir: Path, progress: Progress | None = None) -> RunFiles:
     """Simulate ``s`` into ``out_dir/sim.mcap`` and ``out_dir/summary.json`` (module docstring)."""
+    if is_flight(s):  # base: floating (docs/flight.md)
+        return flight_to_files(s, out_dir, "sim", progress)
     meta = prepare_simulation(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / SIM_LOG

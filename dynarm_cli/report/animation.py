@@ -4,7 +4,7 @@
 (``fps`` frames per second of video, ``speed`` seconds of run per second of video);
 :func:`write_animation` draws them with matplotlib, blitting the moving artists over a
 background drawn once, and writes the frames with imageio-ffmpeg (MP4, H.264) or Pillow (GIF)
-to a temporary file renamed into place; :func:`animation_html` embeds the file in the HTML
+to a temporary file renamed into place; :func:`animation_section` embeds the file in the HTML
 report.
 """
 
@@ -27,6 +27,7 @@ from dynarm_cli.report.arm_motion import (
     choose_view,
     frame_times,
 )
+from dynarm_cli.report.html_page import HtmlSection
 
 __all__ = [
     "SUFFIXES",
@@ -35,7 +36,7 @@ __all__ = [
     "AnimationError",
     "AnimationResult",
     "ArmMotion",
-    "animation_html",
+    "animation_section",
     "arm_motion",
     "choose_view",
     "frame_times",
@@ -270,12 +271,11 @@ def _write_mp4(scene: _Scene, tmp: Path, fps: float) -> None:
         writer.close()
 
 
-def animation_html(path: Path) -> str:
-    """An HTML ``<section id="animation">`` embedding the GIF or MP4 at ``path`` (base64), for
-    the self-contained report.
+def animation_section(path: Path) -> HtmlSection:
+    """The HTML report's section embedding the GIF or MP4 at ``path`` (base64, self-contained).
 
     Raises:
-        AnimationError: ``path`` is not a ``.gif`` / ``.mp4`` file.
+        AnimationError: ``path`` is not a ``.gif`` / ``.mp4`` file, or it does not exist.
     """
     import base64
     import html
@@ -294,9 +294,9 @@ def animation_html(path: Path) -> str:
             f"<video controls loop muted playsinline {style} "
             f'src="data:video/mp4;base64,{data}" aria-label="{html.escape(alt)}"></video>'
         )
-    return (
-        '<section id="animation"><h2>The arm in motion</h2>\n<figure>'
-        f"{media}<figcaption>{html.escape(path.name)}: the first run's arm from its /tf "
+    body = (
+        f"<figure>{media}<figcaption>{html.escape(path.name)}: the first run's arm from its /tf "
         "(or forward kinematics), thrust arrows λ·scale long, the end-effector target path "
-        "dashed (dynarm animate).</figcaption></figure></section>\n"
+        "dashed (dynarm animate).</figcaption></figure>"
     )
+    return HtmlSection(key="animation", title="The arm in motion", html=body)

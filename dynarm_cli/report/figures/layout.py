@@ -14,12 +14,21 @@ from matplotlib.figure import Figure, FigureBase, SubFigure
 from dynarm_cli.report.figures.baselines import draw_baselines
 from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
 from dynarm_cli.report.figures.motion import draw_fig5, moving_joints
+from dynarm_cli.report.figures.robot_run import (
+    draw_robot_actuators,
+    draw_robot_id_check,
+    draw_robot_solve_time,
+    draw_robot_topics,
+    draw_robot_tracking,
+)
 from dynarm_cli.report.figures.tracking import draw_fig7, draw_fig8, draw_fig9
 from dynarm_cli.report.figures.weights import draw_fig6
 from dynarm_cli.report.select import PlannedFigure
 
 #: Figure width [in] (a two-column paper's text width).
 FIG_WIDTH = 7.2
+#: Decimals of the frozen axes positions (figure fractions).
+LAYOUT_DIGITS = 7
 #: Most tick intervals per axis (fewer, larger tick labels lay out and draw faster).
 TICK_BINS = 6
 
@@ -32,6 +41,22 @@ _DRAW: dict[str, Callable[[FigureBase, PlannedFigure, DrawContext], None]] = {
     "fig8": draw_fig8,
     "fig9": draw_fig9,
     "baselines": draw_baselines,
+    "robot-tracking": draw_robot_tracking,
+    "robot-actuators": draw_robot_actuators,
+    "robot-id-check": draw_robot_id_check,
+    "robot-solve-time": draw_robot_solve_time,
+    "robot-topics": draw_robot_topics,
+}
+#: Height [in] of the figure kinds of fixed size.
+_HEIGHTS: dict[str, float] = {
+    "fig7": 5.2,
+    "fig8": 3.6,
+    "fig9": 5.6,
+    "robot-tracking": 5.4,
+    "robot-actuators": 3.6,
+    "robot-id-check": 3.4,
+    "robot-solve-time": 2.8,
+    "robot-topics": 5.6,
 }
 
 
@@ -43,19 +68,13 @@ def figure_size(planned: PlannedFigure) -> tuple[float, float]:
         return FIG_WIDTH, 3.1 + 1.75 * rows
     if kind == "fig6":
         return FIG_WIDTH, 1.45 * len(planned.logs) + 1.3
-    if kind == "fig7":
-        return FIG_WIDTH, 5.4
-    if kind == "fig8":
-        return FIG_WIDTH, 3.3
-    if kind == "fig9":
-        return FIG_WIDTH, 5.6
-    return FIG_WIDTH, 5.4
+    return FIG_WIDTH, _HEIGHTS.get(kind, 5.4)
 
 
 def _caption_lines(planned: PlannedFigure, width: int = 125) -> list[str]:
     """Title and caption wrapped for the bottom of a PDF page."""
     spec = planned.spec
-    number = spec.key.replace("fig", "Fig. ") if spec.key.startswith("fig") else spec.key
+    number = spec.number or spec.key
     return textwrap.wrap(f"{number}: {spec.title}. {spec.caption}", width)
 
 
@@ -122,3 +141,12 @@ def _freeze_layout(fig: Figure) -> None:
     if engine is not None:
         engine.execute(fig)
         fig.set_layout_engine(None)
+    # The layout solver's positions can differ in the 12th digit between two builds in one
+    # process; the PDF prints 10 decimals of a point. Rounded positions make the pages the same.
+    # (+ 0.0 turns a rounded -0.0 into 0.0, which the PDF prints as "0", not "-0".)
+    for ax in fig.get_axes():
+        x0, y0, w, h = (round(float(v), LAYOUT_DIGITS) + 0.0 for v in ax.get_position().bounds)
+        ax.set_position((x0, y0, w, h))
+    for sub in fig.subfigs:
+        box = sub.bbox_relative
+        box.set_points(np.round(box.get_points(), LAYOUT_DIGITS) + 0.0)
