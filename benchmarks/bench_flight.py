@@ -186,6 +186,10 @@ def main() -> None:
             f"{med[name] * scale:8.1f} {goal_s}"
         )
     print(f"polyhedral, daqp's own API vs qpsolvers' daqp: max |Δf| = {dx:.1e} N")
+    # for run_all.py's table: prototype-scale medians [µs] and the ratios to the fixed-base step
+    for key, name in (("cone", "flight cone"), ("polyhedral", "flight polyhedral")):
+        print(f"RESULT flight_{key}_norm_us={med[name] * scale:.4g}")
+        print(f"RESULT flight_{key}_ratio={med[name] / base:.4g}")
 
 
 if __name__ == "__main__":

@@ -95,6 +95,14 @@ def _table(results: dict[str, float]) -> None:
         ("DART-alone RTF, Fig. 5 / Fig. 8", ("dart_rtf_fig5_case_C", "dart_rtf_fig8_figure_eight")),
         ("ID step [µs], dynarm3 / dynarm4x2", ("id_us_dynarm3", "id_us_dynarm4x2")),
         ("paper suite CPU [s] (all processes)", ("suite_cpu_s",)),
+        (
+            "flight ID step [µs, prototype scale], cone / polyhedral (issue 15: ≤ 100 / ≤ 40)",
+            ("flight_cone_norm_us", "flight_polyhedral_norm_us"),
+        ),
+        (
+            "flight ID step / fixed-base step, cone / polyhedral",
+            ("flight_cone_ratio", "flight_polyhedral_ratio"),
+        ),
     ]
     for label, keys in extra:
         values = " / ".join(f"{results[k]:.3g}" if k in results else "—" for k in keys)
