@@ -32,13 +32,23 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import clarabel
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
 from scipy import sparse
 
-from dynarm_cli.control.flight_polytope import perpendicular_basis, thrust_polytope
+from dynarm_cli.control.flight_backends import (
+    active_labels,
+    build_clarabel,
+    solve_daqp,
+    solve_qpsolvers,
+)
+from dynarm_cli.control.flight_kernels import (
+    consistent_result,
+    fill_thrust_rows,
+    limit_codes,
+    tight_facets,
+)
+from dynarm_cli.control.flight_polytope import stacked_facets, thrust_polytope
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -63,6 +73,9 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "tol_gap_rel": 1e-10,
     "tol_feas": 1e-10,
     "max_iter": 200,
+    # Off: on these small, well-scaled KKT systems it changes x by ~1e-14 and costs ~25 % of
+    # the solve (docs/performance.md, "Flight ID step").
+    "iterative_refinement_enable": False,
 }
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
@@ -133,6 +146,14 @@ class FlightID:
         )
         self._p_rows, self._p_cols = prows, pcols
         self._p_indptr = np.concatenate([[0], np.cumsum(np.bincount(pcols, minlength=self.nx))])
+        self._kernel_layout()
+        #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
+        #: qpsolvers (the reference path).
+        self.direct_api = solver == "daqp"
+        ne, ni = self.n_eq, self.n_ineq
+        self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
+        self._daqp_sense[:ne] = 5  # equality rows: active and immutable
+        self._daqp_lower = np.full(ne + ni, -1e30)
 
     # -- structure (built once) ----------------------------------------------------------------
 
@@ -175,6 +196,59 @@ class FlightID:
         for name, size in rows.items():
             self._blocks[name] = start
             start += size
+
+    def _kernel_layout(self) -> None:
+        """Row indices and facet data of the thrust rows for :func:`fill_thrust_rows`."""
+        m, nr = self.model, self.model.nr
+        self._task_maps = {
+            "base": np.eye(6, m.nv) if m.n_base else None,
+            "joints": np.eye(m.n_joints, m.nv, m.n_base),
+        }
+        n, it, iu = m.n_joints, self._it, self._iu
+        w2 = (
+            self.weights.thrust
+            if self.thrust_model == "axis"
+            else np.repeat(self.weights.thrust, 3)
+        )
+        self._P_static = np.zeros((self.nx, self.nx))
+        self._P_static[np.arange(m.nv), np.arange(m.nv)] = 2.0 * self.weights.acceleration
+        self._P_static[it + np.arange(n), it + np.arange(n)] = 2.0 * self.weights.torque
+        self._P_static[iu + np.arange(self.nu), iu + np.arange(self.nu)] = 2.0 * w2
+        self._bases = np.zeros((nr, 3, 3))  # perpendicular_basis(n_i, roll_i) of this step
+        dir_count = np.array(self._dir_eq or [0] * nr, dtype=np.int64)
+        self._k_dir_count = dir_count
+        self._k_dir_row = self._blocks["dir_eq"] + np.concatenate([[0], np.cumsum(dir_count)[:-1]])
+        per = np.array(self._thrust_rows or [0] * nr, dtype=np.int64)
+        self._k_thrust_row = self._blocks["thrust"] + np.concatenate([[0], np.cumsum(per)[:-1]])
+        (
+            self._k_facet_start,
+            self._k_facet_count,
+            self._k_facets,
+            self._k_offsets,
+            self._k_apex,
+        ) = stacked_facets(self._polytopes)
+        self._k_soc_row = np.full(nr, -1, dtype=np.int64)
+        for k, (i, kind) in enumerate(self._soc):
+            if kind == "direction":
+                self._k_soc_row[i] = self.n_eq + self.n_ineq + 4 * k
+        self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
+        self._fill_args = (
+            self._iu, self._k_dir_row, self._k_dir_count, self._k_thrust_row,
+            self._k_facet_start, self._k_facet_count, self._k_facets, self.form == "polyhedral",
+            self._k_soc_row, self._k_cos, self._bases,
+        )  # fmt: skip
+        self._tight_args = (
+            self._bases, self._k_facet_start, self._k_facet_count, self._k_facets,
+            self._k_offsets, self._k_apex, ACTIVE_TOL,
+        )  # fmt: skip
+        self._polytope_any = any(p is not None for p in self._polytopes)
+        self._cone_gimbal = [
+            self.thrust_model == "vector"
+            and self.form == "cone"
+            and r.gimbal_dofs > 0
+            and r.gimbal_range < _HALF_SPACE
+            for r in m.rotors
+        ]
 
     def _rotor_cols(self, i: int) -> slice:
         return slice(self._iu + 3 * i, self._iu + 3 * i + 3)
@@ -262,9 +336,8 @@ class FlightID:
             if t == "ee":
                 A[r : r + 3, :nv] = Jt
             b[r : r + self._task_dim(t)] = at
-        P[:] = 0.0
+        P[:] = self._P_static
         q[:] = 0.0
-        P[np.arange(nv), np.arange(nv)] = 2.0 * self.weights.acceleration
         for t in self.soft:
             Jt, at = tasks[t]
             if Jt is None or at is None:
@@ -272,61 +345,24 @@ class FlightID:
             w = getattr(self.weights, t)
             P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
             q[:nv] -= 2.0 * Jt.T @ (w * at)
-        it, iu = self._it, self._iu
-        P[it + np.arange(m.n_joints), it + np.arange(m.n_joints)] = 2.0 * self.weights.torque
-        w2 = (
-            self.weights.thrust
-            if self.thrust_model == "axis"
-            else np.repeat(self.weights.thrust, 3)
-        )
-        P[iu + np.arange(self.nu), iu + np.arange(self.nu)] = 2.0 * w2
         if self.thrust_model == "vector":
-            self._fill_thrust_rows(terms)
+            fill_thrust_rows(
+                A, terms.rotor_axis_world, terms.nominal_axis_world, terms.roll_axis_world,
+                *self._fill_args,
+            )  # fmt: skip
 
     def _task_terms(
         self, terms: FlightTerms, targets: FlightTargets
     ) -> dict[str, tuple[FloatArray | None, FloatArray | None]]:
-        m = self.model
-        nv, nb = m.nv, m.n_base
         out: dict[str, tuple[FloatArray | None, FloatArray | None]] = {}
-        if nb:
-            out["base"] = (np.eye(6, nv), targets.base)
+        if self.model.n_base:
+            out["base"] = (self._task_maps["base"], targets.base)
         out["ee"] = (
             terms.ee_jacobian_world,
             None if targets.ee is None else np.asarray(targets.ee) - terms.ee_drift_world,
         )
-        out["joints"] = (np.eye(m.n_joints, nv, nb), targets.joints)
+        out["joints"] = (self._task_maps["joints"], targets.joints)
         return out
-
-    def _fill_thrust_rows(self, terms: FlightTerms) -> None:
-        A, m = self._A, self.model
-        r = self._blocks["dir_eq"]
-        for i, count in enumerate(self._dir_eq):
-            cols = self._rotor_cols(i)
-            if count == 1:
-                A[r, cols] = terms.roll_axis_world[i]
-            elif count == 2:
-                basis = perpendicular_basis(terms.rotor_axis_world[i])
-                A[r : r + 2, cols] = basis[:, :2].T
-            r += count
-        r = self._blocks["thrust"]
-        for i, count in enumerate(self._thrust_rows):
-            cols, n_i = self._rotor_cols(i), terms.nominal_axis_world[i]
-            A[r, cols] = -n_i
-            poly = self._polytopes[i]
-            if self.form == "polyhedral":
-                if poly is None:
-                    A[r + 1, cols] = n_i
-                else:
-                    basis = perpendicular_basis(n_i, terms.roll_axis_world[i])
-                    A[r + 1 : r + count, cols] = poly[0] @ basis.T
-            r += count
-        r = self.n_eq + self.n_ineq
-        for i, kind in self._soc:
-            if kind == "direction":
-                cols = self._rotor_cols(i)
-                A[r, cols] = -terms.nominal_axis_world[i] / np.cos(m.rotors[i].gimbal_range)
-            r += 4
 
     def solve(self, terms: FlightTerms, targets: FlightTargets, t: float = 0.0) -> FlightIDResult:
         """(q̈, τ, f) of this step. Raises :class:`FlightInfeasibleError` when the limits and hard
@@ -335,6 +371,8 @@ class FlightID:
         self._fill(terms, targets)
         if self.solver == "clarabel":
             x, status = self._solve_clarabel(t)
+        elif self.direct_api:
+            x, status = self._solve_daqp(t)
         else:
             x, status = self._solve_qpsolvers(t)
         return self._result(terms, targets, x, status, start)
@@ -346,18 +384,9 @@ class FlightID:
             shape = (self._rows, self.nx)
             A = sparse.csc_matrix((a_data, self._csc_rows, self._csc_indptr), shape=shape)
             P = sparse.csc_matrix((p_data, self._p_rows, self._p_indptr), shape=(self.nx,) * 2)
-            cones: list[Any] = [
-                clarabel.ZeroConeT(self.n_eq),
-                clarabel.NonnegativeConeT(self.n_ineq),
-            ]
-            cones += [clarabel.SecondOrderConeT(4) for _ in self._soc]
-            settings = clarabel.DefaultSettings()
-            settings.verbose = False
-            settings.presolve_enable = False
-            settings.input_sparse_dropzeros = False
-            for key, value in self._options.items():
-                setattr(settings, key, value)
-            self._clarabel = clarabel.DefaultSolver(P, self._q, A, self._b, cones, settings)
+            self._clarabel = build_clarabel(
+                P, self._q, A, self._b, self.n_eq, self.n_ineq, len(self._soc), self._options
+            )
         else:
             self._clarabel.update(P=p_data, q=self._q, A=a_data, b=self._b)
         sol = self._clarabel.solve()
@@ -368,20 +397,29 @@ class FlightID:
             raise FlightSolverError(f"t={t:.4f} s: flight ID: clarabel ended with status {status}")
         return np.asarray(sol.x, dtype=float), "optimal" if status == "Solved" else status
 
-    def _solve_qpsolvers(self, t: float) -> tuple[FloatArray, str]:
-        ne, ni = self.n_eq, self.n_ineq
-        problem = qpsolvers.Problem(
+    def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
+        rows = self.n_eq + self.n_ineq
+        x = solve_daqp(
             self._P,
             self._q,
-            G=self._A[ne : ne + ni],
-            h=self._b[ne : ne + ni],
-            A=self._A[:ne],
-            b=self._b[:ne],
+            self._A[:rows],
+            self._b[:rows],
+            self.n_eq,
+            self._daqp_lower,
+            self._daqp_sense,
+            self._options,
         )
-        sol = qpsolvers.solve_problem(problem, solver=self.solver, **self._options)
-        if sol.x is None or not sol.x.size or not np.all(np.isfinite(sol.x)):
+        if x is None:
             raise self._infeasible(t, "no solution")
-        return np.asarray(sol.x, dtype=float), "optimal" if sol.found else "unverified"
+        return x, "optimal"
+
+    def _solve_qpsolvers(self, t: float) -> tuple[FloatArray, str]:
+        x, found = solve_qpsolvers(
+            self._P, self._q, self._A, self._b, self.n_eq, self.n_ineq, self.solver, self._options
+        )
+        if x is None:
+            raise self._infeasible(t, "no solution")
+        return x, "optimal" if found else "unverified"
 
     def _infeasible(self, t: float, status: str) -> FlightInfeasibleError:
         hard = ", ".join(self.hard) or "none"
@@ -402,36 +440,55 @@ class FlightID:
         start: float,
     ) -> FlightIDResult:
         m = self.model
-        nv, nb = m.nv, m.n_base
-        qdd = x[:nv].copy()
-        u = x[self._iu :]
-        B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        gen_thrust = B @ u
-        raw = terms.mass_matrix @ qdd + terms.bias - gen_thrust
-        raw[nb:] -= x[self._it : self._iu]
-        correction = 0.0
-        if nb:
-            r_base = terms.mass_matrix[:nb] @ qdd + terms.bias[:nb] - gen_thrust[:nb]
-            delta = np.linalg.solve(terms.mass_matrix[:nb, :nb], -r_base)
-            qdd[:nb] += delta
-            correction = float(np.abs(delta).max())
-        rhs = terms.mass_matrix @ qdd + terms.bias - gen_thrust
-        tau = rhs[nb:].copy()
-        residual_rows = rhs.copy()
-        residual_rows[nb:] -= tau
-        if self.thrust_model == "vector":
-            thrust = u.reshape(m.nr, 3).copy()
-        else:
-            thrust = u[:, None] * terms.rotor_axis_world
-        magnitude = np.linalg.norm(thrust, axis=1)
-        lim, slack = self.limits, 1e-6
-        if (
-            np.any(tau > lim.tau_max + slack)
-            or np.any(tau < lim.tau_min - slack)
-            or np.any(magnitude > lim.thrust_max + slack)
-        ):
+        qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
+        thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
+        vector = self.thrust_model == "vector"
+        correction, residual, solver_residual = consistent_result(
+            terms.mass_matrix,
+            terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            np.ascontiguousarray(x, dtype=float),
+            m.n_base,
+            self._it,
+            self._iu,
+            vector,
+            terms.rotor_axis_world,
+            terms.nominal_axis_world,
+            qdd,
+            tau,
+            thrust,
+            magnitude,
+            along,
+        )
+        lim = self.limits
+        outside, joint, rotor_code = limit_codes(
+            tau,
+            lim.tau_min,
+            lim.tau_max,
+            magnitude,
+            along,
+            lim.thrust_min,
+            lim.thrust_max,
+            1e-6,
+            ACTIVE_TOL,
+        )
+        if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
-        active = self._active(terms, tau, thrust, magnitude, u)
+        tight = None
+        if self._polytope_any:
+            tight = tight_facets(thrust, *self._tight_args)
+        active = active_labels(
+            self._labels,
+            [r.name for r in self.model.rotors],
+            joint,
+            rotor_code,
+            tight,
+            self._cone_gimbal,
+            magnitude,
+            along,
+            self._k_cos,
+            ACTIVE_TOL,
+        )
         tasks = self._task_terms(terms, targets)
         objective = float(
             tau @ (self.weights.torque * tau)
@@ -449,8 +506,8 @@ class FlightID:
             thrust=thrust,
             thrust_magnitude=magnitude,
             status=status,
-            residual=float(np.abs(residual_rows).max()),
-            solver_residual=float(np.abs(raw).max()),
+            residual=residual,
+            solver_residual=solver_residual,
             qdd_correction=correction,
             active_limits=active,
             solve_time=time.perf_counter() - start,
@@ -459,45 +516,3 @@ class FlightID:
             form=self.form,
             thrust_model=self.thrust_model,
         )
-
-    def _active(
-        self,
-        terms: FlightTerms,
-        tau: FloatArray,
-        thrust: FloatArray,
-        magnitude: FloatArray,
-        u: FloatArray,
-    ) -> tuple[str, ...]:
-        lim, out = self.limits, []
-        for k, name in enumerate(self._labels):
-            if tau[k] >= lim.tau_max[k] - ACTIVE_TOL:
-                out.append(f"{name}:max")
-            elif tau[k] <= lim.tau_min[k] + ACTIVE_TOL:
-                out.append(f"{name}:min")
-        for i, rotor in enumerate(self.model.rotors):
-            label = f"thrust.{rotor.name}"
-            along = float(thrust[i] @ terms.nominal_axis_world[i])
-            if self.thrust_model == "axis":
-                along = float(u[i])
-            if magnitude[i] >= lim.thrust_max[i] - ACTIVE_TOL:
-                out.append(f"{label}:max")
-            elif along <= lim.thrust_min[i] + ACTIVE_TOL:
-                out.append(f"{label}:min")
-            poly = self._polytopes[i]
-            if poly is not None:
-                basis = perpendicular_basis(terms.nominal_axis_world[i], terms.roll_axis_world[i])
-                slack = poly[1] - poly[0] @ (basis.T @ thrust[i])
-                tight = slack <= ACTIVE_TOL
-                if np.any(tight & ~poly[2]) and f"{label}:max" not in out:
-                    out.append(f"{label}:max")
-                if np.any(tight & poly[2]) and magnitude[i] > ACTIVE_TOL:
-                    out.append(f"gimbal.{rotor.name}:range")
-            elif (
-                self.thrust_model == "vector"
-                and rotor.gimbal_dofs > 0
-                and rotor.gimbal_range < _HALF_SPACE
-                and magnitude[i] > ACTIVE_TOL
-                and along <= magnitude[i] * np.cos(rotor.gimbal_range) + ACTIVE_TOL
-            ):
-                out.append(f"gimbal.{rotor.name}:range")
-        return tuple(out)
