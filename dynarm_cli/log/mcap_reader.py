@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import mmap
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -54,7 +54,7 @@ from dynarm_cli.log.records import (
     LogMeta,
 )
 
-__all__ = ["ChannelInfo", "LogData", "log_channels", "read_log"]
+__all__ = ["ChannelInfo", "LogData", "log_channels", "read_log", "read_topics"]
 
 
 @dataclass(frozen=True)
@@ -226,6 +226,44 @@ def iter_messages(
             yield topic_of[cid], log_time, sequence, data
     except Exception as exc:
         raise corrupt_error(path, exc) from exc
+
+
+@dataclass(frozen=True)
+class _Topic:
+    topic: str
+
+
+def read_topics(path: Path, topics: Sequence[str]) -> list[tuple[str, int, bytes]]:
+    """``(topic, log time [ns], CDR bytes)`` of every message on ``topics``, in file order,
+    straight from the indexed chunks (CRC-checked; chunks without those topics are skipped).
+
+    Raises:
+        LogFormatError: missing, not MCAP, truncated or corrupt file.
+    """
+    path = Path(path)
+    with _OpenLog(path) as log:
+        assert log.buf is not None
+        try:
+            summary = log.reader.get_summary()
+        except Exception as exc:
+            raise corrupt_error(path, exc) from exc
+        if summary is None:
+            raise format_error(path, "has no MCAP summary section")
+        wanted = set(topics)
+        ids = {cid for cid, c in summary.channels.items() if c.topic in wanted}
+        if not ids:
+            return []
+        if summary.chunk_indexes:  # only the chunks that hold one of the topics
+            summary.chunk_indexes = [
+                ci for ci in summary.chunk_indexes if ids & set(ci.message_index_offsets)
+            ]
+        channels: list[Any] = [_Topic(t) for t in topics]
+        return [
+            (topic, log_time, bytes(data))
+            for topic, log_time, _, data in iter_messages(
+                log.buf, summary, path, log.reader, channels
+            )
+        ]
 
 
 def read_log(path: Path) -> LogData:

@@ -151,27 +151,20 @@ def read_log_tf(path: Path) -> TfEdges:
     Raises:
         LogFormatError: a TF message that does not decode.
     """
-    from mcap.reader import make_reader
-
     from dynarm_cli.log.channels import TF_MESSAGE, TF_STATIC_TOPIC, TF_TOPIC
     from dynarm_cli.log.mcap_decode import format_error, typestore
+    from dynarm_cli.log.mcap_reader import read_topics
 
     store = typestore()
     tf = TfEdges()
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        for _schema, channel, message in reader.iter_messages(
-            topics=[TF_TOPIC, TF_STATIC_TOPIC], log_time_order=False
-        ):
-            try:
-                msg = store.deserialize_cdr(message.data, TF_MESSAGE)
-            except Exception as exc:
-                raise format_error(
-                    path,
-                    f"is corrupt: a {channel.topic} message at {message.log_time / _NS:.6f} s "
-                    f"does not decode ({type(exc).__name__}: {exc})",
-                ) from exc
-            tf.add_message(
-                channel.topic, msg, message.log_time, static=channel.topic == TF_STATIC_TOPIC
-            )
+    for topic, log_time, data in read_topics(Path(path), [TF_TOPIC, TF_STATIC_TOPIC]):
+        try:
+            msg = store.deserialize_cdr(data, TF_MESSAGE)
+        except Exception as exc:
+            raise format_error(
+                path,
+                f"is corrupt: a {topic} message at {log_time / _NS:.6f} s "
+                f"does not decode ({type(exc).__name__}: {exc})",
+            ) from exc
+        tf.add_message(topic, msg, log_time, static=topic == TF_STATIC_TOPIC)
     return tf
