@@ -29,6 +29,12 @@ class DynamicsTerms:
     thrust_map: FloatArray  # B(q) [N·m/N], (Nq, Nr)
 
 
+def as_6xn(jacobian: np.ndarray) -> np.ndarray:
+    """A Pinocchio Jacobian (or ``data.J`` / ``data.dJ``) as 6×Nv: a single-DoF model's come
+    back as a (6,) vector, which the compiled kernels cannot take."""
+    return jacobian.reshape(6, 1) if jacobian.ndim == 1 else jacobian
+
+
 def thrust_map(robot: RobotModel, data: pin.Data) -> FloatArray:
     """B(q) (Nq, Nr) from the joint Jacobians already in ``data`` (after ``computeJointJacobians``).
 
@@ -41,7 +47,7 @@ def thrust_map(robot: RobotModel, data: pin.Data) -> FloatArray:
         [pin.getFrameJacobian(model, data, fid, local) for fid in robot.rotor_frame_ids]
     )
     if robot.nq == 1:  # Pinocchio returns (6,) for a single-DoF model
-        jacobians = tuple(J.reshape(6, 1) for J in jacobians)
+        jacobians = tuple(as_6xn(J) for J in jacobians)
     return thrust_map_from_jacobians(jacobians, robot.sigma)
 
 
@@ -66,7 +72,8 @@ def rnea_batch(robot: RobotModel, q: FloatArray, qd: FloatArray, qdd: FloatArray
     """
     pool = pin.ModelPool(robot.model, 1)
     tau = pin.rneaInParallel(1, pool, q.T, qd.T, qdd.T)
-    return np.ascontiguousarray(np.asarray(tau, dtype=float).T)
+    # (Nq, N); a single-DoF model's comes back as (N,)
+    return np.ascontiguousarray(np.asarray(tau, dtype=float).reshape(robot.model.nv, len(q)).T)
 
 
 def thrust_map_at(robot: RobotModel, data: pin.Data, q: FloatArray) -> FloatArray:

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from scipy.optimize import lsq_linear
 
 from dynarm_cli.errors import UnreachableTargetError
+from dynarm_cli.model.dynamics import as_6xn
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.kernels import (
     AT_LIMIT_TOL,
@@ -96,7 +97,7 @@ class PositionIK:
         err2 = np.inf
         for it in range(n_iter + 1):
             # One call: forward kinematics and the Jacobian at q (6×Nq, rows [v; ω]).
-            J6 = pin.computeFrameJacobian(model, data, q, fid, lwa)
+            J6 = as_6xn(pin.computeFrameJacobian(model, data, q, fid, lwa))
             p = pin.updateFramePlacement(model, data, fid).translation
             # Checks convergence first; a step taken after the last allowed iteration is unused.
             code, err2 = dls_step(

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from dynarm_cli.model.dynamics import as_6xn
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import IKSettings, PositionIK
 from dynarm_cli.planning.kernels import (
@@ -131,7 +132,7 @@ class JointPlanner:
         J6 = (
             ik.jacobian_ee_world
             if planning
-            else pin.computeFrameJacobian(model, data, q_act, fid, lwa)
+            else as_6xn(pin.computeFrameJacobian(model, data, q_act, fid, lwa))
         )
         qd_des = np.zeros(robot.nq)
         ee_vel = np.empty(3)
@@ -152,14 +153,16 @@ class JointPlanner:
         if s.acceleration == "consistent":
             pin.computeJointJacobiansTimeVariation(model, data, q_act, qd_act)
             shared = planning
-            Jdot = pin.getFrameJacobianTimeVariation(model, data, fid, lwa)
+            Jdot = as_6xn(pin.getFrameJacobianTimeVariation(model, data, fid, lwa))
             drift = Jdot[:3, sk] @ qd_act[sk]
             pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, Jdot, True, qdd_ff)
         elif planning and self.vectoring.from_jacobians:
             # J̇ q̇ from the world Jacobian and its derivative: the pass eq. (8) below needs anyway.
             pin.computeJointJacobiansTimeVariation(model, data, q_des, qd_des)
             shared = True
-            drift = ee_drift_world(data.J, data.dJ, qd_des, self._ee_support, ik.ee_pos_world)
+            drift = ee_drift_world(
+                as_6xn(data.J), as_6xn(data.dJ), qd_des, self._ee_support, ik.ee_pos_world
+            )
             pinv_acceleration(J6, sk, pinv, y, ref.acc_world, drift, J6, False, qdd_ff)
         else:
             # J̇ q̇ is the end effector's classical acceleration at q̈ = 0.

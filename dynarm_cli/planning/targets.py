@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from dynarm_cli.model.dynamics import as_6xn
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import PositionIK
 from dynarm_cli.planning.joint_planner import PlannerSettings, lstsq_pinv
@@ -119,7 +120,7 @@ class TargetPlanner:
                 oMi = self.ik.data.oMi
             else:
                 pin.computeJointJacobians(model, data, ik.q)
-                axes[j] = data.J[3:]
+                axes[j] = as_6xn(data.J)[3:]
                 oMi = data.oMi
             for g, joint in enumerate(self._parent_joints):
                 rotations[j, g] = oMi[joint].rotation
@@ -231,8 +232,8 @@ class ClosedLoopPlanner:
         oMi = data.oMi
         placements = tuple([oMi[j].homogeneous for j in self._joints])
         if not closed_loop_cycle(
-            data.J,
-            data.dJ,
+            as_6xn(data.J),
+            as_6xn(data.dJ),
             placements,
             self._offsets,
             self._masks,

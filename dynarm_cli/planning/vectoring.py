@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from dynarm_cli.model.dynamics import as_6xn
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.kernels import (
     vertical_thrust_angles,
@@ -101,7 +102,16 @@ class VerticalThrustRule:
             oMi = data.oMi
             rotations = tuple([oMi[j].rotation for j in self._parent_joints])
             vertical_thrust_angles_from_jacobians(
-                data.J, data.dJ, qd, qdd, rotations, self._support, self._slots, q_v, qd_v, qdd_v
+                as_6xn(data.J),
+                as_6xn(data.dJ),
+                qd,
+                qdd,
+                rotations,
+                self._support,
+                self._slots,
+                q_v,
+                qd_v,
+                qdd_v,
             )
         return q_v, qd_v, qdd_v
 
