@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import _signal
 import contextlib
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -85,9 +86,64 @@ class _State:
         self.depth = 0  # depth of deferred_signals()
         self.pending: int | None = None  # a signal held by a critical section
         self.raised: int | None = None  # the signal of the Interrupted raised, if any
+        self.held: int | None = None  # a signal held in a callback frame, delivered again
+        self.alarm_saved: tuple[Any] | None = None  # SIGALRM's handler while re-delivering
 
 
 _STATE = _State()
+
+
+#: Frames where an exception raised by the handler would be lost: llvmlite calls back into
+#: Python from C through ctypes while numba compiles, and ctypes prints and drops an exception
+#: raised in a callback ("Exception ignored on calling ctypes callback function"), so the run
+#: went on for seconds after a Ctrl-C. Inside them the signal is held and delivered again.
+_CALLBACK_FRAME_MARKERS = (f"{os.sep}llvmlite{os.sep}",)
+#: Period [s] of the re-delivery of a signal held in such a frame.
+REDELIVERY_PERIOD = 0.02
+
+
+def _in_callback_frame(frame: FrameType | None) -> bool:
+    """Whether ``frame`` or one of its callers runs llvmlite's Python code."""
+    depth = 0
+    while frame is not None and depth < 64:
+        filename = frame.f_code.co_filename
+        if any(marker in filename for marker in _CALLBACK_FRAME_MARKERS):
+            return True
+        frame, depth = frame.f_back, depth + 1
+    return False
+
+
+def _arm_redelivery() -> None:
+    """Deliver the held signal again in :data:`REDELIVERY_PERIOD` (SIGALRM, main thread)."""
+    state = _STATE
+    if state.alarm_saved is None:
+        state.alarm_saved = (signal.getsignal(signal.SIGALRM),)
+        signal.signal(signal.SIGALRM, _redeliver)
+    signal.setitimer(signal.ITIMER_REAL, REDELIVERY_PERIOD)
+
+
+def _disarm_redelivery() -> None:
+    state = _STATE
+    if state.alarm_saved is not None:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        (previous,) = state.alarm_saved
+        signal.signal(signal.SIGALRM, previous if previous is not None else signal.SIG_DFL)
+        state.alarm_saved = None
+
+
+def _redeliver(_signum: int, frame: FrameType | None) -> None:
+    """SIGALRM: raise the signal held in a callback frame, once out of it (or hold it on)."""
+    state = _STATE
+    held = state.held
+    if held is None:
+        _disarm_redelivery()
+        return
+    if _in_callback_frame(frame):
+        signal.setitimer(signal.ITIMER_REAL, REDELIVERY_PERIOD)
+        return
+    state.held = None
+    _disarm_redelivery()
+    _on_signal(held, frame)
 
 
 def _on_signal(signum: int, frame: FrameType | None) -> None:
@@ -98,6 +154,11 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
             state.pending = signum
         return
     if state.stopping:
+        return
+    if _in_callback_frame(frame):  # the exception would be dropped: deliver it again soon
+        if state.held is None:
+            state.held = signum
+        _arm_redelivery()
         return
     state.stopping = True
     state.raised = signum
@@ -131,9 +192,11 @@ def handle_signals() -> Iterator[None]:
         if state.handling == 0:
             for s, handler in previous.items():
                 signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+            _disarm_redelivery()
             state.stopping = False
             state.pending = None
             state.raised = None
+            state.held = None
 
 
 class _Deferred:

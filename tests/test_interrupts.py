@@ -228,3 +228,33 @@ def test_an_interrupt_lost_inside_a_library_error_still_ends_as_interrupted(
     monkeypatch.setattr(cli_main, "_run", run)
     assert cli_main.main([]) == 130
     assert capsys.readouterr().err.startswith("dynarm: interrupted (SIGINT)")
+
+
+def test_a_signal_in_a_ctypes_callback_frame_is_delivered_once_out_of_it() -> None:
+    """llvmlite calls Python back through ctypes while numba compiles, and ctypes drops an
+    exception raised there: the handler holds the signal in such a frame and raises it within
+    REDELIVERY_PERIOD of leaving it (before: the Ctrl-C was lost and the run went on)."""
+    import os
+    import signal as signal_module
+    import sys
+    import time as time_module
+
+    from dynarm_cli import interrupts
+
+    namespace: dict[str, object] = {"sys": sys}
+    fake = os.path.join(os.sep, "site-packages", "llvmlite", "binding", "fake.py")
+    exec(compile("frame = sys._getframe()", fake, "exec"), namespace)  # a frame "in llvmlite"
+    frame = namespace["frame"]
+    with interrupts.handle_signals():
+        try:
+            interrupts._on_signal(signal_module.SIGINT, frame)  # type: ignore[arg-type]
+        except interrupts.Interrupted:
+            pytest.fail("raised inside the callback frame, where ctypes drops it")
+        assert interrupts._STATE.held == signal_module.SIGINT
+        with pytest.raises(interrupts.Interrupted) as caught:
+            deadline = time_module.monotonic() + 2.0
+            while time_module.monotonic() < deadline:  # out of the callback frame: delivered
+                time_module.sleep(0.005)
+    assert caught.value.signum == signal_module.SIGINT
+    assert signal_module.getsignal(signal_module.SIGALRM) in (signal_module.SIG_DFL, None)
+    assert interrupts._STATE.held is None
