@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dynarm_cli.log.cdr import CDR_LE_HEADER
+from dynarm_cli.quaternion import quat_rotate
 
 _NS = 1_000_000_000
 
@@ -183,7 +184,7 @@ class ThrustArrowsEncoder:
         poses = np.asarray(poses, dtype=np.float64).reshape(len(frames), 7)
         #: rotor origins and thrust axes in their TF frames
         self._origin = poses[:, :3].copy()
-        self._axis = np.array([_rotate(p[3:], np.array([0.0, 0.0, 1.0])) for p in poses])
+        self._axis = np.array([quat_rotate(p[3:], np.array([0.0, 0.0, 1.0])) for p in poses])
         self._axis = self._axis.reshape(len(frames), 3)
         for i, frame in enumerate(frames):
             origin = tuple(float(x) for x in self._origin[i])
@@ -210,13 +211,6 @@ class ThrustArrowsEncoder:
         rows = _stamp_rows(t_ns, self.n_rotors, self._row)
         rows["end"] = self._origin + self._axis * (self._scale * np.asarray(thrust))[:, None]
         return self._template.fill(rows)
-
-
-def _rotate(quat_xyzw: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``v`` rotated by the unit quaternion ``quat_xyzw``."""
-    u, w = np.asarray(quat_xyzw[:3], dtype=np.float64), float(quat_xyzw[3])
-    t = 2.0 * np.cross(u, v)
-    return np.asarray(v + w * t + np.cross(u, t), dtype=np.float64)
 
 
 #: Link colour (RGBA): grey-blue.

@@ -22,36 +22,15 @@ from dynarm_cli.log.channels import WORLD_FRAME
 from dynarm_cli.log.scene import RobotScene
 from dynarm_cli.model.robot import FloatArray, RobotModel
 from dynarm_cli.model.urdf_tree import dynamics_urdf, parse_urdf_tree
+from dynarm_cli.quaternion import quat_multiply, quat_rotate
 
-__all__ = ["quat_multiply", "robot_scene", "se3_row"]
+__all__ = ["robot_scene", "se3_row"]
 
 
 def se3_row(m: pin.SE3) -> FloatArray:
     """``[x, y, z, qx, qy, qz, qw]`` of a Pinocchio placement."""
     quat = pin.Quaternion(m.rotation).normalized()
     return np.array([*m.translation, quat.x, quat.y, quat.z, quat.w], dtype=np.float64)
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of ``(..., 4)`` quaternions ``[x, y, z, w]`` (broadcasting)."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        (
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ),
-        axis=-1,
-    )
-
-
-def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``(..., 3)`` vectors rotated by ``(..., 4)`` unit quaternions."""
-    u, w = quat[..., :3], quat[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return np.asarray(v + w * t + np.cross(u, t))
 
 
 def _joint_axis(model: pin.Model, jid: int) -> FloatArray:
@@ -110,7 +89,7 @@ class _MovingEdges:
             out[..., :3] = self.a[:, :3]
             out[..., 3:] = rot
         else:
-            out[..., :3] = self.a[:, :3] + _rotate(
+            out[..., :3] = self.a[:, :3] + quat_rotate(
                 rot, np.broadcast_to(self.b[:, :3], rot[..., :3].shape)
             )
             out[..., 3:] = quat_multiply(rot, self.b[:, 3:])

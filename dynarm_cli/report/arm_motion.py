@@ -19,8 +19,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dynarm_cli.errors import DynarmError
+from dynarm_cli.quaternion import quat_multiply, quat_rotate
 from dynarm_cli.runs.dataset import Dataset
-from dynarm_cli.runs.sources.tf import TfEdges, compose, quat_multiply, quat_rotate
+from dynarm_cli.runs.sources.tf import TfEdges, compose
 
 if TYPE_CHECKING:
     from dynarm_cli.model.robot import RobotModel

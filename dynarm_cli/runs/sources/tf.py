@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from dynarm_cli.quaternion import quat_multiply, quat_rotate
 from dynarm_cli.runs.align import Series
 from dynarm_cli.runs.dataset import Skipped, TopicUse
 from dynarm_cli.runs.sources.collect import Collected
@@ -27,28 +28,6 @@ __all__ = ["TfEdges", "add_link_frames", "quat_multiply", "quat_rotate"]
 _NS = 1_000_000_000
 POS_LABELS = ("x", "y", "z")
 QUAT_LABELS = ("qx", "qy", "qz", "qw")
-
-
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of ``(..., 4)`` quaternions ``[x, y, z, w]``."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        (
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ),
-        axis=-1,
-    )
-
-
-def quat_rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``(..., 3)`` vectors rotated by ``(..., 4)`` unit quaternions ``[x, y, z, w]``."""
-    u, w = quat[..., :3], quat[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return np.asarray(v + w * t + np.cross(u, t))
 
 
 @dataclass
