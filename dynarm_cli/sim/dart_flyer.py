@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.sim.dart_sim import load_skeleton, make_world, rotor_bodies, scale_inertia
 
 FloatArray = NDArray[np.float64]
 
@@ -71,22 +72,12 @@ class DartFlyer:
         mass_scale: float = 1.0,
         inertia_scale: float = 1.0,
     ) -> None:
-        loader = dart.utils.DartLoader()
-        options = dart.utils.DartLoaderOptions()
-        options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FLOATING
-        loader.setOptions(options)
-        base = dart.common.Uri.createFromPath(str(robot.urdf_path))
-        skel = loader.parseSkeletonString(robot.urdf_xml, base)
-        if skel is None:
-            raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
+        skel = load_skeleton(robot, dart.utils.DartLoaderRootJointType.FLOATING)
         if not isinstance(skel.getRootJoint(), dart.dynamics.FreeJoint):
             raise RobotModelError(f"{robot.urdf_path}: DART's root joint is not a FreeJoint")
         self.robot = robot
         self.skeleton = skel
-        self.world = dart.simulation.World()
-        self.world.setGravity(np.array(robot.gravity_world, dtype=float))
-        self.world.setTimeStep(1.0 / step_hz)
-        self.world.addSkeleton(skel)
+        self.world = make_world(robot, skel, step_hz)
         self.dt = 1.0 / step_hz
         self.n = robot.nq
         self.nv = 6 + robot.nq
@@ -103,24 +94,10 @@ class DartFlyer:
         #: Pinocchio velocity index k ↔ DART DoF ``_dof[k]`` (base block: the map T).
         self._dof = np.concatenate([np.arange(6), self._joint_dof])
         self._root_body = skel.getBodyNode(0)
-        model = robot.model
-        self._rotor_bodies = []
-        for rotor in robot.rotors:
-            frame = model.frames[rotor.frame_id]
-            body = skel.getBodyNode(frame.name)
-            if body is None or frame.type != pin.FrameType.BODY:
-                raise RobotModelError(
-                    f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
-                )
-            self._rotor_bodies.append(body)
+        self._rotor_bodies = rotor_bodies(robot, skel)
         self._sigma = [float(v) for v in robot.sigma]
         if mass_scale != 1.0 or inertia_scale != 1.0:
-            for i in range(skel.getNumBodyNodes()):
-                body = skel.getBodyNode(i)
-                inertia = body.getInertia()
-                inertia.setMass(inertia.getMass() * mass_scale)
-                inertia.setMoment(inertia.getMoment() * inertia_scale)
-                body.setInertia(inertia)
+            scale_inertia(skel, mass_scale, inertia_scale)
         self._zero3 = np.zeros(3)
 
     @property

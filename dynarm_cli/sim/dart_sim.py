@@ -17,6 +17,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import dartpy as dart
 import numpy as np
 import pinocchio as pin
@@ -26,6 +28,59 @@ from dynarm_cli.errors import RobotModelError
 from dynarm_cli.model.robot import RobotModel
 
 FloatArray = NDArray[np.float64]
+
+
+def load_skeleton(robot: RobotModel, root: Any) -> Any:
+    """DART's skeleton of ``robot`` with root joint type ``root`` (a
+    ``dart.utils.DartLoaderRootJointType``), parsed from the text Pinocchio loaded (xacro
+    expanded once, locked joints welded), never from the file."""
+    loader = dart.utils.DartLoader()
+    options = dart.utils.DartLoaderOptions()
+    options.mDefaultRootJointType = root
+    loader.setOptions(options)
+    base = dart.common.Uri.createFromPath(str(robot.urdf_path))
+    skel = loader.parseSkeletonString(robot.urdf_xml, base)
+    if skel is None:
+        raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
+    return skel
+
+
+def make_world(robot: RobotModel, skel: Any, step_hz: float) -> Any:
+    """A DART world holding ``skel`` under the robot's gravity, stepping at ``step_hz`` [Hz]."""
+    world = dart.simulation.World()
+    world.setGravity(np.array(robot.gravity_world, dtype=float))
+    world.setTimeStep(1.0 / step_hz)
+    world.addSkeleton(skel)
+    return world
+
+
+def rotor_bodies(robot: RobotModel, skel: Any) -> list[Any]:
+    """DART's body node of each rotor's frame, in rotor order.
+
+    A link frame (BODY) is the frame of DART's body node of that name, wherever the link sits on
+    its Pinocchio joint (a welded propeller link is offset from it).
+    """
+    model = robot.model
+    bodies: list[Any] = []
+    for rotor in robot.rotors:
+        frame = model.frames[rotor.frame_id]
+        body = skel.getBodyNode(frame.name)
+        if body is None or frame.type != pin.FrameType.BODY:
+            raise RobotModelError(
+                f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
+            )
+        bodies.append(body)
+    return bodies
+
+
+def scale_inertia(skel: Any, mass_scale: float, inertia_scale: float) -> None:
+    """Scale every body's mass and rotational inertia (the simulated robot's model mismatch)."""
+    for i in range(skel.getNumBodyNodes()):
+        body = skel.getBodyNode(i)
+        inertia = body.getInertia()
+        inertia.setMass(inertia.getMass() * mass_scale)
+        inertia.setMoment(inertia.getMoment() * inertia_scale)
+        body.setInertia(inertia)
 
 
 class DartArm:
@@ -38,21 +93,10 @@ class DartArm:
         mass_scale: float = 1.0,
         inertia_scale: float = 1.0,
     ) -> None:
-        loader = dart.utils.DartLoader()
-        options = dart.utils.DartLoaderOptions()
-        options.mDefaultRootJointType = dart.utils.DartLoaderRootJointType.FIXED
-        loader.setOptions(options)
-        # The text Pinocchio loaded (xacro expanded once, locked joints welded), never the file.
-        base = dart.common.Uri.createFromPath(str(robot.urdf_path))
-        skel = loader.parseSkeletonString(robot.urdf_xml, base)
-        if skel is None:
-            raise RobotModelError(f"{robot.urdf_path}: DART could not parse the URDF")
+        skel = load_skeleton(robot, dart.utils.DartLoaderRootJointType.FIXED)
         self.robot = robot
         self.skeleton = skel
-        self.world = dart.simulation.World()
-        self.world.setGravity(np.array(robot.gravity_world, dtype=float))
-        self.world.setTimeStep(1.0 / step_hz)
-        self.world.addSkeleton(skel)
+        self.world = make_world(robot, skel, step_hz)
         self.dt = 1.0 / step_hz
         try:
             self._dof = np.array(
@@ -65,33 +109,14 @@ class DartArm:
             raise RobotModelError(f"{robot.urdf_path}: DART has {skel.getNumDofs()} DoFs")
         #: DART's DoF order equals Pinocchio's (both follow the URDF tree): no reindexing.
         self._same_order = bool(np.array_equal(self._dof, np.arange(robot.nq)))
-        model = robot.model
-        self._rotor_bodies = []
-        for rotor in robot.rotors:
-            frame = model.frames[rotor.frame_id]
-            body = skel.getBodyNode(frame.name)
-            # A link frame (BODY) is the frame of DART's body node of that name, wherever the
-            # link sits on its Pinocchio joint (a welded propeller link is offset from it).
-            if body is None or frame.type != pin.FrameType.BODY:
-                raise RobotModelError(
-                    f"{robot.urdf_path}: rotor frame {frame.name} must be a URDF link in DART"
-                )
-            self._rotor_bodies.append(body)
+        self._rotor_bodies = rotor_bodies(robot, skel)
         self._sigma = [float(v) for v in robot.sigma]  # plain floats: read once per rotor per step
         if mass_scale != 1.0 or inertia_scale != 1.0:
-            self._scale_inertia(mass_scale, inertia_scale)
+            scale_inertia(skel, mass_scale, inertia_scale)
         self._forces = np.zeros(robot.nq)
         self._zero3 = np.zeros(3)
         self._f = np.zeros(3)
         self._m = np.zeros(3)
-
-    def _scale_inertia(self, mass_scale: float, inertia_scale: float) -> None:
-        for i in range(self.skeleton.getNumBodyNodes()):
-            body = self.skeleton.getBodyNode(i)
-            inertia = body.getInertia()
-            inertia.setMass(inertia.getMass() * mass_scale)
-            inertia.setMoment(inertia.getMoment() * inertia_scale)
-            body.setInertia(inertia)
 
     @property
     def time(self) -> float:
