@@ -10,7 +10,8 @@ Each control cycle, at the measured state (q, v):
    previous command (no direction to follow).
 2. **Wrench now** — the flight ID over thrust *along each rotor's actual +z*
    (``thrust_model="axis"``, B(q) at the measured gimbal angles) gives the (τ, λ) applied this
-   cycle. Its joint task drives the skeleton joints towards their references and the gimbal joints
+   cycle. Its limits are boxes on τ and λ (no cone), so it is solved by daqp
+   (:data:`APPLIED_SOLVER`) whatever the direction stage's solver. Its joint task drives the skeleton joints towards their references and the gimbal joints
    towards the new command (servo PD: q̈ = Kp (φ_cmd − φ) − Kd φ̇), so τ includes the gimbal torques
    that steer them; the base task is soft (weight ``base_weight``) so a lagging gimbal degrades the
    base tracking for a few cycles instead of making the step infeasible.
@@ -26,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from dynarm_cli.control.flight_polytope import gimbal_angles, perpendicular_basis
 from dynarm_cli.control.flight_qp import FlightID
+from dynarm_cli.control.flight_steering import GimbalSteering
 from dynarm_cli.control.flight_tasks import BaseTarget, PoseGains, base_acceleration_target
 from dynarm_cli.control.flight_types import (
     ConeForm,
@@ -36,9 +37,12 @@ from dynarm_cli.control.flight_types import (
     FlightTargets,
     FlightWeights,
 )
-from dynarm_cli.model.floating import FlightModel
+from dynarm_cli.model.floating import FlightModel, FlightTerms
 
 FloatArray = NDArray[np.float64]
+#: The applied stage's backend: its QP has box limits only (τ, λ along the actual axes), the
+#: active-set solver daqp solves it exactly and ~10× faster than Clarabel's interior point.
+APPLIED_SOLVER = "daqp"
 
 
 @dataclass(frozen=True)
@@ -51,7 +55,8 @@ class FlightControllerSettings:
         base_gains: base-pose PD.
         base_weight: weight of the soft base task in both stages.
         min_thrust_for_direction: below this ‖f_i*‖ [N] the gimbal command is kept.
-        form, solver: cone form through Clarabel, or the polyhedral form with any backend.
+        form, solver: the direction stage: cone form through Clarabel, or the polyhedral form
+            with any backend (the applied stage uses :data:`APPLIED_SOLVER`).
     """
 
     joint_kp: float = 100.0
@@ -115,7 +120,7 @@ class FlightController:
             model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",)
         )
         self.applied_id = FlightID(
-            model, w, limits, "axis", "polyhedral", s.solver, hard_tasks=("joints",)
+            model, w, limits, "axis", "polyhedral", APPLIED_SOLVER, hard_tasks=("joints",)
         )
         robot = model.robot
         self.joint_reference = np.asarray(joint_reference, dtype=float).copy()
@@ -125,7 +130,7 @@ class FlightController:
         self._gimbal = robot.vectoring_idx
         self._skeleton = robot.skeleton_idx
         self.gimbal_command = self.joint_reference[self._gimbal].copy()
-        self._lo, self._hi = robot.q_lower, robot.q_upper
+        self._steering = GimbalSteering(model, s.min_thrust_for_direction)
 
     def set_joint_reference(
         self, q_ref: FloatArray, qd_ref: FloatArray, qdd_ref: FloatArray
@@ -138,33 +143,48 @@ class FlightController:
         self.joint_acceleration_reference[sk] = np.asarray(qdd_ref, dtype=float)[sk]
 
     def _joint_targets(self, qj: FloatArray, qdj: FloatArray) -> FloatArray:
+        """Task accelerations of every joint [rad/s²]: the skeleton PD with feed-forward, and the
+        gimbal servo towards the current :attr:`gimbal_command`."""
         s = self.settings
         a = np.empty_like(qj)
-        sk, gi = self._skeleton, self._gimbal
+        sk = self._skeleton
         a[sk] = (
             self.joint_acceleration_reference[sk]
             + s.joint_kp * (self.joint_reference[sk] - qj[sk])
             + s.joint_kd * (self.joint_velocity_reference[sk] - qdj[sk])
         )
-        a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
+        self._gimbal_targets(a, qj, qdj)
         return a
 
-    def step(self, q: FloatArray, v: FloatArray, t: float = 0.0) -> FlightCommand:
-        """Commands for the measured state (q, v) (free-flyer coordinates) at time ``t`` [s]."""
+    def _gimbal_targets(self, a: FloatArray, qj: FloatArray, qdj: FloatArray) -> None:
+        s, gi = self.settings, self._gimbal
+        a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
+
+    def step(
+        self, q: FloatArray, v: FloatArray, t: float = 0.0, terms: FlightTerms | None = None
+    ) -> FlightCommand:
+        """Commands for the measured state (q, v) (free-flyer coordinates) at time ``t`` [s].
+
+        ``terms``: the model's terms at (q, v) when the caller has them already
+        (:meth:`~dynarm_cli.model.floating.FlightModel.compute`), else computed here.
+        """
         m = self.model
-        terms = m.compute(q, v)
+        if terms is None:
+            terms = m.compute(q, v)
         pos, R = m.base_pose(q)
         base_acc = base_acceleration_target(
             pos, R, v[:6], self.base_target, self.settings.base_gains
         )
         qj, qdj = m.joints(q), np.asarray(v[6:], dtype=float)
+        joint_acc = self._joint_targets(qj, qdj)
         direction = self.direction_id.solve(
-            terms, FlightTargets(base=base_acc, joints=self._joint_targets(qj, qdj)), t
+            terms, FlightTargets(base=base_acc, joints=joint_acc.copy()), t
         )
-        self._steer(terms.nominal_axis_world, terms.roll_axis_world, direction.thrust)
-        applied = self.applied_id.solve(
-            terms, FlightTargets(base=base_acc, joints=self._joint_targets(qj, qdj)), t
+        self._steering.update(
+            terms.nominal_axis_world, terms.roll_axis_world, direction.thrust, self.gimbal_command
         )
+        self._gimbal_targets(joint_acc, qj, qdj)  # the servo towards the new command
+        applied = self.applied_id.solve(terms, FlightTargets(base=base_acc, joints=joint_acc), t)
         return FlightCommand(
             tau=applied.tau,
             thrust=np.einsum("ij,ij->i", applied.thrust, terms.rotor_axis_world),
@@ -174,18 +194,3 @@ class FlightController:
             direction=direction,
             applied=applied,
         )
-
-    def _steer(self, nominal: FloatArray, roll: FloatArray, thrust: FloatArray) -> None:
-        """New gimbal commands from the desired thrust directions."""
-        robot, k = self.model.robot, 0
-        for i, rotor in enumerate(self.model.rotors):
-            dofs = rotor.gimbal_dofs
-            if dofs == 0:
-                continue
-            f = thrust[i]
-            if np.linalg.norm(f) >= self.settings.min_thrust_for_direction:
-                basis = perpendicular_basis(nominal[i], roll[i])  # the gimbal's zero frame
-                idx = list(robot.rotors[i].vectoring_idx)
-                angles = gimbal_angles(basis.T @ f, dofs)
-                self.gimbal_command[k : k + dofs] = np.clip(angles, self._lo[idx], self._hi[idx])
-            k += dofs

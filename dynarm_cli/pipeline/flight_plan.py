@@ -26,8 +26,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from dynarm_cli.control.flight_polytope import gimbal_angles, perpendicular_basis
 from dynarm_cli.control.flight_qp import FlightID
+from dynarm_cli.control.flight_steering import GimbalSteering
 from dynarm_cli.control.flight_tasks import base_acceleration_target, ee_acceleration_target
 from dynarm_cli.control.flight_types import FlightIDResult, FlightTargets
 from dynarm_cli.log.flight_channels import FlightStepRecord
@@ -67,20 +67,10 @@ def gimbal_commands(
     model: FlightModel, terms: FlightTerms, thrust: FloatArray, previous: FloatArray
 ) -> FloatArray:
     """Gimbal angles (robot vectoring-joint order) [rad] pointing each rotor along its f_i;
-    a rotor asked for < 0.5 N keeps its ``previous`` angles. Clipped to the joint limits."""
-    robot = model.robot
-    out, k = previous.copy(), 0
-    for i, rotor in enumerate(model.rotors):
-        dofs = rotor.gimbal_dofs
-        if dofs == 0:
-            continue
-        f = thrust[i]
-        if np.linalg.norm(f) >= 0.5:
-            basis = perpendicular_basis(terms.nominal_axis_world[i], terms.roll_axis_world[i])
-            idx = list(robot.rotors[i].vectoring_idx)
-            angles = gimbal_angles(basis.T @ f, dofs)
-            out[k : k + dofs] = np.clip(angles, robot.q_lower[idx], robot.q_upper[idx])
-        k += dofs
+    a rotor asked for < 0.5 N keeps its ``previous`` angles. Clipped to the joint limits
+    (:class:`~dynarm_cli.control.flight_steering.GimbalSteering`)."""
+    out = np.array(previous, dtype=float)
+    GimbalSteering(model).update(terms.nominal_axis_world, terms.roll_axis_world, thrust, out)
     return out
 
 

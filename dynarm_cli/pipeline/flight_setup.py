@@ -7,10 +7,15 @@ the base target: with the base where it should be, the joint motion that puts th
 its target is the fixed-base IK of ``target − base_position``. The whole-body flight ID then
 decides q̈ (base rows included), τ and the thrust vectors so that the base stays and the joints
 follow.
+
+Those references do not depend on the measured state (the planner runs open loop on the target),
+so a simulation plans them ahead of the cycles, block by block (:class:`JointReferencePlan`), as
+the fixed-base closed loop plans its IK targets (issue 14, :mod:`dynarm_cli.planning.targets`).
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,9 +37,9 @@ from dynarm_cli.pipeline.build import (
 )
 from dynarm_cli.pipeline.flight_realism import base_noise_realism
 from dynarm_cli.pipeline.limits import check_run_size
-from dynarm_cli.planning.joint_planner import JointPlanner
+from dynarm_cli.planning.joint_planner import JointPlanner, JointReference
 from dynarm_cli.scenario import Scenario
-from dynarm_cli.trajectory import Trajectory
+from dynarm_cli.trajectory import EEReference, Trajectory
 
 FloatArray = NDArray[np.float64]
 #: The flight ID's backends: the cone form needs Clarabel; the polyhedral form takes any.
@@ -146,3 +151,63 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
         times=np.arange(n) / s.rate_hz,
         meta=meta,
     )
+
+
+class JointReferencePlan:
+    """The joint references of a flight simulation, planned ahead in blocks of cycles.
+
+    The references of cycle k are those of :meth:`JointPlanner.step` (open loop) on the target
+    ``pos_world[k] − base_position`` at ``times[k]``, in cycle order, after the references at
+    t = 0 that the run starts from (:attr:`first`): the same calls, in the same order, as a
+    planner stepped inside the loop, so the same numbers. ``block_size`` cycles are planned at
+    once (memory stays bounded on long runs); :attr:`plan_time` [s] is the time spent planning.
+
+    Args:
+        planner: the run's planner (stepped by this plan only).
+        base_position: the held base position, world frame [m] (3,).
+        pos_world, vel_world, acc_world: end-effector targets (N, 3) [m, m/s, m/s²], world frame.
+        times: control instants (N,) [s].
+    """
+
+    def __init__(
+        self,
+        planner: JointPlanner,
+        base_position: FloatArray,
+        pos_world: FloatArray,
+        vel_world: FloatArray,
+        acc_world: FloatArray,
+        times: FloatArray,
+        block_size: int = 500,
+    ) -> None:
+        self.planner = planner
+        self._pos = np.asarray(pos_world, dtype=float) - base_position
+        self._vel, self._acc, self._times = vel_world, acc_world, times
+        self._block_size = block_size
+        self.plan_time = 0.0
+        #: the references at t = 0 (the initial posture and the controller's first target)
+        self.first: JointReference = planner.step(
+            EEReference(self._pos[0], vel_world[0], acc_world[0]), 0.0
+        )
+        nq = planner.robot.nq
+        self._start, self._stop = 0, 0
+        self._refs = np.empty((0, 3, nq))
+
+    def _plan_block(self, k: int) -> None:
+        t0 = time.perf_counter()
+        stop = min(k + self._block_size, len(self._times))
+        refs = np.empty((stop - k, 3, self.planner.robot.nq))  # fresh: records keep the rows
+        step = self.planner.step
+        for j in range(k, stop):
+            jr = step(EEReference(self._pos[j], self._vel[j], self._acc[j]), float(self._times[j]))
+            refs[j - k, 0], refs[j - k, 1], refs[j - k, 2] = jr.q_des, jr.qd_des, jr.qdd_ff
+        self._refs, self._start, self._stop = refs, k, stop
+        self.plan_time += time.perf_counter() - t0
+
+    def at(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(q_des [rad], q̇_des [rad/s], q̈_ff [rad/s²]) (n,) of cycle k; cycles asked in order."""
+        if not self._start <= k < self._stop:
+            if k != self._stop:
+                raise ValueError(f"cycle {k} asked out of order (next: {self._stop})")
+            self._plan_block(k)
+        row = self._refs[k - self._start]
+        return row[0], row[1], row[2]

@@ -26,6 +26,7 @@ its target or a non-finite state raises :class:`SimulationDivergedError`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -34,16 +35,15 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
+from dynarm_cli.control.flight_steering import GimbalSteering
 from dynarm_cli.control.flight_tasks import base_acceleration_target
-from dynarm_cli.control.flight_types import FlightIDResult
 from dynarm_cli.errors import ScenarioError, SimulationDivergedError
 from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
-from dynarm_cli.pipeline.flight_plan import gimbal_commands
 from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
-from dynarm_cli.pipeline.flight_setup import FlightSetup, flight_setup
+from dynarm_cli.pipeline.flight_setup import FlightSetup, JointReferencePlan, flight_setup
 from dynarm_cli.pipeline.plan import Progress, StepSink
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
@@ -59,7 +59,7 @@ class FlightSimOutcome:
 
     meta: LogMeta
     steps: int
-    wall_time: float  # [s]
+    wall_time: float  # [s] controller + engine + log, excluding set-up and the plan ahead
     sim_time: float  # [s]
     max_base_position_error: float  # [m]
     max_base_attitude_error: float  # [rad]
@@ -69,11 +69,18 @@ class FlightSimOutcome:
     max_base_position_error_meas: float  # [m]
     max_base_attitude_error_meas: float  # [rad]
     max_ee_error_meas: float  # [m]
+    plan_time: float = 0.0  # [s] the joint references planned ahead of the cycles
 
     @property
     def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
+        """Simulated seconds per wall-clock second (the plan ahead not counted)."""
         return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def real_time_factor_with_plan(self) -> float:
+        """The same, with the time of the references planned ahead counted in."""
+        total = self.wall_time + self.plan_time
+        return self.sim_time / total if total > 0 else float("inf")
 
 
 def prepare_flight_simulation(s: Scenario) -> LogMeta:
@@ -100,6 +107,8 @@ class MultirotorBaseline:
         self.kp, self.kd = kp, kd
         robot = setup.robot
         self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
+        self._steering = GimbalSteering(setup.model)
+        self._zero_v = np.zeros(setup.model.nv)
 
     def step(
         self,
@@ -118,14 +127,15 @@ class MultirotorBaseline:
         M_bb = terms.mass_matrix[:6, :6]
         v_rigid = np.zeros_like(v)
         v_rigid[:6] = v[:6]
-        wrench = M_bb @ a + fm.rnea(q, v_rigid, np.zeros_like(v))[:6]
+        wrench = M_bb @ a + fm.rnea(q, v_rigid, self._zero_v)[:6]
         B_base = terms.thrust_map_vector[:6]
         f = np.linalg.lstsq(B_base, wrench, rcond=None)[0].reshape(-1, 3)
         mag = np.linalg.norm(f, axis=1)
         lam_max = robot.thrust_max
         scale = np.minimum(1.0, lam_max / np.maximum(mag, 1e-12))
         f = f * scale[:, None]
-        self.gimbal_cmd = gimbal_commands(fm, terms, f, self.gimbal_cmd)
+        self.gimbal_cmd = self.gimbal_cmd.copy()
+        self._steering.update(terms.nominal_axis_world, terms.roll_axis_world, f, self.gimbal_cmd)
         lam = np.clip(np.einsum("ij,ij->i", f, terms.rotor_axis_world), robot.thrust_min, lam_max)
         ref = np.array(q_ref, dtype=float)
         ref[list(robot.vectoring_idx)] = self.gimbal_cmd
@@ -139,9 +149,18 @@ class MultirotorBaseline:
 
 
 def run_flight_simulation(
-    s: Scenario, sink: StepSink, progress: Progress | None = None
+    s: Scenario,
+    sink: StepSink,
+    progress: Progress | None = None,
+    *,
+    plan_ahead: bool = True,
 ) -> FlightSimOutcome:
-    """Simulate the flight scenario in DART; one :class:`FlightStepRecord` per cycle."""
+    """Simulate the flight scenario in DART; one :class:`FlightStepRecord` per cycle.
+
+    ``plan_ahead``: the joint references are planned ahead of the cycles in blocks
+    (:class:`~dynarm_cli.pipeline.flight_setup.JointReferencePlan`; the default); ``False`` steps
+    the planner inside every cycle instead (the reference path: the same log).
+    """
     from dynarm_cli.sim.dart_flyer import DartFlyer
 
     prepare_flight_simulation(s)
@@ -151,7 +170,8 @@ def run_flight_simulation(
     pos_t, vel_t, acc_t = setup.trajectory.sample_many(times)
     base_pos = setup.base_position
     gi, sk = list(robot.vectoring_idx), list(robot.skeleton_idx)
-    jr0 = setup.planner.step(EEReference(pos_t[0] - base_pos, vel_t[0], acc_t[0]), 0.0)
+    plan = JointReferencePlan(setup.planner, base_pos, pos_t, vel_t, acc_t, times)
+    jr0 = plan.first
     q = fm.configuration(jr0.q_des, base_pos)
     v = np.zeros(fm.nv)
     ctrl = FlightController(
@@ -183,64 +203,74 @@ def run_flight_simulation(
     rng = np.random.default_rng(cfg.seed)
     rotors = RotorThrust(cfg, 1.0 / s.rate_hz, robot.thrust_min, robot.thrust_max, rng)
     _, tau_peak = robot.torque_limits("peak")
-    worst = dict.fromkeys(("pos", "rot", "ee", "thrust", "tau", "pos_m", "rot_m", "ee_m"), 0.0)
+    tau_peak_sk, thrust_max = tau_peak[sk], robot.thrust_max
+    worst = np.zeros(8)  # pos, rot, ee, thrust, tau, pos_m, rot_m, ee_m
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
+    twist_target = np.zeros(6)
+    zero_tau = np.zeros(robot.nq)
     n = len(times)
+    norm, log3 = np.linalg.norm, pin.log3
     start = time.perf_counter()
-    for k, t in enumerate(times):
+    for k in range(n):
+        t = float(times[k])
         q_true, v_true = sim.state()
-        if not (np.all(np.isfinite(q_true)) and np.all(np.isfinite(v_true))):
+        if not math.isfinite(q_true.sum() + v_true.sum()) and not (
+            np.all(np.isfinite(q_true)) and np.all(np.isfinite(v_true))
+        ):
             raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
         bpos, R = fm.base_pose(q_true)
-        err = float(np.linalg.norm(bpos - base_pos))
+        err = float(norm(bpos - base_pos))
         if err > MAX_BASE_ERROR:
             raise SimulationDivergedError(
                 f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
                 f"(allowed: {MAX_BASE_ERROR:g} m)"
             )
-        jr = setup.planner.step(EEReference(pos_t[k] - base_pos, vel_t[k], acc_t[k]), float(t))
+        if plan_ahead:
+            q_ref, qd_ref, qdd_ref = plan.at(k)
+        else:
+            jr = setup.planner.step(EEReference(pos_t[k] - base_pos, vel_t[k], acc_t[k]), t)
+            q_ref, qd_ref, qdd_ref = jr.q_des, jr.qd_des, jr.qdd_ff
         measured = measure(cfg, rng, q_true, v_true)
         q, v = measured.q, measured.v
         terms = fm.compute(q, v)
         terms_true = fm.compute(q_true, v_true) if measured.noisy else terms
         if baseline is None:
-            ctrl.set_joint_reference(jr.q_des, jr.qd_des, jr.qdd_ff)
-            cmd = ctrl.step(q, v, float(t))
+            ctrl.set_joint_reference(q_ref, qd_ref, qdd_ref)
+            cmd = ctrl.step(q, v, t, terms)
             tau, lam = cmd.tau, cmd.thrust
             result = cmd.applied
             status, residual, solve_time = result.status, result.residual, result.solve_time
             active, qdd = result.active_limits, result.qdd[6:]
-            applied: FlightIDResult | None = result
             gimbal_cmd = cmd.gimbal_command
+            # M q̈ + h on the joint rows at the q̈ the applied ID step decided
+            rnea_joints = (terms.mass_matrix[6:] @ result.qdd) + terms.bias[6:]
         else:
             tick = time.perf_counter()
-            ref, lam, _ = baseline.step(q, v, terms, jr.q_des, jr.qd_des)
+            ref, lam, _ = baseline.step(q, v, terms, q_ref, qd_ref)
             sim.set_joint_servos(baseline.kp, baseline.kd, ref)
             tau = baseline.servo_torque(fm.joints(q), v[6:], ref)
-            status, residual, solve_time = "baseline", float("nan"), time.perf_counter() - tick
-            applied = None
+            status, residual, solve_time = "baseline", 0.0, time.perf_counter() - tick
             active, qdd = (), np.zeros(robot.nq)
             gimbal_cmd = baseline.gimbal_cmd
-        # M q̈ + h on the joint rows at the q̈ the applied ID step decided (baseline: no ID, q̈ = 0)
-        qdd_full = np.zeros(fm.nv) if applied is None else applied.qdd
-        rnea_joints = (terms.mass_matrix @ qdd_full + terms.bias)[6:]
+            rnea_joints = terms.bias[6:].copy()  # no ID: q̈ = 0
         lam_applied = rotors.apply(lam)
         f_applied = lam_applied[:, None] * terms_true.rotor_axis_world
-        gen = terms.thrust_map_axis @ lam
+        gen = terms.thrust_map_axis[6:] @ lam
         ee_vel = terms_true.ee_jacobian_world @ v_true
-        ee_vel_m = terms.ee_jacobian_world @ v
-        qj, qj_true = fm.joints(q), fm.joints(q_true)
-        q_des = jr.q_des.copy()
+        ee_vel_m = terms.ee_jacobian_world @ v if measured.noisy else ee_vel
+        qj, qj_true = q[7:], q_true[7:]
+        qd_j, qd_true = v[6:], v_true[6:]
+        q_des = q_ref.copy()
         q_des[gi] = gimbal_cmd
         rec = FlightStepRecord(
-            t=float(t),
+            t=t,
             q=qj,
-            qd=np.array(v[6:]),
-            qdd=np.asarray(qdd, dtype=float),
+            qd=qd_j,
+            qdd=qdd,
             q_des=q_des,
-            qd_des=jr.qd_des,
+            qd_des=qd_ref,
             tau=tau,
-            tau_by_thrust=gen[6:],
+            tau_by_thrust=gen,
             rnea=rnea_joints,
             thrust=lam,
             ee_pos=terms_true.ee_pos_world,
@@ -249,9 +279,9 @@ def run_flight_simulation(
             ee_vel_target=vel_t[k],
             ee_acc_target=acc_t[k],
             q_meas=qj,
-            qd_meas=np.array(v[6:]),
+            qd_meas=qd_j,
             q_true=qj_true,
-            qd_true=np.array(v_true[6:]),
+            qd_true=qd_true,
             ee_pos_meas=terms.ee_pos_world,
             ee_vel_meas=ee_vel_m,
             tau_cmd=tau,
@@ -260,43 +290,59 @@ def run_flight_simulation(
             thrust_applied=lam_applied,
             status=status,
             solve_time=solve_time,
-            residual=residual if np.isfinite(residual) else 0.0,
+            residual=residual if math.isfinite(residual) else 0.0,
             active_limits=active,
             flagged=False,
-            base_pose=np.array(q_true[:7]),
+            base_pose=q_true[:7],
             base_pose_target=pose_target,
-            base_pose_meas=np.array(q[:7]),
-            base_twist=np.array(v_true[:6]),
-            base_twist_target=np.zeros(6),
-            base_twist_meas=np.array(v[:6]),
+            base_pose_meas=q[:7],
+            base_twist=v_true[:6],
+            base_twist_target=twist_target,
+            base_twist_meas=v[:6],
             thrust_vec=f_applied,
         )
         sink(rec)
-        worst["pos"] = max(worst["pos"], err)
-        worst["rot"] = max(worst["rot"], float(np.linalg.norm(pin.log3(R))))
-        worst["ee"] = max(worst["ee"], float(np.linalg.norm(terms_true.ee_pos_world - pos_t[k])))
-        bpos_m, R_m = fm.base_pose(q)
-        worst["pos_m"] = max(worst["pos_m"], float(np.linalg.norm(bpos_m - base_pos)))
-        worst["rot_m"] = max(worst["rot_m"], float(np.linalg.norm(pin.log3(R_m))))
-        worst["ee_m"] = max(worst["ee_m"], float(np.linalg.norm(terms.ee_pos_world - pos_t[k])))
-        worst["thrust"] = max(worst["thrust"], float(np.max(lam / robot.thrust_max)))
-        worst["tau"] = max(worst["tau"], float(np.max(np.abs(tau)[sk] / tau_peak[sk])))
-        sim.apply(tau if baseline is None else np.zeros(robot.nq), lam_applied)
+        ee_err = float(norm(terms_true.ee_pos_world - pos_t[k]))
+        rot_err = float(norm(log3(R)))
+        if measured.noisy:
+            bpos_m, R_m = fm.base_pose(q)
+            pos_err_m = float(norm(bpos_m - base_pos))
+            rot_err_m = float(norm(log3(R_m)))
+            ee_err_m = float(norm(terms.ee_pos_world - pos_t[k]))
+        else:
+            pos_err_m, rot_err_m, ee_err_m = err, rot_err, ee_err
+        np.maximum(
+            worst,
+            (
+                err,
+                rot_err,
+                ee_err,
+                float(np.max(lam / thrust_max)),
+                float(np.max(np.abs(tau[sk]) / tau_peak_sk)),
+                pos_err_m,
+                rot_err_m,
+                ee_err_m,
+            ),
+            out=worst,
+        )
+        sim.apply(tau if baseline is None else zero_tau, lam_applied)
         sim.step()
         if progress is not None:
             progress(k + 1, n)
     wall = time.perf_counter() - start
+    plan_time = plan.plan_time
     return FlightSimOutcome(
         meta=setup.meta,
         steps=n,
-        wall_time=wall,
+        wall_time=wall - plan_time,
         sim_time=float(times[-1]),
-        max_base_position_error=worst["pos"],
-        max_base_attitude_error=worst["rot"],
-        max_ee_error=worst["ee"],
-        max_thrust_ratio=worst["thrust"],
-        max_torque_ratio=worst["tau"],
-        max_base_position_error_meas=worst["pos_m"],
-        max_base_attitude_error_meas=worst["rot_m"],
-        max_ee_error_meas=worst["ee_m"],
+        max_base_position_error=float(worst[0]),
+        max_base_attitude_error=float(worst[1]),
+        max_ee_error=float(worst[2]),
+        max_thrust_ratio=float(worst[3]),
+        max_torque_ratio=float(worst[4]),
+        max_base_position_error_meas=float(worst[5]),
+        max_base_attitude_error_meas=float(worst[6]),
+        max_ee_error_meas=float(worst[7]),
+        plan_time=plan_time,
     )
