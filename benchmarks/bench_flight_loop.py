@@ -167,7 +167,9 @@ def main() -> None:
         dart_med = statistics.median(dart_us)
         dart_rtf = 1e6 / (dart_med * runs[hover_name].rate_hz)
         fixed_med = statistics.median(fixed_rtf)
-        print(f"(medians of {args.repeat} interleaved runs; load {load:.2f}; hover {args.hover_s:g} s)")
+        print(
+            f"(medians of {args.repeat} interleaved runs; load {load:.2f}; hover {args.hover_s:g} s)"
+        )
         print(
             f"{'flight closed loop':22s} {'RTF':>7s} {'µs/step':>8s} {'no log':>7s} "
             f"{'w/ plan':>8s} {'/ DART':>7s} {'/ fixed':>8s}  target ≥ {TARGET_RTF:g}×"

@@ -84,7 +84,15 @@ def base_acceleration_target(
         + gains.kp_rot * rot_err_world
         + gains.kd_rot * (target.ang_vel_world - w_world)
     )
-    return np.concatenate([R.T @ p_ddot - np.cross(w_b, v_b), R.T @ w_dot])
+    # ω_B × v_B written out: np.cross costs ~20 µs on 3-vectors (its axis handling), this ~1 µs
+    cross = np.array(
+        [
+            w_b[1] * v_b[2] - w_b[2] * v_b[1],
+            w_b[2] * v_b[0] - w_b[0] * v_b[2],
+            w_b[0] * v_b[1] - w_b[1] * v_b[0],
+        ]
+    )
+    return np.concatenate([R.T @ p_ddot - cross, R.T @ w_dot])
 
 
 def ee_acceleration_target(

@@ -134,23 +134,45 @@ class FlightLogWriter(McapLogWriter):
             for t in (POSE_STAMPED, TWIST_STAMPED)
         }
         schemas[VECTOR3_STAMPED] = self._schemas[VECTOR3_STAMPED]
-        f64 = cdr.f64_bytes
+        # The values of every flight channel of a step as one float64 run, encoded once per step
+        # (one concatenate + tobytes instead of a conversion per channel); each channel's
+        # message takes its slice.
+        fields: list[str] = []
+        spans: list[tuple[int, int]] = []
+        nr = len(self.meta.rotor_names)
+        size = {ch.record_field: 3 * nr if ch.rotor is not None else ch.size for ch in self._flight}
+        offsets: dict[str, int] = {}
+        end = 0
         for ch in self._flight:
+            if ch.record_field not in offsets:
+                offsets[ch.record_field] = end
+                fields.append(ch.record_field)
+                end += size[ch.record_field]
+            start = offsets[ch.record_field] + (0 if ch.rotor is None else 3 * ch.rotor)
+            spans.append((8 * start, 8 * (start + ch.size)))
+        cache: list[Any] = [None, b""]
+
+        def step_bytes(rec: StepRecord) -> bytes:
+            if cache[0] is not rec:
+                parts = [np.asarray(getattr(rec, f), dtype=float).ravel() for f in fields]
+                cache[0], cache[1] = rec, np.concatenate(parts).astype("<f8", copy=False).tobytes()
+            data: bytes = cache[1]
+            return data
+
+        for ch, (lo, hi) in zip(self._flight, spans, strict=True):
             channel_id = self._writer.register_channel(
                 topic=ch.topic, message_encoding="cdr", schema_id=schemas[ch.msgtype]
             )
             encode = _stamped_f64_encoder(ch.frame_id, ch.size)
-            field, rotor = ch.record_field, ch.rotor
 
             def emit(
                 stamp: bytes,
                 rec: StepRecord,
                 encode: Callable[[bytes, bytes], bytes] = encode,
-                field: str = field,
-                rotor: int | None = rotor,
+                lo: int = lo,
+                hi: int = hi,
             ) -> bytes:
-                value = np.asarray(getattr(rec, field), dtype=float)
-                return encode(stamp, f64(value if rotor is None else value[rotor]))
+                return encode(stamp, step_bytes(rec)[lo:hi])
 
             self._emitters.append((channel_id, emit))
 

@@ -31,7 +31,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
@@ -42,6 +41,12 @@ from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
+from dynarm_cli.pipeline.flight_loop_kernels import (
+    WORST_SLOTS,
+    base_error,
+    cycle_errors,
+    state_is_finite,
+)
 from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
 from dynarm_cli.pipeline.flight_setup import FlightSetup, JointReferencePlan, flight_setup
 from dynarm_cli.pipeline.plan import Progress, StepSink
@@ -169,7 +174,7 @@ def run_flight_simulation(
     times = setup.times
     pos_t, vel_t, acc_t = setup.trajectory.sample_many(times)
     base_pos = setup.base_position
-    gi, sk = list(robot.vectoring_idx), list(robot.skeleton_idx)
+    gi, sk = list(robot.vectoring_idx), np.asarray(robot.skeleton_idx, dtype=np.int64)
     plan = JointReferencePlan(setup.planner, base_pos, pos_t, vel_t, acc_t, times)
     jr0 = plan.first
     q = fm.configuration(jr0.q_des, base_pos)
@@ -204,22 +209,18 @@ def run_flight_simulation(
     rotors = RotorThrust(cfg, 1.0 / s.rate_hz, robot.thrust_min, robot.thrust_max, rng)
     _, tau_peak = robot.torque_limits("peak")
     tau_peak_sk, thrust_max = tau_peak[sk], robot.thrust_max
-    worst = np.zeros(8)  # pos, rot, ee, thrust, tau, pos_m, rot_m, ee_m
+    worst = np.zeros(len(WORST_SLOTS))
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     twist_target = np.zeros(6)
     zero_tau = np.zeros(robot.nq)
     n = len(times)
-    norm, log3 = np.linalg.norm, pin.log3
     start = time.perf_counter()
     for k in range(n):
         t = float(times[k])
         q_true, v_true = sim.state()
-        if not math.isfinite(q_true.sum() + v_true.sum()) and not (
-            np.all(np.isfinite(q_true)) and np.all(np.isfinite(v_true))
-        ):
+        if not state_is_finite(q_true, v_true):
             raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
-        bpos, R = fm.base_pose(q_true)
-        err = float(norm(bpos - base_pos))
+        err = base_error(q_true, base_pos)
         if err > MAX_BASE_ERROR:
             raise SimulationDivergedError(
                 f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
@@ -302,29 +303,10 @@ def run_flight_simulation(
             thrust_vec=f_applied,
         )
         sink(rec)
-        ee_err = float(norm(terms_true.ee_pos_world - pos_t[k]))
-        rot_err = float(norm(log3(R)))
-        if measured.noisy:
-            bpos_m, R_m = fm.base_pose(q)
-            pos_err_m = float(norm(bpos_m - base_pos))
-            rot_err_m = float(norm(log3(R_m)))
-            ee_err_m = float(norm(terms.ee_pos_world - pos_t[k]))
-        else:
-            pos_err_m, rot_err_m, ee_err_m = err, rot_err, ee_err
-        np.maximum(
-            worst,
-            (
-                err,
-                rot_err,
-                ee_err,
-                float(np.max(lam / thrust_max)),
-                float(np.max(np.abs(tau[sk]) / tau_peak_sk)),
-                pos_err_m,
-                rot_err_m,
-                ee_err_m,
-            ),
-            out=worst,
-        )
+        cycle_errors(
+            q_true, q, base_pos, terms_true.ee_pos_world, terms.ee_pos_world, pos_t[k],
+            lam, thrust_max, tau, sk, tau_peak_sk, worst,
+        )  # fmt: skip
         sim.apply(tau if baseline is None else zero_tau, lam_applied)
         sim.step()
         if progress is not None:

@@ -25,6 +25,8 @@ them: apply before every step.
 
 from __future__ import annotations
 
+import math
+
 import dartpy as dart
 import numpy as np
 import pinocchio as pin
@@ -52,6 +54,15 @@ def pinocchio_to_dart_base(q_base: FloatArray, v_base: FloatArray) -> tuple[Floa
     R = np.array(quat.toRotationMatrix())
     pos = np.concatenate([pin.log3(R), q_base[:3]])
     return pos, base_velocity_map(R) @ np.asarray(v_base, dtype=float)
+
+
+def quaternion_of_rotation_vector(rx: float, ry: float, rz: float) -> tuple[float, ...]:
+    """Unit quaternion (x, y, z, w), w ≥ 0, of the rotation exp([rx, ry, rz]) [rad]."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    half = 0.5 * angle
+    # sin(θ/2)/θ, by its series near 0 (error < 1e-17 below 1e-4 rad)
+    s = math.sin(half) / angle if angle > 1e-4 else 0.5 - angle * angle / 48.0
+    return (s * rx, s * ry, s * rz, math.cos(half))
 
 
 def dart_to_pinocchio_base(pos: FloatArray, vel: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -126,14 +137,20 @@ class DartFlyer:
         self.skeleton.setVelocities(vel)
 
     def state(self) -> tuple[FloatArray, FloatArray]:
-        """(q (7 + n), v (6 + n)) in Pinocchio free-flyer coordinates."""
-        pos = np.asarray(self.skeleton.getPositions())
-        vel = np.asarray(self.skeleton.getVelocities())
-        q_b, v_b = dart_to_pinocchio_base(pos[:6], vel[:6])
-        return (
-            np.concatenate([q_b, pos[self._joint_dof]]),
-            np.concatenate([v_b, vel[self._joint_dof]]),
-        )
+        """(q (7 + n), v (6 + n)) in Pinocchio free-flyer coordinates (:func:`dart_to_pinocchio_base`
+        written out: R_WB = exp(r), the quaternion of r with w ≥ 0, v_B = R_WBᵀ ṗ_W, ω_B = R_WBᵀ ω_W)."""
+        pos = self.skeleton.getPositions()
+        vel = self.skeleton.getVelocities()
+        R = pin.exp3(pos[:3])
+        q = np.empty(7 + self.n)
+        v = np.empty(self.nv)
+        q[:3] = pos[3:6]
+        q[3:7] = quaternion_of_rotation_vector(pos[0], pos[1], pos[2])
+        q[7:] = pos[self._joint_dof]
+        v[:3] = R.T @ vel[3:6]
+        v[3:6] = R.T @ vel[:3]
+        v[6:] = vel[self._joint_dof]
+        return q, v
 
     def _joint_forces(self, tau: FloatArray) -> None:
         forces = np.zeros(self.nv)
