@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -263,3 +264,34 @@ def test_flight_channels_read_back_the_records(tmp_path: Path) -> None:
     ):
         np.testing.assert_array_equal(series[name], np.array([getattr(r, name) for r in recs]))
     np.testing.assert_array_equal(series["thrust_vec"], np.array([r.thrust_vec for r in recs]))
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs /proc")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_flight_simulate_interrupted_while_writing_keeps_a_partial_log(
+    sig: signal.Signals, tmp_path: Path
+) -> None:
+    from tests.test_signals import (
+        STOP,
+        check_partial,
+        files_in,
+        interrupt,
+        one_line,
+        start,
+        temp_file,
+        wait_until,
+    )
+
+    text = (SCENARIOS / "flight_hover.yaml").read_text(encoding="utf-8")
+    assert "hold_after: 9.9" in text
+    long = tmp_path / "long_hover.yaml"  # 60 s: never finishes in a test
+    long.write_text(text.replace("hold_after: 9.9", "hold_after: 59.9"), encoding="utf-8")
+    out = tmp_path / "out"
+    proc = start(["simulate", str(long), "-o", str(out)], tmp_path)
+    wait_until(proc, temp_file(out, "sim.mcap", 50_000), "a growing sim.mcap temporary file")
+    code, err, stop = interrupt(proc, sig)
+    assert code == 128 + sig and stop < STOP
+    line = one_line(err)
+    assert line.startswith(f"dynarm: interrupted ({sig.name}) at t = ")
+    assert files_in(out) == ["sim.partial.mcap"]
+    check_partial(out / "sim.partial.mcap", line)
