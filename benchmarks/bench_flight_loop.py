@@ -62,6 +62,11 @@ def logged_run(s: Scenario, folder: Path) -> FlightSimOutcome:
     return out
 
 
+def _with_plan(out: FlightSimOutcome) -> float:
+    """The RTF with the plan ahead counted (an older tree has no plan ahead: the RTF)."""
+    return float(getattr(out, "real_time_factor_with_plan", out.real_time_factor))
+
+
 def scenarios(hover_s: float) -> dict[str, Scenario]:
     """The flight tasks, shipped solver and polyhedral/daqp."""
     hover = load_scenario(ROOT / "scenarios" / "flight_hover.yaml")
@@ -96,7 +101,9 @@ def breakdown(s: Scenario, folder: Path) -> tuple[float, dict[str, float]]:
     for module_name, dotted, label in PARTS:
         module = importlib.import_module(module_name)
         cls_name, attr = dotted.split(".")
-        holder = getattr(module, cls_name)
+        holder = getattr(module, cls_name, None)
+        if holder is None or not hasattr(holder, attr):  # an older tree (a "before" run)
+            continue
         original = holder.__dict__.get(attr) or getattr(holder, attr)
         spent[label] = 0.0
 
@@ -177,7 +184,7 @@ def main() -> None:
         for name in runs:
             rtf = statistics.median(o.real_time_factor for o in logged[name])
             rtf_bare = statistics.median(o.real_time_factor for o in bare[name])
-            rtf_plan = statistics.median(o.real_time_factor_with_plan for o in logged[name])
+            rtf_plan = statistics.median(_with_plan(o) for o in logged[name])
             us = 1e6 / (rtf * runs[name].rate_hz)
             met = "yes" if rtf >= TARGET_RTF else "NO"
             print(

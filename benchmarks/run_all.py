@@ -21,6 +21,7 @@ DOCS = HERE.parent / "docs"
 SCRIPTS = (
     ("bench_id.py", "--repeat", "3"),
     ("bench_flight.py", "--repeat", "3"),
+    ("bench_flight_loop.py", "--repeat", "3"),
     ("bench_plan.py", "--repeat", "3"),
     ("bench_sim.py", "--repeat", "5"),
     ("bench_report.py", "--repeat", "2"),
@@ -102,6 +103,18 @@ def _table(results: dict[str, float]) -> None:
         (
             "flight ID step / fixed-base step, cone / polyhedral",
             ("flight_cone_ratio", "flight_polyhedral_ratio"),
+        ),
+        (
+            "flight closed-loop RTF with the log, hover clarabel / daqp (issue 15: ≥ 5)",
+            ("flight_loop_rtf_hover_clarabel", "flight_loop_rtf_hover_daqp"),
+        ),
+        (
+            "flight closed-loop RTF with the log, swing clarabel / daqp (issue 15: ≥ 5)",
+            ("flight_loop_rtf_swing_clarabel", "flight_loop_rtf_swing_daqp"),
+        ),
+        (
+            "  DART alone (flyer) / fixed-base closed loop (Fig. 5), same run",
+            ("flight_dart_rtf", "flight_fixed_loop_rtf"),
         ),
     ]
     for label, keys in extra:

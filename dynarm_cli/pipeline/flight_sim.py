@@ -213,6 +213,14 @@ def run_flight_simulation(
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     twist_target = np.zeros(6)
     zero_tau = np.zeros(robot.nq)
+    noise = cfg.sensor_noise
+    exact = not any(
+        level > 0.0
+        for level in (
+            noise.q, noise.qd, noise.base_position, noise.base_attitude,
+            noise.base_velocity, noise.base_angular_velocity,
+        )
+    )  # fmt: skip
     n = len(times)
     start = time.perf_counter()
     for k in range(n):
@@ -231,10 +239,13 @@ def run_flight_simulation(
         else:
             jr = setup.planner.step(EEReference(pos_t[k] - base_pos, vel_t[k], acc_t[k]), t)
             q_ref, qd_ref, qdd_ref = jr.q_des, jr.qd_des, jr.qdd_ff
-        measured = measure(cfg, rng, q_true, v_true)
-        q, v = measured.q, measured.v
+        if exact:  # no sensor noise: the controller sees the true state (nothing drawn)
+            q, v, noisy = q_true, v_true, False
+        else:
+            measured = measure(cfg, rng, q_true, v_true)
+            q, v, noisy = measured.q, measured.v, measured.noisy
         terms = fm.compute(q, v)
-        terms_true = fm.compute(q_true, v_true) if measured.noisy else terms
+        terms_true = fm.compute(q_true, v_true) if noisy else terms
         if baseline is None:
             ctrl.set_joint_reference(q_ref, qd_ref, qdd_ref)
             cmd = ctrl.step(q, v, t, terms)
@@ -258,7 +269,7 @@ def run_flight_simulation(
         f_applied = lam_applied[:, None] * terms_true.rotor_axis_world
         gen = terms.thrust_map_axis[6:] @ lam
         ee_vel = terms_true.ee_jacobian_world @ v_true
-        ee_vel_m = terms.ee_jacobian_world @ v if measured.noisy else ee_vel
+        ee_vel_m = terms.ee_jacobian_world @ v if noisy else ee_vel
         qj, qj_true = q[7:], q_true[7:]
         qd_j, qd_true = v[6:], v_true[6:]
         q_des = q_ref.copy()
