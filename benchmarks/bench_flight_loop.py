@@ -8,8 +8,8 @@ N runs, interleaved run by run so a busy phase of the shared machine hits every 
   to an MCAP file in a temporary folder — everything but the set-up) on the hover (shortened to
   ``--hover-s`` seconds, default 2; the shipped one is 10 s) and the aerial swing, each with the
   shipped scenario's solver (``clarabel``: the cone form) and with the polyhedral form through
-  daqp (``--solver daqp``); the same without the log; and with the joint references planned
-  ahead of the cycles counted in;
+  daqp (``--solver daqp``), and the multirotor baseline on the swing; the same without the log;
+  and with the joint references planned ahead of the cycles counted in;
 * **DART alone, flyer**: ``DartFlyer.apply`` + ``step`` replaying the hover's applied commands
   from its initial state;
 * **fixed-base closed loop**: ``bench_sim.py``'s integrated controller on Fig. 5 case C (no log);
@@ -76,6 +76,7 @@ def scenarios(hover_s: float) -> dict[str, Scenario]:
     for name, s in (("hover", hover), ("swing", swing)):
         out[f"{name} {s.id.solver}"] = s
         out[f"{name} daqp"] = with_edits(s, {"id.solver": "daqp"}, label="")
+    out["swing multirotor"] = with_edits(swing, {"flight.controller": "multirotor"}, label="")
     return out
 
 

@@ -110,6 +110,8 @@ class DartFlyer:
         if mass_scale != 1.0 or inertia_scale != 1.0:
             scale_inertia(skel, mass_scale, inertia_scale)
         self._zero3 = np.zeros(3)
+        self._servo_dofs: list[dart.dynamics.DegreeOfFreedom] | None = None
+        self._servo_gains: tuple[FloatArray, FloatArray] | None = None
 
     @property
     def time(self) -> float:
@@ -171,12 +173,20 @@ class DartFlyer:
         """Position servos in the joints: DART's joint spring (stiffness ``kp`` [N·m/rad], rest
         angle ``q_ref`` [rad]) and damper (``kd`` [N·m·s/rad]), integrated implicitly by DART —
         a servo's own high-rate PD, stable whatever the inertia it drives. Zero gains remove it.
+        The gains are set again only when they change (a cycle usually moves the rest angles only).
         """
-        for k, dof_index in enumerate(self._joint_dof):
-            dof = self.skeleton.getDof(int(dof_index))
-            dof.setSpringStiffness(float(kp[k]))
+        if self._servo_dofs is None:
+            self._servo_dofs = [self.skeleton.getDof(int(i)) for i in self._joint_dof]
+        gains = (np.array(kp, dtype=float), np.array(kd, dtype=float))
+        same = self._servo_gains is not None and all(
+            np.array_equal(a, b) for a, b in zip(gains, self._servo_gains, strict=True)
+        )
+        for k, dof in enumerate(self._servo_dofs):
+            if not same:
+                dof.setSpringStiffness(float(gains[0][k]))
+                dof.setDampingCoefficient(float(gains[1][k]))
             dof.setRestPosition(float(q_ref[k]))
-            dof.setDampingCoefficient(float(kd[k]))
+        self._servo_gains = gains
 
     def apply_vectors(self, tau: FloatArray, thrust_world: FloatArray) -> None:
         """Joint torques (n,) [N·m] and world-frame thrust vectors (Nr, 3) [N] at the rotor
