@@ -26,6 +26,7 @@ from dynarm_cli.control.flight_polytope import gimbal_angles, perpendicular_basi
 from dynarm_cli.control.flight_qp import FlightID
 from dynarm_cli.control.flight_steering import steer_gimbals
 from dynarm_cli.control.flight_types import FlightTargets
+from dynarm_cli.log import read_log
 from dynarm_cli.log.flight_channels import FlightLogWriter, FlightStepRecord, read_flight_series
 from dynarm_cli.pipeline.flight_loop_kernels import (
     base_error,
@@ -295,3 +296,60 @@ def test_flight_simulate_interrupted_while_writing_keeps_a_partial_log(
     assert line.startswith(f"dynarm: interrupted ({sig.name}) at t = ")
     assert files_in(out) == ["sim.partial.mcap"]
     check_partial(out / "sim.partial.mcap", line)
+
+
+@pytest.fixture(scope="module")
+def swing_records() -> list[Any]:
+    """The short swing's records, with the diagnostic fields varied step by step."""
+    recs: list[Any] = []
+    run_flight_simulation(_swing(), recs.append)
+    statuses = ("optimal", "unverified", "optimal", "optimal")
+    limits = ((), ("thrust.thrust2:max",), (), ("tau.joint2_yaw:min", "thrust.thrust1:min"))
+    for k, rec in enumerate(recs):
+        rec.status, rec.active_limits = statuses[k % 4], limits[k % 3]
+        rec.flagged = k % 5 == 0
+    return recs
+
+
+def _write(path: Path, recs: list[Any], meta: Any, template: bool, chunk: int) -> FlightLogWriter:
+    writer = FlightLogWriter(path, meta, sim=True, chunk_size=chunk)
+    writer.use_template = template
+    with writer:
+        for rec in recs:
+            writer.write_step(rec)
+    return writer
+
+
+@pytest.mark.parametrize("chunk", [1024 * 1024, 20_000], ids=["1MiB", "20kB"])
+def test_templated_flight_log_is_byte_for_byte_the_encoders_log(
+    swing_records: list[Any], chunk: int, tmp_path: Path
+) -> None:
+    meta = prepare_flight_simulation(_swing())
+    plain = _write(tmp_path / "plain.mcap", swing_records, meta, False, chunk)
+    fast = _write(tmp_path / "fast.mcap", swing_records, meta, True, chunk)
+    assert plain._template is None and fast._template is not None
+    assert len(fast._template.dynamic_channels) == 1  # the diagnostic status only
+    data = (tmp_path / "fast.mcap").read_bytes()
+    assert data == (tmp_path / "plain.mcap").read_bytes()
+    log = read_log(tmp_path / "fast.mcap")
+    assert log.complete and log.n_steps == len(swing_records)
+    assert [str(s) for s in log.status] == [r.status for r in swing_records]
+
+
+def test_step_template_keeps_a_changing_layout_dynamic(swing_records: list[Any]) -> None:
+    from dynarm_cli.log.step_template import StepTemplate
+
+    rec = swing_records[1]
+
+    def fixed(stamp: bytes, r: Any) -> bytes:
+        return b"\x00\x01" + stamp + r.q.tobytes()
+
+    def by_status(stamp: bytes, r: Any) -> bytes:  # same length, bytes follow a non-float field
+        return stamp + (b"A" if r.flagged else b"B") + r.tau.tobytes()
+
+    def by_value(stamp: bytes, r: Any) -> bytes:  # the length follows a value
+        return stamp + b"x" * (1 + int(abs(r.t) * 1000) % 3)
+
+    template = StepTemplate.build([(1, fixed), (2, by_status), (3, by_value)], rec)
+    assert template is not None and template.dynamic_channels == [2, 3]
+    assert StepTemplate.build([(2, by_status)], rec) is None

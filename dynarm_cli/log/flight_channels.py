@@ -18,6 +18,7 @@ measured (the true one plus ``sim.sensor_noise``; equal to it without noise).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,9 +26,11 @@ from typing import Any
 
 import numpy as np
 
+from dynarm_cli.interrupts import deferred_signals
 from dynarm_cli.log import cdr
 from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
 from dynarm_cli.log.records import StepRecord
+from dynarm_cli.log.step_template import StepTemplate
 
 POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
@@ -123,8 +126,13 @@ def _stamped_f64_encoder(frame_id: str, count: int) -> Callable[[bytes, bytes], 
 class FlightLogWriter(McapLogWriter):
     """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`)."""
 
+    #: Write steps from a byte template (:class:`~dynarm_cli.log.step_template.StepTemplate`);
+    #: ``False``: every step through the channel encoders (the reference path, the same file).
+    use_template = True
+
     def __init__(self, path: Path, meta: Any, *, sim: bool, **kwargs: Any) -> None:
         self._flight = flight_channels(meta.rotor_names, sim)
+        self._template: StepTemplate | None = None
         super().__init__(path, meta, **kwargs)
 
     def _start(self, chunk_size: int, compression: str) -> None:
@@ -175,6 +183,39 @@ class FlightLogWriter(McapLogWriter):
                 return encode(stamp, step_bytes(rec)[lo:hi])
 
             self._emitters.append((channel_id, emit))
+
+    def write_step(self, rec: StepRecord) -> None:
+        """As :meth:`McapLogWriter.write_step`. From the second step on, the step's messages come
+        from one byte template (:class:`~dynarm_cli.log.step_template.StepTemplate`, found on the
+        first step) when :attr:`use_template` is set: the same file, a fraction of the time."""
+        template = self._template
+        if template is None or self._closed:
+            super().write_step(rec)
+            # (a log drawing the robot has steps of different sizes: not templated)
+            if self._steps == 1 and self.use_template and self._appender and self._scene is None:
+                self._template = StepTemplate.build(self._emitters, rec)
+            return
+        t = float(rec.t)
+        if not math.isfinite(t) or t < 0.0:
+            raise ValueError(f"StepRecord.t must be finite and >= 0, got {rec.t!r}")
+        t_ns = round(t * 1e9)
+        if t_ns <= self._last_ns:
+            super().write_step(rec)  # its error message
+            return
+        with deferred_signals():
+            self._check(rec)
+            stamp = cdr.stamp_bytes(t_ns)
+            assert self._appender is not None
+            try:
+                done = template.append(self._appender, rec, stamp, t_ns, self._steps)
+            except BaseException:
+                self._broken = True
+                raise
+            if not done:  # the step does not fit the open chunk: the ordinary path
+                super().write_step(rec)
+                return
+            self._steps += 1
+            self._last_ns = t_ns
 
 
 @dataclass(frozen=True)
