@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import signal
 from pathlib import Path
 from typing import Any
@@ -353,3 +354,17 @@ def test_step_template_keeps_a_changing_layout_dynamic(swing_records: list[Any])
     template = StepTemplate.build([(1, fixed), (2, by_status), (3, by_value)], rec)
     assert template is not None and template.dynamic_channels == [2, 3]
     assert StepTemplate.build([(2, by_status)], rec) is None
+
+
+def test_templated_log_refuses_a_record_of_another_size(
+    swing_records: list[Any], tmp_path: Path
+) -> None:
+    meta = prepare_flight_simulation(_swing())
+    bad = dataclasses.replace(swing_records[2], thrust_vec=np.zeros((5, 3)))
+    with FlightLogWriter(tmp_path / "sim.mcap", meta, sim=True, keep_partial=True) as writer:
+        writer.write_step(swing_records[0])
+        writer.write_step(swing_records[1])
+        with pytest.raises(ValueError, match=r"t=0\.002: its float fields hold \d+ values, the "):
+            writer.write_step(bad)
+        writer.write_step(swing_records[2])
+    assert read_log(tmp_path / "sim.mcap").n_steps == 3

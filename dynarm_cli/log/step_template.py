@@ -79,6 +79,7 @@ class StepTemplate:
         dynamic: list[tuple[int, int, Emit]],
         keys: list[str],
         memo: list[bool],
+        source_size: int,
     ) -> None:
         self._fields = fields  # (name, is_array) in value order
         self._template = template
@@ -92,6 +93,7 @@ class StepTemplate:
         self._memo = memo
         self._memos: list[dict[tuple[Any, ...], bytes]] = [{} for _ in dynamic]
         self._order = self._message_order()
+        self._source_size = source_size  # bytes of a step's source: values, stamp, header tail
 
     # -- finding the layout --------------------------------------------------------------------
 
@@ -182,9 +184,10 @@ class StepTemplate:
             for _, _, emit in dynamic
         ]
         template = np.frombuffer(b"".join(template_parts), dtype=np.uint8).copy()
+        source_size = n_values + 8 + _STEP_FIELDS.size
         return cls(
             fields, template, np.concatenate(dst), np.concatenate(src), static_ids,
-            static_offsets, dynamic, keys, memo,
+            static_offsets, dynamic, keys, memo, source_size,
         )  # fmt: skip
 
     @staticmethod
@@ -285,6 +288,12 @@ class StepTemplate:
         :meth:`~dynarm_cli.log.mcap_fast.ChunkAppender.add_messages` would; ``False`` (nothing
         written) when they do not all fit the chunk."""
         source = self._source(self._fields, rec, stamp, _STEP_FIELDS.pack(seq, t_ns, t_ns))
+        if source.size != self._source_size:
+            sizes = {name: np.size(getattr(rec, name)) for name, _ in self._fields}
+            raise ValueError(
+                f"StepRecord at t={rec.t}: its float fields hold {(source.size - 28) // 8} values, "
+                f"the log started with {(self._source_size - 28) // 8} (sizes now: {sizes})"
+            )
         buf = self._template.copy()
         buf[self._dst] = source[self._src]
         static = buf.tobytes()
