@@ -128,6 +128,12 @@ def test_missing_inputs_and_mixed_kinds(tmp_path: Path, ros1_bag: Path, mcap_bag
         load_dataset([ros1_bag], rate_hz=0.0)
 
 
+def test_a_huge_resampling_rate_is_refused_before_allocating(ros1_bag: Path) -> None:
+    # 1e12 Hz over the bag's span would be ~1e12 rows: refused with the largest rate allowed.
+    with pytest.raises(BagReadError, match=r"rate: 1e\+12 Hz over the .* at most 10000000 allowed"):
+        load_dataset([ros1_bag], rate_hz=1e12)
+
+
 def test_bag_without_the_topics(tmp_path: Path, dynarm3: RobotModel) -> None:
     def other(writer: Any, store: Any, ser: Any) -> None:
         conn = writer.add_connection("/camera/info", "std_msgs/msg/String", typestore=store)

@@ -12,12 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dynarm_cli.ingest.errors import MissingTopicsError
+from dynarm_cli.ingest.errors import BagReadError, MissingTopicsError
 from dynarm_cli.runs.align import Series, describe_method, resample, uniform_grid
 from dynarm_cli.runs.dataset import Dataset, Quantity, Skipped, TopicUse
 from dynarm_cli.runs.quantities import QUANTITIES
 
 _NS = 1_000_000_000
+#: Most points a resampled run may have (``--rate``): 10 M rows of a few dozen columns is already
+#: gigabytes; beyond it a typo (``--rate 1e9``) would exhaust the memory instead of failing.
+MAX_GRID_POINTS = 10_000_000
 
 
 @dataclass
@@ -82,6 +85,14 @@ def _choose_grid(
         why = "the fastest header-stamped topic" if header else "the fastest topic"
     s = stamps[ref]
     if rate_hz is not None:
+        span_s = (int(s[-1]) - int(s[0])) / _NS
+        points = span_s * rate_hz + 1.0
+        if points > MAX_GRID_POINTS:
+            raise BagReadError(
+                f"rate: {rate_hz:g} Hz over the {span_s:.3f} s of {ref} would be {points:.3g} "
+                f"points; at most {MAX_GRID_POINTS} allowed (a rate <= "
+                f"{(MAX_GRID_POINTS - 1) / max(span_s, 1e-9):.6g} Hz)"
+            )
         grid = uniform_grid(int(s[0]), int(s[-1]), rate_hz)
         return grid, f"uniform {rate_hz:g} Hz over the span of {ref} ({why})"
     mean = (s.size - 1) / ((s[-1] - s[0]) / _NS) if s.size > 1 and s[-1] > s[0] else 0.0
