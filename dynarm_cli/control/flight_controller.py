@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_polytope import gimbal_angles, perpendicular_basis
 from dynarm_cli.control.flight_qp import FlightID
-from dynarm_cli.control.flight_tasks import BaseTarget, PoseGains, base_acceleration_target
+from dynarm_cli.control.flight_tasks import BaseIntegrator, BaseTarget, PoseGains, base_pid_target
 from dynarm_cli.control.flight_types import (
     ConeForm,
     FlightIDResult,
@@ -97,6 +97,7 @@ class FlightController:
         joint_reference: FloatArray,
         base_target: BaseTarget,
         settings: FlightControllerSettings | None = None,
+        base_integrator: BaseIntegrator | None = None,
     ) -> None:
         if model.base != "floating":
             raise ValueError("the flight controller needs a floating-base model")
@@ -122,6 +123,7 @@ class FlightController:
         self.joint_velocity_reference = np.zeros_like(self.joint_reference)
         self.joint_acceleration_reference = np.zeros_like(self.joint_reference)
         self.base_target = base_target
+        self.base_integrator = base_integrator  # the base task's integral action (None: PD)
         self._gimbal = robot.vectoring_idx
         self._skeleton = robot.skeleton_idx
         self.gimbal_command = self.joint_reference[self._gimbal].copy()
@@ -154,8 +156,8 @@ class FlightController:
         m = self.model
         terms = m.compute(q, v)
         pos, R = m.base_pose(q)
-        base_acc = base_acceleration_target(
-            pos, R, v[:6], self.base_target, self.settings.base_gains
+        base_acc = base_pid_target(
+            pos, R, v[:6], self.base_target, self.settings.base_gains, self.base_integrator
         )
         qj, qdj = m.joints(q), np.asarray(v[6:], dtype=float)
         direction = self.direction_id.solve(

@@ -1,4 +1,4 @@
-"""Task accelerations of the flight ID: PD on the base pose and on the end-effector position.
+"""Task accelerations of the flight ID: PID on the base pose and PD on the end-effector position.
 
 The base task of :class:`~dynarm_cli.control.flight_qp.FlightID` is q̈'s base block, Pinocchio's
 free-flyer acceleration [v̇_B; ω̇_B] in the base frame. It is not the classical acceleration: with
@@ -7,6 +7,9 @@ v_B = R_WBᵀ ṗ_W, ω_B = R_WBᵀ ω_W,
     p̈_W = R_WB (v̇_B + ω_B × v_B),      ω̇_W = R_WB ω̇_B,
 
 so a desired world-frame (p̈, ω̇) maps to v̇_B = R_WBᵀ p̈ − ω_B × v_B, ω̇_B = R_WBᵀ ω̇.
+
+The base task's integral action (:class:`BaseIntegrator`, ``flight.base_ki``) is closed-loop
+only: a plan is the nominal model, which has no steady error for an integrator to remove.
 """
 
 from __future__ import annotations
@@ -46,12 +49,74 @@ class BaseTarget:
 
 @dataclass(frozen=True)
 class PoseGains:
-    """PD gains: position [1/s²], [1/s]; orientation [1/s²], [1/s]."""
+    """PID gains of the base pose.
+
+    Attributes:
+        kp_pos, kd_pos: position PD [1/s²], [1/s]; kp_rot, kd_rot: orientation PD [1/s²], [1/s].
+        ki_pos, ki_rot: integral gains [1/s³] (0: no integral action, the PD alone).
+        integral_limit: anti-windup bound on each component of the integral term ki ∫e
+            [m/s² for the position rows, rad/s² for the orientation rows].
+    """
 
     kp_pos: float = 25.0
     kd_pos: float = 10.0
     kp_rot: float = 25.0
     kd_rot: float = 10.0
+    ki_pos: float = 0.0
+    ki_rot: float = 0.0
+    integral_limit: float = 2.0
+
+
+def base_pose_error(pos_world: FloatArray, rot_world: FloatArray, target: BaseTarget) -> FloatArray:
+    """Base pose error (6,), world frame: [p_target − p [m]; R_WB log(R_WBᵀ R_target) [rad]]."""
+    R = np.asarray(rot_world, dtype=float)
+    return np.concatenate(
+        [target.pos_world - np.asarray(pos_world, float), R @ pin.log3(R.T @ target.rot_world)]
+    )
+
+
+class BaseIntegrator:
+    """Integral of the base pose error with a clamp (anti-windup), reset at the start of a run.
+
+    Each :meth:`update` advances the state by one control period: z ← clip(z + e Δt, ±z_max) with
+    z_max = ``integral_limit`` / ki per row, so that every component of the integral term ki z
+    stays within ±``integral_limit``. A row whose ki is 0 does not integrate.
+
+    Args:
+        gains: ``ki_pos``, ``ki_rot`` [1/s³] and ``integral_limit`` [m/s², rad/s²].
+        period: control period Δt [s].
+    """
+
+    def __init__(self, gains: PoseGains, period: float) -> None:
+        if not period > 0.0:
+            raise ValueError(f"control period {period!r} s (allowed: > 0)")
+        if gains.ki_pos < 0.0 or gains.ki_rot < 0.0 or not gains.integral_limit > 0.0:
+            raise ValueError(
+                f"ki_pos {gains.ki_pos!r}, ki_rot {gains.ki_rot!r} (allowed: >= 0), "
+                f"integral_limit {gains.integral_limit!r} (allowed: > 0)"
+            )
+        self.period = float(period)
+        self.ki = np.repeat([gains.ki_pos, gains.ki_rot], 3).astype(float)
+        active = self.ki > 0.0
+        self._bound = np.where(active, gains.integral_limit / np.where(active, self.ki, 1.0), 0.0)
+        self.state = np.zeros(6)  # ∫e dt [m·s; rad·s], world frame
+
+    @property
+    def active(self) -> bool:
+        """True when any row integrates (ki > 0)."""
+        return bool(np.any(self.ki > 0.0))
+
+    def reset(self) -> None:
+        """Zero the integral (start of a run)."""
+        self.state = np.zeros(6)
+
+    def update(self, error_world: FloatArray) -> FloatArray:
+        """Integrate one period of ``error_world`` (6,) (:func:`base_pose_error`); the clamped
+        integral term ki z (6,), world frame [m/s²; rad/s²]."""
+        self.state = np.clip(
+            self.state + np.asarray(error_world, float) * self.period, -self._bound, self._bound
+        )
+        return self.ki * self.state
 
 
 def base_acceleration_target(
@@ -60,13 +125,17 @@ def base_acceleration_target(
     v_base: FloatArray,
     target: BaseTarget,
     gains: PoseGains,
+    integral_world: FloatArray | None = None,
 ) -> FloatArray:
-    """Desired free-flyer acceleration [v̇_B; ω̇_B] (6,) in the base frame from a PD on the pose.
+    """Desired free-flyer acceleration [v̇_B; ω̇_B] (6,) in the base frame from a PD on the pose,
+    plus the integral term when given.
 
     Args:
         pos_world: current base position [m]; rot_world: current R_WB.
         v_base: current base twist [v_B; ω_B] (6,) in the base frame [m/s, rad/s].
         target: desired base motion; gains: PD gains.
+        integral_world: the integral term [p̈_I; ω̇_I] (6,), world frame [m/s², rad/s²]
+            (:meth:`BaseIntegrator.update`); None: the PD alone.
 
     The orientation error is the world-frame rotation vector R_WB log(R_WBᵀ R_target).
     """
@@ -84,7 +153,26 @@ def base_acceleration_target(
         + gains.kp_rot * rot_err_world
         + gains.kd_rot * (target.ang_vel_world - w_world)
     )
+    if integral_world is not None:
+        p_ddot = p_ddot + integral_world[:3]
+        w_dot = w_dot + integral_world[3:6]
     return np.concatenate([R.T @ p_ddot - np.cross(w_b, v_b), R.T @ w_dot])
+
+
+def base_pid_target(
+    pos_world: FloatArray,
+    rot_world: FloatArray,
+    v_base: FloatArray,
+    target: BaseTarget,
+    gains: PoseGains,
+    integrator: BaseIntegrator | None,
+) -> FloatArray:
+    """:func:`base_acceleration_target` with the integral of ``integrator`` advanced one period
+    (the PD alone, bit for bit, when ``integrator`` is None or integrates no row)."""
+    if integrator is None or not integrator.active:
+        return base_acceleration_target(pos_world, rot_world, v_base, target, gains)
+    integral = integrator.update(base_pose_error(pos_world, rot_world, target))
+    return base_acceleration_target(pos_world, rot_world, v_base, target, gains, integral)
 
 
 def ee_acceleration_target(

@@ -54,7 +54,8 @@ class FlightSetup:
         robot: the robot; model: its free-flyer model.
         trajectory: end-effector target (world frame).
         planner: joint references for the base at its target (module docstring).
-        base_target: the held base pose; base_gains: its PD.
+        base_target: the held base pose; base_gains: its PID (the integral, ``flight.base_ki``,
+            acts in ``simulate`` only: a plan is the nominal model, with no steady error).
         weights, limits: of the flight ID (W1, W2 from ``id.case``/``id.weights``).
         form, solver: cone form through Clarabel when ``id.solver`` is clarabel, else the
             polyhedral inner approximation through ``id.solver``.
@@ -97,6 +98,12 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
             f"{s.source}: flight.controller: {s.flight.controller!r} is a closed-loop baseline; "
             "plan it with whole_body (allowed for plan: whole_body)"
         )
+    f = s.flight
+    if f.base_ki >= f.base_kp * f.base_kd:
+        raise ScenarioError(
+            f"{s.source}: flight.base_ki: {f.base_ki:g} (allowed: 0 <= base_ki < base_kp · "
+            f"base_kd = {f.base_kp * f.base_kd:g}, the stability bound of the base PID)"
+        )
     traj = build_trajectory(s)
     base_pos = np.array(s.flight.base_position, dtype=float)
     planner = JointPlanner(robot, planner_settings(s, robot), initial_posture(s, robot))
@@ -123,6 +130,7 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
             "flight.controller": s.flight.controller,
             "flight.form": form,
             "flight.base_position": repr(list(s.flight.base_position)),
+            **({"flight.base_ki": f"{f.base_ki:g}"} if kind == "sim" and f.base_ki > 0 else {}),
         }
     )
     realism = dict(meta.sim_realism)
@@ -136,7 +144,13 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
         planner=planner,
         base_target=BaseTarget.hold(base_pos, np.eye(3)),
         base_gains=PoseGains(
-            s.flight.base_kp, s.flight.base_kd, s.flight.base_kp, s.flight.base_kd
+            f.base_kp,
+            f.base_kd,
+            f.base_kp,
+            f.base_kd,
+            ki_pos=f.base_ki,
+            ki_rot=f.base_ki,
+            integral_limit=f.base_integral_limit,
         ),
         weights=weights,
         limits=limits,

@@ -34,7 +34,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
-from dynarm_cli.control.flight_tasks import base_acceleration_target
+from dynarm_cli.control.flight_tasks import BaseIntegrator, base_pid_target
 from dynarm_cli.control.flight_types import FlightIDResult
 from dynarm_cli.errors import ScenarioError, SimulationDivergedError
 from dynarm_cli.log.flight_channels import FlightStepRecord
@@ -95,8 +95,15 @@ def prepare_flight_simulation(s: Scenario) -> LogMeta:
 class MultirotorBaseline:
     """Rigid-multirotor thrust allocation from the current shape + separate joint PD."""
 
-    def __init__(self, setup: FlightSetup, kp: FloatArray, kd: FloatArray) -> None:
+    def __init__(
+        self,
+        setup: FlightSetup,
+        kp: FloatArray,
+        kd: FloatArray,
+        base_integrator: BaseIntegrator | None = None,
+    ) -> None:
         self.setup = setup
+        self.base_integrator = base_integrator
         self.kp, self.kd = kp, kd
         robot = setup.robot
         self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
@@ -112,7 +119,9 @@ class MultirotorBaseline:
         """(τ (n,) [N·m], λ along the actual axes (Nr,) [N], desired vectors (Nr, 3) [N])."""
         fm, robot = self.setup.model, self.setup.robot
         pos, R = fm.base_pose(q)
-        a = base_acceleration_target(pos, R, v[:6], self.setup.base_target, self.setup.base_gains)
+        a = base_pid_target(
+            pos, R, v[:6], self.setup.base_target, self.setup.base_gains, self.base_integrator
+        )
         # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
         # joint motion and its coupling terms are ignored (the conventional assumption).
         M_bb = terms.mass_matrix[:6, :6]
@@ -154,6 +163,7 @@ def run_flight_simulation(
     jr0 = setup.planner.step(EEReference(pos_t[0] - base_pos, vel_t[0], acc_t[0]), 0.0)
     q = fm.configuration(jr0.q_des, base_pos)
     v = np.zeros(fm.nv)
+    integrator = BaseIntegrator(setup.base_gains, 1.0 / s.rate_hz)  # flight.base_ki
     ctrl = FlightController(
         fm,
         setup.weights,
@@ -161,8 +171,10 @@ def run_flight_simulation(
         jr0.q_des,
         setup.base_target,
         FlightControllerSettings(base_gains=setup.base_gains, form=setup.form, solver=setup.solver),
+        integrator,
     )
     ctrl.step(q, v)  # hover directions → gimbal commands at the start
+    integrator.reset()
     qj = jr0.q_des.copy()
     qj[gi] = ctrl.gimbal_command
     q = fm.configuration(qj, base_pos)
@@ -174,7 +186,7 @@ def run_flight_simulation(
         gkp = per_name_vector(s, "sim.gimbal_pd.kp", s.sim.gimbal_pd.kp, names, 0.0)
         gkd = per_name_vector(s, "sim.gimbal_pd.kd", s.sim.gimbal_pd.kd, names, 0.0)
         kp[gi], kd[gi] = gkp[gi], gkd[gi]
-        baseline = MultirotorBaseline(setup, kp, kd)
+        baseline = MultirotorBaseline(setup, kp, kd, integrator)
         baseline.gimbal_cmd = ctrl.gimbal_command.copy()
     cfg = s.sim
     mismatch = cfg.model_mismatch

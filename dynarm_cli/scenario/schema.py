@@ -259,6 +259,16 @@ class FlightConfig(Frozen):
     )
     base_kp: PositiveReal = Field(default=25.0, description="base pose PD, number > 0 [1/s²]")
     base_kd: PositiveReal = Field(default=10.0, description="base pose PD, number > 0 [1/s]")
+    base_ki: NonNegativeReal = Field(
+        default=0.0,
+        description=(
+            "base pose integral gain in simulate, number >= 0, < base_kp · base_kd, 0 = none [1/s³]"
+        ),
+    )
+    base_integral_limit: PositiveReal = Field(
+        default=2.0,
+        description="anti-windup bound on each row of base_ki · ∫e, number > 0 [m/s², rad/s²]",
+    )
     ee_weight: NonNegativeReal = Field(
         default=100.0,
         description="weight of the end-effector task in the flight ID, number >= 0",
