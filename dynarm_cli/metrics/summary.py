@@ -18,6 +18,7 @@ import numpy as np
 from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
 from dynarm_cli.metrics.analysis_types import RunAnalysis
+from dynarm_cli.metrics.flight import FlightMetrics
 from dynarm_cli.metrics.limits import (
     JointUsage,
     RotorUsage,
@@ -130,6 +131,8 @@ class RunSummary(JsonResult):
         analysis: the metrics of ``dynarm analyze`` (``None`` for plan and sim).
         reference_steps: steps in the reference acceleration above the threshold (``None``:
             the run has no reference acceleration, or the summary predates the field).
+        flight_metrics: worst base and end-effector errors of a ``base: floating`` plan or simulation
+            (:mod:`dynarm_cli.metrics.flight`; ``None`` for a fixed base and for analyze).
     """
 
     summary_version: int
@@ -149,6 +152,7 @@ class RunSummary(JsonResult):
     tracking_measured: Tracking | None = None
     analysis: RunAnalysis | None = field(default=None)
     reference_steps: ReferenceSteps | None = None
+    flight_metrics: FlightMetrics | None = None
 
     def skeleton_joints(self) -> dict[str, JointUsage]:
         """The skeleton joints' entries."""

@@ -86,14 +86,15 @@ def load_robot(s: Scenario) -> RobotModel:
 
     A floating base (``base: floating``) is rejected here: this is the fixed-base pipeline;
     ``dynarm plan`` / ``simulate`` send flight to :mod:`dynarm_cli.pipeline.flight_runs`
-    (docs/flight.md); sweeps and tuning do not fly yet.
+    (docs/flight.md), and so do sweeps (:func:`~dynarm_cli.pipeline.runs.prepare_run`);
+    ``dynarm tune`` does not fly.
     """
     robot = RobotModel.from_file(s.robot_file)
     if robot_base(s, robot) == "floating":
         where = f"{s.source}: base" if s.base is not None else f"{robot.spec_path}: base"
         raise ScenarioError(
-            f"{where}: 'floating': the fixed-base pipeline does not fly (dynarm plan and "
-            "simulate do, docs/flight.md; sweeps and tuning not yet) (allowed here: fixed)"
+            f"{where}: 'floating': the fixed-base pipeline does not fly (dynarm plan, simulate "
+            "and sweep do, docs/flight.md; dynarm tune does not) (allowed here: fixed)"
         )
     return robot
 

@@ -3,20 +3,24 @@
 The same rules as fixed-base runs (``plan.mcap`` / ``sim.mcap`` + ``summary.json``, partial logs,
 atomic writes), with the flight channels (:mod:`dynarm_cli.log.flight_channels`) in the log and
 the flight numbers in ``flight.json``: the worst base position [m] and attitude [rad] errors, the
-worst end-effector error [m], the worst dynamics residual over all rows [N, N·m] (plan) and the
-largest thrust and joint-torque ratios to their limits (simulation).
+worst end-effector error [m], the same three at the last step (``final_*``), the worst dynamics
+residual over all rows [N, N·m] (plan) and the largest thrust and joint-torque ratios to their
+limits (simulation). ``summary.json`` carries the same numbers in its ``flight_metrics`` section
+(:mod:`dynarm_cli.metrics.flight`), the metrics a sweep's table and gates read.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from dynarm_cli.log.atomic import atomic_write
-from dynarm_cli.log.flight_channels import FlightLogWriter
+from dynarm_cli.log.flight_channels import FlightLogWriter, FlightStepRecord
+from dynarm_cli.log.records import StepRecord
+from dynarm_cli.metrics.flight import final_errors, flight_metrics
 from dynarm_cli.metrics.summary import RunTiming, summarize, write_summary
 from dynarm_cli.runs.sources.dynarm import load_log
 from dynarm_cli.scenario import Scenario
@@ -39,19 +43,29 @@ def flight_to_files(
     meta = prepare_flight_plan(s) if kind == "plan" else prepare_flight_simulation(s)
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / (PLAN_LOG if kind == "plan" else SIM_LOG)
+    last: list[FlightStepRecord] = []
+
+    def sink(rec: StepRecord) -> None:
+        writer.write_step(rec)
+        if isinstance(rec, FlightStepRecord):
+            last[:] = [rec]
+
     with FlightLogWriter(log_path, meta, sim=kind == "sim", keep_partial=True) as writer:
         if kind == "plan":
-            outcome: object = run_flight_plan(s, writer.write_step, progress)
+            outcome: object = run_flight_plan(s, sink, progress)
         else:
-            outcome = run_flight_simulation(s, writer.write_step, progress)
+            outcome = run_flight_simulation(s, sink, progress)
         remove_superseded(out_dir, log_path)
         (out_dir / FLIGHT_JSON).unlink(missing_ok=True)
     numbers = {k: v for k, v in asdict(outcome).items() if k != "meta"}  # type: ignore[call-overload]
+    if last:
+        r = last[0]
+        numbers.update(final_errors(r.base_pose, r.base_pose_target, r.ee_pos, r.ee_pos_target))
     timing = None
     if kind == "sim":
         rtf = numbers["sim_time"] / numbers["wall_time"] if numbers["wall_time"] > 0 else None
         timing = RunTiming(numbers["wall_time"], rtf)
-    summary = summarize(load_log(log_path), timing)
+    summary = replace(summarize(load_log(log_path), timing), flight_metrics=flight_metrics(numbers))
     write_summary(summary, out_dir / SUMMARY)
     with atomic_write(out_dir / FLIGHT_JSON) as tmp:
         tmp.write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")

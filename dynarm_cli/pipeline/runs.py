@@ -61,6 +61,17 @@ class RunFiles:
     dataset: Dataset | None = None
 
 
+def prepare_run(s: Scenario, mode: str) -> LogMeta:
+    """Build and check everything a ``plan`` or ``simulate`` run of ``s`` needs, without running
+    it (fixed or floating base); its log metadata. The checks a sweep makes of every point."""
+    if is_flight(s):  # base: floating (docs/flight.md)
+        from dynarm_cli.pipeline.flight_plan import prepare_flight_plan
+        from dynarm_cli.pipeline.flight_sim import prepare_flight_simulation
+
+        return prepare_flight_simulation(s) if mode == "simulate" else prepare_flight_plan(s)
+    return prepare_simulation(s) if mode == "simulate" else prepare_plan(s)
+
+
 def remove_superseded(out_dir: Path, log_path: Path) -> None:
     """Remove what a finished run's new log supersedes: ``summary.json`` and the partial log."""
     (out_dir / SUMMARY).unlink(missing_ok=True)

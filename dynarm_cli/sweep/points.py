@@ -178,15 +178,11 @@ def _uniform(weight: WeightSpec) -> float | None:
 
 
 def _deep_check(s: Scenario, mode: str) -> None:
-    """The pipeline's robot-dependent checks (names, lengths, solver, trajectory); no run."""
-    if mode == "simulate":
-        from dynarm_cli.pipeline.simulate import prepare_simulation
+    """The pipeline's robot-dependent checks (names, lengths, solver, trajectory; fixed or
+    floating base); no run."""
+    from dynarm_cli.pipeline.runs import prepare_run
 
-        prepare_simulation(s)
-    else:
-        from dynarm_cli.pipeline.plan import prepare_plan
-
-        prepare_plan(s)
+    prepare_run(s, mode)
 
 
 def _with_values(base: dict[str, Any], values: Mapping[str, Any], sweep: Sweep) -> dict[str, Any]:

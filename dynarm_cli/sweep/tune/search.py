@@ -114,6 +114,22 @@ def _violations(summary: RunSummary, mode: str, bound: float, error: float | Non
     return out
 
 
+def _refuse_flight(s: Scenario) -> None:
+    """``dynarm tune`` chooses the fixed-base ID's weights: a floating base is refused (one line
+    naming the key, the supported base and what to use instead)."""
+    from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.pipeline.build import robot_base
+
+    robot = RobotModel.from_file(s.robot_file)
+    if robot_base(s, robot) == "floating":
+        where = f"{s.source}: base" if s.base is not None else f"{robot.spec_path}: base"
+        raise TuneError(
+            f"{where}: 'floating': dynarm tune supports fixed-base scenarios only (allowed: "
+            "base: fixed; for a flight scenario sweep id.weights.torque / id.weights.thrust "
+            'with dynarm sweep, docs/flight.md "Sweeps")'
+        )
+
+
 def weighted_objective(
     terms: dict[str, float | None], weights: Mapping[ObjectiveTerm, float]
 ) -> float | None:
@@ -206,13 +222,15 @@ def tune(
         evaluated weight set is feasible.
 
     Raises:
-        TuneError: the objective needs power constants the robot file lacks.
+        TuneError: the objective needs power constants the robot file lacks; the base is
+            floating (tuning supports a fixed base only).
     """
     from scipy.optimize import differential_evolution, minimize
 
     from dynarm_cli.pipeline.build import id_weights, load_robot
 
     settings = settings or TuneSettings()
+    _refuse_flight(s)
     if settings.method == "tpe":
         _require_optuna()
     robot = load_robot(s)
