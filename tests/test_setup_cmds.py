@@ -134,6 +134,7 @@ EXPECTED_FILES = {
     "scenarios/flight_swing.yaml",
     "scenarios/sweeps/ci_gate.yaml",
     "scenarios/sweeps/ci_sweep.yaml",
+    "scenarios/sweeps/flight_mismatch_sweep.yaml",
     "scenarios/sweeps/paper_weight_sweep.yaml",
     "scenarios/sweeps/speed_sweep.yaml",
 }
@@ -150,7 +151,7 @@ def starter_dir(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     target = tmp_path / "mine"
     assert main(["init", str(target)]) == 0
     out = capsys.readouterr().out
-    assert f"18 files in {target}" in out
+    assert f"19 files in {target}" in out
     return target
 
 
