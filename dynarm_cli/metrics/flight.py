@@ -78,6 +78,4 @@ def final_errors(
 def flight_metrics(numbers: Mapping[str, Any]) -> FlightMetrics:
     """The :class:`FlightMetrics` of a flight run's ``flight.json`` numbers (a plan's or a
     simulation's outcome; the keys it does not have are ``None``)."""
-    return FlightMetrics(
-        **{f.name: num(numbers.get(f.name)) for f in fields(FlightMetrics)}
-    )
+    return FlightMetrics(**{f.name: num(numbers.get(f.name)) for f in fields(FlightMetrics)})
