@@ -39,21 +39,21 @@ def _states(fm: FlightModel, count: int, seed: int) -> list[tuple[FlightTerms, F
 
 def _reference_thrust_rows(ident: FlightID, terms: FlightTerms) -> np.ndarray:
     """The numpy assembly of the thrust rows that fill_thrust_rows replaced (verbatim)."""
-    A, m = ident._A.copy(), ident.model
-    r = ident._blocks["dir_eq"]
-    for i, count in enumerate(ident._dir_eq):
-        cols = ident._rotor_cols(i)
+    A, m, lay = ident._A.copy(), ident.model, ident.layout
+    r = lay.blocks["dir_eq"]
+    for i, count in enumerate(lay.dir_eq):
+        cols = lay.rotor_cols(i)
         if count == 1:
             A[r, cols] = terms.roll_axis_world[i]
         elif count == 2:
             basis = perpendicular_basis(terms.rotor_axis_world[i])
             A[r : r + 2, cols] = basis[:, :2].T
         r += count
-    r = ident._blocks["thrust"]
-    for i, count in enumerate(ident._thrust_rows):
-        cols, n_i = ident._rotor_cols(i), terms.nominal_axis_world[i]
+    r = lay.blocks["thrust"]
+    for i, count in enumerate(lay.thrust_rows):
+        cols, n_i = lay.rotor_cols(i), terms.nominal_axis_world[i]
         A[r, cols] = -n_i
-        poly = ident._polytopes[i]
+        poly = lay.polytopes[i]
         if ident.form == "polyhedral":
             if poly is None:
                 A[r + 1, cols] = n_i
@@ -62,9 +62,9 @@ def _reference_thrust_rows(ident: FlightID, terms: FlightTerms) -> np.ndarray:
                 A[r + 1 : r + count, cols] = poly[0] @ basis.T
         r += count
     r = ident.n_eq + ident.n_ineq
-    for i, kind in ident._soc:
+    for i, kind in lay.soc:
         if kind == "direction":
-            cols = ident._rotor_cols(i)
+            cols = lay.rotor_cols(i)
             A[r, cols] = -terms.nominal_axis_world[i] / np.cos(m.rotors[i].gimbal_range)
         r += 4
     return A

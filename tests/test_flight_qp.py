@@ -165,10 +165,10 @@ def test_roll_only_gimbal_keeps_thrust_in_its_plane(dynarm4x2: RobotModel) -> No
 def test_structure_is_built_once(flyer: FlightModel) -> None:
     ident = FlightID(flyer, FlightWeights.uniform(flyer), FlightLimits.of(flyer))
     ident.solve(hover_terms(flyer), still(flyer))
-    solver, rows = ident._clarabel, ident._csc_rows
+    solver, rows = ident._clarabel, ident.layout.csc_rows
     other = hover_terms(flyer, {"joint1_pitch": 0.1, "joint2_yaw": 1.9, "joint3_yaw": 2.1})
     res = ident.solve(other, still(flyer))
-    assert ident._clarabel is solver and ident._csc_rows is rows
+    assert ident._clarabel is solver and ident.layout.csc_rows is rows
     # the updated solver gives what a fresh one gives
     fresh = FlightID(flyer, FlightWeights.uniform(flyer), FlightLimits.of(flyer)).solve(
         other, still(flyer)

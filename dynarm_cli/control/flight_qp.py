@@ -1,6 +1,6 @@
 """Whole-body flight ID: the paper's QP (eqs. 3-6) with the base pose in the configuration.
 
-Decision x = (q̈ (nv), τ (n), u) with u = f, the stacked world-frame thrust vectors (3 Nr,
+Decision (q̈ (nv), τ (n), u) with u = f, the stacked world-frame thrust vectors (3 Nr,
 ``thrust_model="vector"``), or λ, the thrusts along each rotor's actual axis (Nr, ``"axis"``)::
 
     minimise   Σ_tasks ‖A_k q̈ − a_k‖²_{W_k} + τᵀ W1 τ + Σ_i W2_i ‖u_i‖² + ε ‖q̈‖²
@@ -18,9 +18,17 @@ rotor without gimbal f_i ∥ its axis (two equalities).
 
 The thrust set is a second-order cone (``form="cone"``, Clarabel's native cones) or the stated
 polyhedral inner approximation of :mod:`dynarm_cli.control.flight_polytope` (``"polyhedral"``),
-solvable by any qpsolvers backend. The structure (sizes, sparsity pattern, cone list) is built
-once; each step refills the numeric data in preallocated arrays, and Clarabel's solver object is
-updated in place (``DefaultSolver.update``), never rebuilt.
+solvable by any qpsolvers backend.
+
+``condensed=True`` (the default) solves the same problem over z = (q̈_j, u) only — q̈_j absent
+when the joint task is hard: the dynamics' base rows give q̈_b and its joint rows τ, both affine
+in z (:mod:`dynarm_cli.control.flight_condense`), so the direction stage of the flight controller
+is a QP over the 3 Nr thrust components and its applied stage one over the Nr thrusts.
+``condensed=False`` solves over the full x = (q̈, τ, u) with the dynamics as equality rows (the
+reference the tests compare with). The structure (sizes, sparsity pattern, cone list) is built
+once (:class:`~dynarm_cli.control.flight_layout.FlightLayout`); each step refills the numeric
+data in preallocated arrays, and Clarabel's solver object is updated in place
+(``DefaultSolver.update``), never rebuilt.
 
 After the solve, q̈'s base block is corrected so the base rows hold exactly (M_bb δ = −r_base)
 and τ is recomputed from the joint rows, so the returned (q̈, τ, u) satisfies the dynamics to
@@ -42,13 +50,15 @@ from dynarm_cli.control.flight_backends import (
     solve_daqp,
     solve_qpsolvers,
 )
+from dynarm_cli.control.flight_condense import expand, fill_condensed, flight_objective
 from dynarm_cli.control.flight_kernels import (
     consistent_result,
     fill_thrust_rows,
     limit_codes,
     tight_facets,
 )
-from dynarm_cli.control.flight_polytope import stacked_facets, thrust_polytope
+from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
+from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -77,9 +87,12 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     # the solve (docs/performance.md, "Flight ID step").
     "iterative_refinement_enable": False,
 }
+#: On top of CLARABEL_SETTINGS in the condensed form: without equilibration Clarabel takes 8
+#: instead of 15 iterations there and ends Solved where with it it stalls (InsufficientProgress on
+#: a saturated Fig. 5 case D step); the shifted QP is already well scaled (docs/performance.md).
+CONDENSED_CLARABEL_SETTINGS: dict[str, float | int | bool] = {"equilibrate_enable": False}
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
-_HALF_SPACE = np.pi / 2 - 1e-9  # a gimbal range at least this is the half-space f·n ≥ 0
 
 
 class FlightID:
@@ -97,6 +110,7 @@ class FlightID:
         facets: int = 8,
         rings: int = 2,
         options: dict[str, Any] | None = None,
+        condensed: bool = True,
     ) -> None:
         if solver != "clarabel":
             check_solver(solver)
@@ -112,41 +126,53 @@ class FlightID:
         self.thrust_model: ThrustModel = thrust_model
         self.form: ConeForm = form if thrust_model == "vector" else "polyhedral"
         self.solver = solver
-        self.hard = tuple(t for t in TASK_NAMES if t in hard_tasks and self._task_dim(t) > 0)
-        self.soft = tuple(t for t in TASK_NAMES if t not in self.hard and self._task_dim(t) > 0)
-        nv, n, nr = model.nv, model.n_joints, model.nr
-        self.nu = 3 * nr if thrust_model == "vector" else nr
-        self.nx = nv + n + self.nu
-        self._iq, self._it, self._iu = 0, nv, nv + n
-        self._labels = tuple(f"tau.{j}" for j in model.robot.joint_names)
-        self._polytopes = [
+        self.condensed = condensed
+        dims: dict[TaskName, int] = {"base": model.n_base, "ee": 3, "joints": model.n_joints}
+        self.hard, self.soft = hard_and_soft(hard_tasks, dims)
+        polytopes = [
             thrust_polytope(r.gimbal_range, float(limits.thrust_max[i]), facets, rings)
             if thrust_model == "vector" and self.form == "polyhedral" and r.gimbal_dofs > 0
             else None
             for i, r in enumerate(model.rotors)
         ]
-        self._layout_rows()
-        self._A = np.zeros((self._rows, self.nx))
-        self._b = np.zeros(self._rows)
+        self.layout = lay = FlightLayout(
+            model, weights, limits, self.thrust_model, self.form, self.hard, polytopes, condensed
+        )
+        self.nx, self.n_eq, self.n_ineq = lay.nx, lay.n_eq, lay.n_ineq
+        self._labels = tuple(f"tau.{j}" for j in model.robot.joint_names)
+        self._rotor_names = [r.name for r in model.rotors]
+        self._A = lay.A_static.copy()
+        self._b = lay.b_static.copy()
         self._P = np.zeros((self.nx, self.nx))
         self._q = np.zeros(self.nx)
-        self._mask = np.zeros((self._rows, self.nx), dtype=bool)
-        self._fill_static()
+        self._task_maps = {
+            "base": np.eye(6, model.nv) if model.n_base else None,
+            "joints": np.eye(model.n_joints, model.nv, model.n_base),
+        }
+        # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
+        nv, n = model.nv, model.n_joints
+        self._Q, self._q0 = np.zeros((nv, self.nx)), np.zeros(nv)
+        self._T, self._t0 = np.zeros((n, self.nx)), np.zeros(n)
+        self._z_hat = np.zeros(self.nx)
+        self._x_full = np.zeros(nv + n + lay.nu)
+        self._work = (self._Q, self._q0, self._T, self._t0, self._z_hat)
+        row = {t: lay.blocks.get(f"task.{t}", -1) for t in ("base", "ee")}
+        self._condensed_layout = (
+            model.n_base, lay.col_u, lay.joints_hard, row["base"], row["ee"], lay.blocks["tau"]
+        )  # fmt: skip
+        self._zero_tasks = (np.zeros(model.n_base), np.zeros(3), np.zeros(n))
+        self._soft_flags = tuple(t in self.soft for t in TASK_NAMES)
+        self._step_targets, self._step_weights = self._zero_tasks, self._zero_tasks
         self._options = (
-            dict(CLARABEL_SETTINGS, **(options or {}))
+            {
+                **CLARABEL_SETTINGS,
+                **(CONDENSED_CLARABEL_SETTINGS if condensed else {}),
+                **(options or {}),
+            }
             if solver == "clarabel"
             else solver_options(solver, options)
         )
         self._clarabel: Any = None
-        cols, rows = np.nonzero(self._mask.T)  # column-major (CSC) order
-        self._csc_rows, self._csc_cols = rows, cols
-        self._csc_indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.nx))])
-        pcols, prows = np.nonzero(
-            np.triu(np.ones((self.nx, self.nx), dtype=bool)).T & self._p_mask().T
-        )
-        self._p_rows, self._p_cols = prows, pcols
-        self._p_indptr = np.concatenate([[0], np.cumsum(np.bincount(pcols, minlength=self.nx))])
-        self._kernel_layout()
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
         #: qpsolvers (the reference path).
         self.direct_api = solver == "daqp"
@@ -155,188 +181,71 @@ class FlightID:
         self._daqp_sense[:ne] = 5  # equality rows: active and immutable
         self._daqp_lower = np.full(ne + ni, -1e30)
 
-    # -- structure (built once) ----------------------------------------------------------------
-
-    def _task_dim(self, task: TaskName) -> int:
-        return {"base": self.model.n_base, "ee": 3, "joints": self.model.n_joints}[task]
-
-    def _layout_rows(self) -> None:
-        """Row blocks: equalities (zero cone), inequalities (nonnegative cone), SOCs (4 rows each)."""
-        m, nr = self.model, self.model.nr
-        rows = {"dyn": m.nv}
-        for t in self.hard:
-            rows[f"task.{t}"] = self._task_dim(t)
-        self._dir_eq: list[int] = []  # equality rows per rotor (vector model)
-        if self.thrust_model == "vector":
-            self._dir_eq = [{0: 2, 1: 1}.get(r.gimbal_dofs, 0) for r in m.rotors]
-        rows["dir_eq"] = sum(self._dir_eq)
-        self.n_eq = sum(rows.values())
-        rows["tau"] = 2 * m.n_joints
-        if self.thrust_model == "axis":
-            rows["thrust"] = 2 * nr
-            self._thrust_rows: list[int] = []
-        else:
-            per = []
-            for poly in self._polytopes:
-                count = 1  # f·n ≥ λ_min
-                if self.form == "polyhedral":
-                    count += 1 if poly is None else poly[0].shape[0]
-                per.append(count)
-            self._thrust_rows = per
-            rows["thrust"] = sum(per)
-        self.n_ineq = rows["tau"] + rows["thrust"]
-        self._soc: list[tuple[int, str]] = []  # (rotor, "magnitude" | "direction")
-        if self.thrust_model == "vector" and self.form == "cone":
-            for i, r in enumerate(m.rotors):
-                self._soc.append((i, "magnitude"))
-                if r.gimbal_dofs > 0 and r.gimbal_range < _HALF_SPACE:
-                    self._soc.append((i, "direction"))
-        self._rows = self.n_eq + self.n_ineq + 4 * len(self._soc)
-        start, self._blocks = 0, {}
-        for name, size in rows.items():
-            self._blocks[name] = start
-            start += size
-
-    def _kernel_layout(self) -> None:
-        """Row indices and facet data of the thrust rows for :func:`fill_thrust_rows`."""
-        m, nr = self.model, self.model.nr
-        self._task_maps = {
-            "base": np.eye(6, m.nv) if m.n_base else None,
-            "joints": np.eye(m.n_joints, m.nv, m.n_base),
-        }
-        n, it, iu = m.n_joints, self._it, self._iu
-        w2 = (
-            self.weights.thrust
-            if self.thrust_model == "axis"
-            else np.repeat(self.weights.thrust, 3)
-        )
-        self._P_static = np.zeros((self.nx, self.nx))
-        self._P_static[np.arange(m.nv), np.arange(m.nv)] = 2.0 * self.weights.acceleration
-        self._P_static[it + np.arange(n), it + np.arange(n)] = 2.0 * self.weights.torque
-        self._P_static[iu + np.arange(self.nu), iu + np.arange(self.nu)] = 2.0 * w2
-        self._bases = np.zeros((nr, 3, 3))  # perpendicular_basis(n_i, roll_i) of this step
-        dir_count = np.array(self._dir_eq or [0] * nr, dtype=np.int64)
-        self._k_dir_count = dir_count
-        self._k_dir_row = self._blocks["dir_eq"] + np.concatenate([[0], np.cumsum(dir_count)[:-1]])
-        per = np.array(self._thrust_rows or [0] * nr, dtype=np.int64)
-        self._k_thrust_row = self._blocks["thrust"] + np.concatenate([[0], np.cumsum(per)[:-1]])
-        (
-            self._k_facet_start,
-            self._k_facet_count,
-            self._k_facets,
-            self._k_offsets,
-            self._k_apex,
-        ) = stacked_facets(self._polytopes)
-        self._k_soc_row = np.full(nr, -1, dtype=np.int64)
-        for k, (i, kind) in enumerate(self._soc):
-            if kind == "direction":
-                self._k_soc_row[i] = self.n_eq + self.n_ineq + 4 * k
-        self._k_cos = np.cos([r.gimbal_range for r in m.rotors])
-        self._fill_args = (
-            self._iu, self._k_dir_row, self._k_dir_count, self._k_thrust_row,
-            self._k_facet_start, self._k_facet_count, self._k_facets, self.form == "polyhedral",
-            self._k_soc_row, self._k_cos, self._bases,
-        )  # fmt: skip
-        self._tight_args = (
-            self._bases, self._k_facet_start, self._k_facet_count, self._k_facets,
-            self._k_offsets, self._k_apex, ACTIVE_TOL,
-        )  # fmt: skip
-        self._polytope_any = any(p is not None for p in self._polytopes)
-        self._cone_gimbal = [
-            self.thrust_model == "vector"
-            and self.form == "cone"
-            and r.gimbal_dofs > 0
-            and r.gimbal_range < _HALF_SPACE
-            for r in m.rotors
-        ]
-
-    def _rotor_cols(self, i: int) -> slice:
-        return slice(self._iu + 3 * i, self._iu + 3 * i + 3)
-
-    def _p_mask(self) -> NDArray[np.bool_]:
-        """Structural pattern of P: dense on q̈ (task Jacobians), diagonal on τ and u."""
-        mask = np.zeros((self.nx, self.nx), dtype=bool)
-        nv = self.model.nv
-        mask[:nv, :nv] = True
-        mask[np.arange(self.nx), np.arange(self.nx)] = True
-        return mask
-
-    def _fill_static(self) -> None:
-        """Entries that never change, and the sparsity pattern of every changing block."""
-        m, A, b, mask = self.model, self._A, self._b, self._mask
-        nv, n, nb = m.nv, m.n_joints, m.n_base
-        r0 = self._blocks["dyn"]
-        mask[r0 : r0 + nv, :nv] = True  # M
-        mask[r0 : r0 + nv, self._iu : self.nx] = True  # −B
-        A[r0 + nb + np.arange(n), self._it + np.arange(n)] = -1.0  # −Sᵀ
-        mask[r0 + nb + np.arange(n), self._it + np.arange(n)] = True
-        for t in self.hard:
-            r = self._blocks[f"task.{t}"]
-            if t == "base":
-                A[r + np.arange(6), np.arange(6)] = 1.0
-                mask[r + np.arange(6), np.arange(6)] = True
-            elif t == "joints":
-                A[r + np.arange(n), nb + np.arange(n)] = 1.0
-                mask[r + np.arange(n), nb + np.arange(n)] = True
-            else:
-                mask[r : r + 3, :nv] = True
-        r = self._blocks["dir_eq"]
-        for i, count in enumerate(self._dir_eq):
-            mask[r : r + count, self._rotor_cols(i)] = True
-            r += count
-        r = self._blocks["tau"]
-        A[r + np.arange(n), self._it + np.arange(n)] = 1.0
-        A[r + n + np.arange(n), self._it + np.arange(n)] = -1.0
-        b[r : r + n], b[r + n : r + 2 * n] = self.limits.tau_max, -self.limits.tau_min
-        mask[r + np.arange(2 * n), self._it + np.tile(np.arange(n), 2)] = True
-        r = self._blocks["thrust"]
-        lim = self.limits
-        if self.thrust_model == "axis":
-            nr = m.nr
-            A[r + np.arange(nr), self._iu + np.arange(nr)] = 1.0
-            A[r + nr + np.arange(nr), self._iu + np.arange(nr)] = -1.0
-            b[r : r + nr], b[r + nr : r + 2 * nr] = lim.thrust_max, -lim.thrust_min
-            mask[r + np.arange(2 * nr), self._iu + np.tile(np.arange(nr), 2)] = True
-        else:
-            for i, count in enumerate(self._thrust_rows):
-                mask[r : r + count, self._rotor_cols(i)] = True
-                b[r] = -lim.thrust_min[i]
-                poly = self._polytopes[i]
-                if self.form == "polyhedral":
-                    b[r + 1 : r + count] = lim.thrust_max[i] if poly is None else poly[1]
-                r += count
-        r = self.n_eq + self.n_ineq
-        for i, kind in self._soc:
-            cols = self._rotor_cols(i)
-            A[r + 1 + np.arange(3), cols.start + np.arange(3)] = -1.0
-            mask[r + 1 + np.arange(3), cols.start + np.arange(3)] = True
-            if kind == "magnitude":
-                b[r] = lim.thrust_max[i]
-            else:
-                mask[r, cols] = True
-            r += 4
-
     # -- per step ------------------------------------------------------------------------------
 
     def _fill(self, terms: FlightTerms, targets: FlightTargets) -> None:
         """Write this step's numbers into the preallocated P, q, A, b (pattern unchanged)."""
-        m, A, b, P, q = self.model, self._A, self._b, self._P, self._q
-        nv = m.nv
+        lay = self.layout
+        self._step_targets, self._step_weights = self._task_arrays(terms, targets)
+        if self.thrust_model == "vector":
+            fill_thrust_rows(
+                self._A, terms.rotor_axis_world, terms.nominal_axis_world, terms.roll_axis_world,
+                *lay.fill_args,
+            )  # fmt: skip
+        if not self.condensed:
+            self._fill_full(terms, self._task_terms(terms, targets))
+            return
         B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        r0 = self._blocks["dyn"]
-        A[r0 : r0 + nv, :nv] = terms.mass_matrix
-        A[r0 : r0 + nv, self._iu :] = -B
-        b[r0 : r0 + nv] = -terms.bias
-        tasks = self._task_terms(terms, targets)
+        fill_condensed(
+            terms.mass_matrix, terms.bias, B, terms.ee_jacobian_world, self._step_targets,
+            self._step_weights, self.weights.torque, self.weights.acceleration,
+            self._condensed_layout, self.limits.tau_min, self.limits.tau_max, lay.P_static,
+            lay.b_static, self._P, self._q, self._A, self._b, self._work,
+        )  # fmt: skip
+
+    def _task_arrays(
+        self, terms: FlightTerms, targets: FlightTargets
+    ) -> tuple[
+        tuple[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray, FloatArray]
+    ]:
+        """((a_base, a_ee − J̇q̇, a_joints), their cost weights): zeros for an absent target, zero
+        weights for a hard or absent task. Raises ValueError when a hard task has no target."""
+        given = {"base": targets.base, "ee": targets.ee, "joints": targets.joints}
         for t in self.hard:
-            r = self._blocks[f"task.{t}"]
-            Jt, at = tasks[t]
-            if Jt is None or at is None:
+            if given[t] is None:
                 raise ValueError(f"the hard task {t!r} needs a target every step")
+        zeros, w, drift = self._zero_tasks, self.weights, terms.ee_drift_world
+        base = None if not self.model.n_base else targets.base
+        values = (
+            zeros[0] if base is None else np.asarray(base, dtype=float),
+            zeros[1] if targets.ee is None else np.asarray(targets.ee, dtype=float) - drift,
+            zeros[2] if targets.joints is None else np.asarray(targets.joints, dtype=float),
+        )
+        soft = self._soft_flags
+        weights = (
+            w.base if soft[0] and targets.base is not None else zeros[0],
+            w.ee if soft[1] and targets.ee is not None else zeros[1],
+            w.joints if soft[2] and targets.joints is not None else zeros[2],
+        )
+        return values, weights
+
+    def _fill_full(
+        self, terms: FlightTerms, tasks: dict[str, tuple[FloatArray | None, FloatArray | None]]
+    ) -> None:
+        lay, A, b, P, q = self.layout, self._A, self._b, self._P, self._q
+        nv = self.model.nv
+        B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
+        r0 = lay.blocks["dyn"]
+        A[r0 : r0 + nv, :nv] = terms.mass_matrix
+        A[r0 : r0 + nv, lay.col_u :] = -B
+        b[r0 : r0 + nv] = -terms.bias
+        for t in lay.eq_tasks:
+            r = lay.blocks[f"task.{t}"]
+            Jt, at = tasks[t]
             if t == "ee":
                 A[r : r + 3, :nv] = Jt
-            b[r : r + self._task_dim(t)] = at
-        P[:] = self._P_static
+            b[r : r + lay.task_dim(t)] = at
+        P[:] = lay.P_static
         q[:] = 0.0
         for t in self.soft:
             Jt, at = tasks[t]
@@ -345,11 +254,6 @@ class FlightID:
             w = getattr(self.weights, t)
             P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
             q[:nv] -= 2.0 * Jt.T @ (w * at)
-        if self.thrust_model == "vector":
-            fill_thrust_rows(
-                A, terms.rotor_axis_world, terms.nominal_axis_world, terms.roll_axis_world,
-                *self._fill_args,
-            )  # fmt: skip
 
     def _task_terms(
         self, terms: FlightTerms, targets: FlightTargets
@@ -375,17 +279,22 @@ class FlightID:
             x, status = self._solve_daqp(t)
         else:
             x, status = self._solve_qpsolvers(t)
+        if self.condensed:
+            lay = self.layout
+            expand(x, self._z_hat, self._Q, self._q0, self._T, self._t0, lay.col_u, self._x_full)
+            x = self._x_full
         return self._result(terms, targets, x, status, start)
 
     def _solve_clarabel(self, t: float) -> tuple[FloatArray, str]:
-        a_data = self._A[self._csc_rows, self._csc_cols]
-        p_data = self._P[self._p_rows, self._p_cols]
+        lay = self.layout
+        a_data = self._A[lay.csc_rows, lay.csc_cols]
+        p_data = self._P[lay.p_rows, lay.p_cols]
         if self._clarabel is None:
-            shape = (self._rows, self.nx)
-            A = sparse.csc_matrix((a_data, self._csc_rows, self._csc_indptr), shape=shape)
-            P = sparse.csc_matrix((p_data, self._p_rows, self._p_indptr), shape=(self.nx,) * 2)
+            shape = (lay.rows, self.nx)
+            A = sparse.csc_matrix((a_data, lay.csc_rows, lay.csc_indptr), shape=shape)
+            P = sparse.csc_matrix((p_data, lay.p_rows, lay.p_indptr), shape=(self.nx,) * 2)
             self._clarabel = build_clarabel(
-                P, self._q, A, self._b, self.n_eq, self.n_ineq, len(self._soc), self._options
+                P, self._q, A, self._b, self.n_eq, self.n_ineq, len(lay.soc), self._options
             )
         else:
             self._clarabel.update(P=p_data, q=self._q, A=a_data, b=self._b)
@@ -449,8 +358,8 @@ class FlightID:
             terms.thrust_map_vector if vector else terms.thrust_map_axis,
             np.ascontiguousarray(x, dtype=float),
             m.n_base,
-            self._it,
-            self._iu,
+            m.nv,
+            m.nv + m.n_joints,
             vector,
             terms.rotor_axis_world,
             terms.nominal_axis_world,
@@ -475,31 +384,25 @@ class FlightID:
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
         tight = None
-        if self._polytope_any:
-            tight = tight_facets(thrust, *self._tight_args)
+        if self.layout.polytope_any:
+            tight = tight_facets(thrust, *self.layout.tight_args, ACTIVE_TOL)
         active = active_labels(
             self._labels,
-            [r.name for r in self.model.rotors],
+            self._rotor_names,
             joint,
             rotor_code,
             tight,
-            self._cone_gimbal,
+            self.layout.cone_gimbal,
             magnitude,
             along,
-            self._k_cos,
+            self.layout.cos_range,
             ACTIVE_TOL,
         )
-        tasks = self._task_terms(terms, targets)
-        objective = float(
-            tau @ (self.weights.torque * tau)
-            + (magnitude**2) @ self.weights.thrust
-            + self.weights.acceleration * qdd @ qdd
-        )
-        for name in self.soft:
-            Jt, at = tasks[name]
-            if Jt is not None and at is not None:
-                err = Jt @ qdd - at
-                objective += float(err @ (getattr(self.weights, name) * err))
+        objective = flight_objective(
+            qdd, tau, magnitude, self.weights.torque, self.weights.thrust,
+            self.weights.acceleration, m.n_base, terms.ee_jacobian_world, self._step_targets,
+            self._step_weights,
+        )  # fmt: skip
         return FlightIDResult(
             qdd=qdd,
             tau=tau,
