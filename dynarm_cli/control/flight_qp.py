@@ -88,8 +88,10 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "iterative_refinement_enable": False,
 }
 #: On top of CLARABEL_SETTINGS in the condensed form: without equilibration Clarabel takes 8
-#: instead of 15 iterations there and ends Solved where with it it stalls (InsufficientProgress on
-#: a saturated Fig. 5 case D step); the shifted QP is already well scaled (docs/performance.md).
+#: instead of 15 iterations on the direction stage (docs/performance.md). A step these settings do
+#: not end Solved is solved again with equilibration (``FlightID._fallback_options``): each
+#: setting stalls on steps the other solves (a saturated Fig. 5 case D step; dynarm4x2 with a hard
+#: end-effector task beyond its torque limits).
 CONDENSED_CLARABEL_SETTINGS: dict[str, float | int | bool] = {"equilibrate_enable": False}
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
@@ -163,16 +165,22 @@ class FlightID:
         self._zero_tasks = (np.zeros(model.n_base), np.zeros(3), np.zeros(n))
         self._soft_flags = tuple(t in self.soft for t in TASK_NAMES)
         self._step_targets, self._step_weights = self._zero_tasks, self._zero_tasks
-        self._options = (
-            {
+        user = options or {}
+        if solver == "clarabel":
+            self._options = {
                 **CLARABEL_SETTINGS,
                 **(CONDENSED_CLARABEL_SETTINGS if condensed else {}),
-                **(options or {}),
+                **user,
             }
-            if solver == "clarabel"
-            else solver_options(solver, options)
-        )
+        else:
+            self._options = solver_options(solver, options)
+        #: Clarabel settings of a second try when the fast ones do not end Solved (condensed form:
+        #: with equilibration); None: no second try.
+        self._fallback_options: dict[str, Any] | None = None
+        if solver == "clarabel" and condensed and not CONDENSED_CLARABEL_SETTINGS.keys() & user:
+            self._fallback_options = {**CLARABEL_SETTINGS, "equilibrate_enable": True, **user}
         self._clarabel: Any = None
+        self._clarabel_fallback: Any = None
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
         #: qpsolvers (the reference path).
         self.direct_api = solver == "daqp"
@@ -287,24 +295,47 @@ class FlightID:
 
     def _solve_clarabel(self, t: float) -> tuple[FloatArray, str]:
         lay = self.layout
-        a_data = self._A[lay.csc_rows, lay.csc_cols]
-        p_data = self._P[lay.p_rows, lay.p_cols]
-        if self._clarabel is None:
-            shape = (lay.rows, self.nx)
-            A = sparse.csc_matrix((a_data, lay.csc_rows, lay.csc_indptr), shape=shape)
-            P = sparse.csc_matrix((p_data, lay.p_rows, lay.p_indptr), shape=(self.nx,) * 2)
-            self._clarabel = build_clarabel(
-                P, self._q, A, self._b, self.n_eq, self.n_ineq, len(lay.soc), self._options
-            )
-        else:
-            self._clarabel.update(P=p_data, q=self._q, A=a_data, b=self._b)
+        # lists: Clarabel's update converts a list ~3x faster than an ndarray (234 values: 6
+        # against 19 µs)
+        a_data = self._A[lay.csc_rows, lay.csc_cols].tolist()
+        p_data = self._P[lay.p_rows, lay.p_cols].tolist()
+        q, b = self._q.tolist(), self._b.tolist()
+        self._clarabel = self._run_clarabel(self._clarabel, self._options, p_data, q, a_data, b)
         sol = self._clarabel.solve()
         status = str(sol.status)
+        if status != "Solved" and self._fallback_options is not None:
+            # the fast settings stalled: the same QP with Clarabel's equilibration
+            self._clarabel_fallback = self._run_clarabel(
+                self._clarabel_fallback, self._fallback_options, p_data, q, a_data, b
+            )
+            sol = self._clarabel_fallback.solve()
+            status = str(sol.status)
         if status in _INFEASIBLE:
             raise self._infeasible(t, status)
         if status not in _SOLVED:
             raise FlightSolverError(f"t={t:.4f} s: flight ID: clarabel ended with status {status}")
         return np.asarray(sol.x, dtype=float), "optimal" if status == "Solved" else status
+
+    def _run_clarabel(
+        self,
+        solver: Any,
+        options: dict[str, Any],
+        p_data: list[float],
+        q: list[float],
+        a_data: list[float],
+        b: list[float],
+    ) -> Any:
+        """``solver`` with this step's data: built on first use, then updated in place."""
+        if solver is not None:
+            solver.update(P=p_data, q=q, A=a_data, b=b)
+            return solver
+        lay = self.layout
+        shape = (lay.rows, self.nx)
+        A = sparse.csc_matrix((a_data, lay.csc_rows, lay.csc_indptr), shape=shape)
+        P = sparse.csc_matrix((p_data, lay.p_rows, lay.p_indptr), shape=(self.nx,) * 2)
+        return build_clarabel(
+            P, np.array(q), A, np.array(b), self.n_eq, self.n_ineq, len(lay.soc), options
+        )
 
     def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
         rows = self.n_eq + self.n_ineq
