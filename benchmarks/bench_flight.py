@@ -7,8 +7,13 @@ median and p95 [µs] per step of
 
 * ``flight terms``: :meth:`FlightModel.compute` (M, h, both rotor maps, axes, end-effector terms);
 * ``flight cone``: :meth:`FlightID.solve` of the flight controller's direction stage (thrust
-  vectors, ‖f‖ ≤ λ_max and the gimbal range as second-order cones, Clarabel updated in place);
+  vectors, ‖f‖ ≤ λ_max and the gimbal range as second-order cones, Clarabel updated in place),
+  condensed to the 9 thrust components (the default);
 * ``flight polyhedral``: the same QP with the polyhedral thrust set, daqp's own API;
+* ``flight axis``: the controller's applied stage (thrust along each rotor's actual +z, the
+  gimbal servo task in it; 3 unknowns condensed) through the controller's solver (Clarabel) and
+  through daqp;
+* ``(full)``: the same QPs over the full x = (q̈, τ, f) (``condensed=False``, the reference);
 * ``... + terms``: the same with the terms of the step;
 * ``fixed-base step``: terms + :class:`TorqueThrustID` solve (daqp/reduced, the default) on the
   Fig. 5 case C task's planned states (docs/performance.md's 13 µs);
@@ -17,9 +22,9 @@ median and p95 [µs] per step of
 All methods run interleaved — at each state every method once — so a busy phase of the shared
 machine hits them alike: the ratios (flight / fixed-base step) are side by side. ``norm.`` scales
 each median by 69 µs / the authors' median (the issue's prototype machine, as ``bench_id.py``).
-Targets: the ``max|Δx|`` column compares each flight form with its reference path (qpsolvers'
-daqp for the polyhedral form; the cone form against the polyhedral one is a different set and is
-not compared here).
+The last lines compare the condensed steps with the full formulation's (max |Δf| [N] over the
+states) and daqp's own API with qpsolvers' daqp; the cone form against the polyhedral one is a
+different set and is not compared here.
 """
 
 from __future__ import annotations
@@ -70,7 +75,7 @@ class FlightState:
         pos, R = fm.base_pose(q)
         base = base_acceleration_target(pos, R, v[:6], ctrl.base_target, ctrl.settings.base_gains)
         joints = ctrl._joint_targets(fm.joints(q), np.asarray(v[6:]))
-        self.targets = FlightTargets(base=base, joints=joints)
+        self.targets = FlightTargets(base=base, joints=joints)  # both stages' targets
 
 
 def flight_states(ctrl: FlightController, count: int, seed: int = 0) -> list[FlightState]:
@@ -125,6 +130,13 @@ def main() -> None:
     poly = FlightID(fm, cone.weights, lim, "vector", "polyhedral", "daqp", hard_tasks=cone.hard)
     poly_ref = FlightID(fm, cone.weights, lim, "vector", "polyhedral", "daqp", hard_tasks=cone.hard)
     poly_ref.direct_api = False
+    full = {
+        form: FlightID(fm, cone.weights, lim, "vector", form, solver, hard_tasks=cone.hard,
+                       condensed=False)
+        for form, solver in (("cone", "clarabel"), ("polyhedral", "daqp"))
+    }  # fmt: skip
+    axis = cone_ctrl.applied_id
+    axis_daqp = FlightID(fm, cone.weights, lim, "axis", "polyhedral", "daqp", hard_tasks=axis.hard)
     states = flight_states(cone_ctrl, args.states)
     n_fixed = len(recs)
 
@@ -149,19 +161,37 @@ def main() -> None:
         ("flight terms", lambda k: fm.compute(states[k].q, states[k].v)),
         ("flight cone", lambda k: cone.solve(states[k].terms, states[k].targets)),
         ("flight polyhedral", lambda k: poly.solve(states[k].terms, states[k].targets)),
+        ("flight axis (clarabel)", lambda k: axis.solve(states[k].terms, states[k].targets)),
+        ("flight axis (daqp)", lambda k: axis_daqp.solve(states[k].terms, states[k].targets)),
+        ("flight cone (full)", lambda k: full["cone"].solve(states[k].terms, states[k].targets)),
+        (
+            "flight polyhedral (full)",
+            lambda k: full["polyhedral"].solve(states[k].terms, states[k].targets),
+        ),
         ("flight cone + terms", with_terms(cone)),
         ("flight polyhedral + terms", with_terms(poly)),
     ]
-    # correctness: the fast polyhedral path against qpsolvers' daqp at every state
-    dx = max(
-        float(
-            np.abs(
-                poly.solve(st.terms, st.targets).thrust
-                - poly_ref.solve(st.terms, st.targets).thrust
-            ).max()
+
+    # correctness: the fast polyhedral path against qpsolvers' daqp, the condensed steps against
+    # the full formulation, at every state
+    def max_dthrust(a: FlightID, b: FlightID) -> float:
+        return max(
+            float(
+                np.abs(
+                    a.solve(st.terms, st.targets).thrust - b.solve(st.terms, st.targets).thrust
+                ).max()
+            )
+            for st in states
         )
-        for st in states
-    )
+
+    axis_full = FlightID(fm, cone.weights, lim, "axis", "polyhedral", "daqp",
+                         hard_tasks=axis.hard, condensed=False)  # fmt: skip
+    checks = {
+        "polyhedral, daqp's own API vs qpsolvers' daqp": max_dthrust(poly, poly_ref),
+        "cone, condensed vs full (Clarabel)": max_dthrust(cone, full["cone"]),
+        "polyhedral, condensed vs full (daqp)": max_dthrust(poly, full["polyhedral"]),
+        "axis, condensed vs full (daqp)": max_dthrust(axis_daqp, axis_full),
+    }
     for _, fn in methods:  # warm-up: numba's cached kernels, Clarabel's first setup
         fn(0)
     times = _time_interleaved(methods, len(states), args.repeat)
@@ -185,9 +215,16 @@ def main() -> None:
             f"{name:28s} {med[name]:8.1f} {p95:8.1f} {med[name] / base:7.2f} "
             f"{med[name] * scale:8.1f} {goal_s}"
         )
-    print(f"polyhedral, daqp's own API vs qpsolvers' daqp: max |Δf| = {dx:.1e} N")
+    for label, dx in checks.items():
+        print(f"{label}: max |Δf| = {dx:.1e} N")
     # for run_all.py's table: prototype-scale medians [µs] and the ratios to the fixed-base step
-    for key, name in (("cone", "flight cone"), ("polyhedral", "flight polyhedral")):
+    names = (
+        ("cone", "flight cone"),
+        ("polyhedral", "flight polyhedral"),
+        ("axis", "flight axis (clarabel)"),
+        ("axis_daqp", "flight axis (daqp)"),
+    )
+    for key, name in names:
         print(f"RESULT flight_{key}_norm_us={med[name] * scale:.4g}")
         print(f"RESULT flight_{key}_ratio={med[name] / base:.4g}")
 

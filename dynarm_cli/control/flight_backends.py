@@ -104,18 +104,22 @@ def active_labels(
     cone (cone form, vector model, gimbal range < π/2),
     binding when f·n ≤ ‖f‖ cos α + tol.
     """
-    out = [f"{joint_labels[k]}:{_CODE[joint_code[k]]}" for k in np.flatnonzero(joint_code)]
+    codes = joint_code.tolist()
+    out = [f"{joint_labels[k]}:{_CODE[c]}" for k, c in enumerate(codes) if c]
+    rotor = rotor_code.tolist()
+    if tight is None and not any(rotor) and not any(cone_gimbal):
+        return tuple(out)  # nothing binds on the rotors (the common step): no per-rotor loop
+    tight_rows = None if tight is None else tight.tolist()
+    mags, alongs, cosines = magnitude.tolist(), along.tolist(), cos_range.tolist()
     for i, name in enumerate(rotor_names):
         label = f"thrust.{name}"
-        if rotor_code[i]:
-            out.append(f"{label}:{_CODE[rotor_code[i]]}")
-        if tight is not None:
-            if tight[i, 0] and rotor_code[i] != 1:
+        if rotor[i]:
+            out.append(f"{label}:{_CODE[rotor[i]]}")
+        if tight_rows is not None:
+            if tight_rows[i][0] and rotor[i] != 1:
                 out.append(f"{label}:max")
-            if tight[i, 1] and magnitude[i] > tol:
+            if tight_rows[i][1] and mags[i] > tol:
                 out.append(f"gimbal.{name}:range")
-        elif (
-            cone_gimbal[i] and magnitude[i] > tol and along[i] <= magnitude[i] * cos_range[i] + tol
-        ):
+        elif cone_gimbal[i] and mags[i] > tol and alongs[i] <= mags[i] * cosines[i] + tol:
             out.append(f"gimbal.{name}:range")
     return tuple(out)

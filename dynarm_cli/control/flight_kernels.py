@@ -14,6 +14,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from dynarm_cli.control.flight_condense import cholesky_lower, cholesky_solve
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
@@ -111,6 +113,18 @@ def fill_thrust_rows(
 
 
 @njit(cache=True, nogil=True)
+def _dynamics_rows(
+    M: FloatArray, h: FloatArray, gen: FloatArray, qdd: FloatArray, rows: FloatArray
+) -> None:
+    """rows = M q̈ + h − gen (loops: no BLAS call or allocation at this size)."""
+    for r in range(M.shape[0]):
+        s = h[r] - gen[r]
+        for k in range(M.shape[1]):
+            s += M[r, k] * qdd[k]
+        rows[r] = s
+
+
+@njit(cache=True, nogil=True)
 def consistent_result(
     M: FloatArray,
     h: FloatArray,
@@ -144,18 +158,25 @@ def consistent_result(
         gen[r] = s
     for k in range(nv):
         qdd[k] = x[k]
-    rows = M @ qdd + h - gen
+    rows = np.empty(nv)
+    _dynamics_rows(M, h, gen, qdd, rows)
     solver_residual = 0.0
     for r in range(nv):
         raw = rows[r] - (x[col_tau + r - n_base] if r >= n_base else 0.0)
         solver_residual = max(solver_residual, abs(raw))
     correction = 0.0
     if n_base:
-        delta = np.linalg.solve(np.ascontiguousarray(M[:n_base, :n_base]), -rows[:n_base])
+        delta = np.empty((n_base, 1))
         for k in range(n_base):
-            qdd[k] += delta[k]
-            correction = max(correction, abs(delta[k]))
-        rows = M @ qdd + h - gen
+            delta[k, 0] = -rows[k]
+        L, ok = cholesky_lower(np.ascontiguousarray(M[:n_base, :n_base]))
+        if not ok:
+            raise ValueError("the base block of the mass matrix is not positive definite")
+        cholesky_solve(L, delta)
+        for k in range(n_base):
+            qdd[k] += delta[k, 0]
+            correction = max(correction, abs(delta[k, 0]))
+        _dynamics_rows(M, h, gen, qdd, rows)
     residual = 0.0
     for r in range(nv):
         if r < n_base:

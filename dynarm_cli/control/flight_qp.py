@@ -88,10 +88,10 @@ CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "iterative_refinement_enable": False,
 }
 #: On top of CLARABEL_SETTINGS in the condensed form: without equilibration Clarabel takes 8
-#: instead of 15 iterations on the direction stage (docs/performance.md). A step these settings do
-#: not end Solved is solved again with equilibration (``FlightID._fallback_options``): each
-#: setting stalls on steps the other solves (a saturated Fig. 5 case D step; dynarm4x2 with a hard
-#: end-effector task beyond its torque limits).
+#: instead of 15 iterations on the direction stage (docs/performance.md). A step these settings
+#: do not end Solved, or AlmostSolved within the limits, is solved again with equilibration
+#: (``FlightID._fallback_options``): each setting stalls on steps the other solves (a saturated
+#: Fig. 5 case D step; dynarm4x2 with a hard end-effector task beyond its torque limits).
 CONDENSED_CLARABEL_SETTINGS: dict[str, float | int | bool] = {"equilibrate_enable": False}
 _INFEASIBLE = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 _SOLVED = {"Solved", "AlmostSolved"}
@@ -282,39 +282,56 @@ class FlightID:
         start = time.perf_counter()
         self._fill(terms, targets)
         if self.solver == "clarabel":
-            x, status = self._solve_clarabel(t)
+            x, status = self._solve_clarabel(t, self._fallback_options is None)
         elif self.direct_api:
             x, status = self._solve_daqp(t)
         else:
             x, status = self._solve_qpsolvers(t)
-        if self.condensed:
-            lay = self.layout
-            expand(x, self._z_hat, self._Q, self._q0, self._T, self._t0, lay.col_u, self._x_full)
-            x = self._x_full
-        return self._result(terms, targets, x, status, start)
+        result = self._result(terms, targets, self._full_x(x), status, start)
+        retry = self.solver == "clarabel" and self._fallback_options is not None
+        if retry and result.status not in ("optimal", "AlmostSolved"):
+            # the fast settings stalled, or stopped short outside a limit: the same QP (still
+            # in the arrays) with Clarabel's equilibration
+            x, status = self._solve_clarabel(t, True)
+            result = self._result(terms, targets, self._full_x(x), status, start)
+        return result
 
-    def _solve_clarabel(self, t: float) -> tuple[FloatArray, str]:
+    def _full_x(self, x: FloatArray) -> FloatArray:
+        """The backend's point as (q̈, τ, u) (condensed: from z)."""
+        if not self.condensed:
+            return x
+        lay = self.layout
+        expand(x, self._z_hat, self._Q, self._q0, self._T, self._t0, lay.col_u, self._x_full)
+        return self._x_full
+
+    def _solve_clarabel(self, t: float, final: bool) -> tuple[FloatArray, str]:
+        """Clarabel on this step's data: the fast settings, or (a second try) the fallback ones.
+        ``final``: this try's failure is the step's (raises); otherwise it returns the status
+        for :meth:`solve` to retry."""
         lay = self.layout
         # lists: Clarabel's update converts a list ~3x faster than an ndarray (234 values: 6
         # against 19 µs)
         a_data = self._A[lay.csc_rows, lay.csc_cols].tolist()
         p_data = self._P[lay.p_rows, lay.p_cols].tolist()
         q, b = self._q.tolist(), self._b.tolist()
-        self._clarabel = self._run_clarabel(self._clarabel, self._options, p_data, q, a_data, b)
-        sol = self._clarabel.solve()
-        status = str(sol.status)
-        if status != "Solved" and self._fallback_options is not None:
-            # the fast settings stalled: the same QP with Clarabel's equilibration
+        if final and self._fallback_options is not None:
             self._clarabel_fallback = self._run_clarabel(
                 self._clarabel_fallback, self._fallback_options, p_data, q, a_data, b
             )
             sol = self._clarabel_fallback.solve()
-            status = str(sol.status)
-        if status in _INFEASIBLE:
+        else:
+            self._clarabel = self._run_clarabel(self._clarabel, self._options, p_data, q, a_data, b)
+            sol = self._clarabel.solve()
+        status = str(sol.status)
+        if final and status in _INFEASIBLE:
             raise self._infeasible(t, status)
-        if status not in _SOLVED:
+        if final and status not in _SOLVED:
             raise FlightSolverError(f"t={t:.4f} s: flight ID: clarabel ended with status {status}")
-        return np.asarray(sol.x, dtype=float), "optimal" if status == "Solved" else status
+        if status == "Solved":
+            return np.asarray(sol.x, dtype=float), "optimal"
+        if status == "AlmostSolved":
+            return np.asarray(sol.x, dtype=float), status
+        return np.zeros(self.nx), status  # not a point: solve() retries
 
     def _run_clarabel(
         self,
