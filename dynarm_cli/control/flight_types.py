@@ -107,9 +107,12 @@ class FlightTargets:
     joints: FloatArray | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class FlightIDResult:
-    """One solved step of the flight ID.
+    """One solved step of the flight ID; treat as read-only.
+
+    Not ``frozen`` (as :class:`~dynarm_cli.control.id_result.IDResult`): a frozen dataclass's
+    ``__init__`` sets each of these 14 fields through ``object.__setattr__``, ~3 µs more per step.
 
     Attributes:
         qdd: accelerations (nv,) in the model's coordinates.
