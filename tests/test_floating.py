@@ -165,6 +165,24 @@ def test_rotor_axes_and_ranges(dynarm3: RobotModel, dynarm4x2: RobotModel) -> No
     )
 
 
+def test_terms_of_one_state_survive_the_next_compute(robot: RobotModel) -> None:
+    """compute() reuses its rotation buffers: what it returned for one state stays as it was."""
+    fm = FlightModel(robot)
+    rng = np.random.default_rng(17)
+    states = [
+        (fm.configuration(rng.uniform(-0.4, 0.4, fm.n_joints), rng.normal(size=3),
+                          np.concatenate([rng.normal(0, 0.3, 3), [1.0]])), rng.normal(size=fm.nv))
+        for _ in range(2)
+    ]  # fmt: skip
+    first = fm.compute(*states[0])
+    kept = {name: np.array(getattr(first, name)) for name in first.__slots__}
+    fm.compute(*states[1])
+    again = fm.compute(*states[0])
+    for name, value in kept.items():
+        np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
+        np.testing.assert_array_equal(getattr(again, name), value, err_msg=name)
+
+
 def test_bad_base_and_arguments(dynarm3: RobotModel) -> None:
     with pytest.raises(RobotModelError, match=r"base: 'flying' \(allowed: fixed, floating\)"):
         FlightModel(dynarm3, "flying")  # type: ignore[arg-type]

@@ -85,9 +85,12 @@ class FlightRotor:
     roll_axis_parent: FloatArray
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class FlightTerms:
-    """Dynamics and rotor quantities at one state (q, v); read-only.
+    """Dynamics and rotor quantities at one state (q, v); treat as read-only.
+
+    Not ``frozen``, as :class:`~dynarm_cli.control.flight_types.FlightIDResult`: built every
+    control cycle, and a frozen ``__init__`` costs ~2 µs more for these 11 fields.
 
     Attributes:
         mass_matrix: M(q) (nv, nv) [kg, kg·m, kg·m²].
@@ -155,6 +158,8 @@ class FlightModel:
         self._parent_frames = tuple(r.parent_frame_id for r in self.rotors)
         self._nominal_parent = np.array([r.nominal_axis_parent for r in self.rotors]).reshape(-1, 3)
         self._roll_parent = np.array([r.roll_axis_parent for r in self.rotors]).reshape(-1, 3)
+        self._rot_rotor = np.zeros((self.nr, 3, 3))  # R_WR per rotor, rewritten by compute()
+        self._rot_parent = np.zeros((self.nr, 3, 3))  # R_WP per rotor, rewritten by compute()
 
     def _frame(self, fixed_frame_id: int) -> int:
         name = self.robot.model.frames[fixed_frame_id].name
@@ -265,15 +270,18 @@ class FlightModel:
         )
         B_axis = thrust_map_from_jacobians(jacobians, self.sigma)
         oMf = data.oMf
+        # into preallocated buffers: np.array over a list of Pinocchio's (Fortran-ordered)
+        # rotations took 17 µs for six of them, assigning them one by one 11 µs
+        rot_rotor, rot_parent = self._rot_rotor, self._rot_parent
+        pos = np.empty((self.nr, 3))  # returned: a fresh array per call
+        for i, (fid, pid) in enumerate(zip(self._rotor_frames, self._parent_frames, strict=True)):
+            placement = oMf[fid]
+            rot_rotor[i] = placement.rotation
+            pos[i] = placement.translation
+            rot_parent[i] = oMf[pid].rotation
         B_vec, axis, nominal, roll = vector_thrust_terms(
-            jacobians,
-            self.sigma,
-            np.array([oMf[f].rotation for f in self._rotor_frames]).reshape(-1, 3, 3),
-            np.array([oMf[f].rotation for f in self._parent_frames]).reshape(-1, 3, 3),
-            self._nominal_parent,
-            self._roll_parent,
+            jacobians, self.sigma, rot_rotor, rot_parent, self._nominal_parent, self._roll_parent
         )
-        pos = np.array([oMf[f].translation for f in self._rotor_frames]).reshape(-1, 3)
         aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         J_ee = np.asarray(pin.getFrameJacobian(model, data, self.ee_frame_id, aligned))
         drift = pin.getFrameClassicalAcceleration(model, data, self.ee_frame_id, aligned).linear
