@@ -1,10 +1,11 @@
 """Compiled (numba) kernel of one closed-loop control cycle: references and B(q) in one call.
 
-From one Pinocchio pass at the measured state (``computeJointJacobiansTimeVariation``: the world
-Jacobian J, its derivative J̇ and the joint placements) and the cycle's precomputed targets
-(:mod:`dynarm_cli.planning.targets`: q_des of the IK, the joint axes and the gimbals' parent-link
-rotations at q_des), :func:`closed_loop_cycle` computes everything of the cycle that depends on the
-measured state (paper Sec. IV-A):
+From one pass of the chain's forward kinematics at the measured state
+(:func:`~dynarm_cli.model.chain.chain_kinematics`, inside the kernel: the joint placements, the
+world Jacobian J and its derivative J̇, as Pinocchio's ``computeJointJacobiansTimeVariation``
+leaves them) and the cycle's precomputed targets (:mod:`dynarm_cli.planning.targets`: q_des of the
+IK, the joint axes and the gimbals' parent-link rotations at q_des), :func:`closed_loop_cycle`
+computes everything of the cycle that depends on the measured state (paper Sec. IV-A):
 
 * J(q) of the end-effector point and J̇q̇ at the measured (q, q̇);
 * q̇_des = J⁺ v and q̈_ff = J⁺ (a − J̇q̇);
@@ -15,7 +16,7 @@ measured state (paper Sec. IV-A):
 
 It is the same arithmetic as :class:`~dynarm_cli.planning.joint_planner.JointPlanner` (closed loop)
 followed by :func:`~dynarm_cli.model.dynamics.thrust_map` (tests check the two agree to 1e-9), with
-about 20 Python-level Pinocchio calls per cycle replaced by one.
+about 20 Python-level Pinocchio calls per cycle replaced by one compiled call.
 
 World Jacobian columns (Pinocchio ``WORLD``): column k = (v_k, a_k), the spatial velocity at the
 world origin of a unit rate of joint k, so a point p moves at v_k + a_k × p; J̇'s angular column
@@ -28,6 +29,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from dynarm_cli.model.chain import chain_kinematics, frame_in_world
 from dynarm_cli.planning.kernels import _angles, ee_drift_world, pinv_acceleration, pinv_velocity
 
 FloatArray = NDArray[np.float64]
@@ -37,33 +39,11 @@ IntArray = NDArray[np.intp]
 ROW_Q_DES, ROW_QD_DES, ROW_QDD_FF, ROW_QDD_DES = 0, 1, 2, 3
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _frame_in_world(placement_joint: FloatArray, offset: FloatArray) -> FloatArray:
-    """(4, 4) world placement of a frame: the joint's placement (4, 4) times the frame's fixed
-    placement in the joint (4, 4); rows 0-2 rotation | translation."""
-    out = np.zeros((4, 4))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = (
-                placement_joint[i, 0] * offset[0, j]
-                + placement_joint[i, 1] * offset[1, j]
-                + placement_joint[i, 2] * offset[2, j]
-            )
-        out[i, 3] = (
-            placement_joint[i, 0] * offset[0, 3]
-            + placement_joint[i, 1] * offset[1, 3]
-            + placement_joint[i, 2] * offset[2, 3]
-            + placement_joint[i, 3]
-        )
-    out[3, 3] = 1.0
-    return out
-
-
 @njit(cache=True, nogil=True)
 def closed_loop_cycle(
-    J: FloatArray,
-    dJ: FloatArray,
-    placements_joint_world: tuple[FloatArray, ...],
+    parents: IntArray,
+    placements_parent: FloatArray,
+    axes_local: FloatArray,
     frame_offsets: FloatArray,
     masks: FloatArray,
     index: IntArray,
@@ -83,30 +63,39 @@ def closed_loop_cycle(
 ) -> bool:
     """One cycle's references, B(q) and end-effector state.
 
-    Inputs at the measured state: ``J``, ``dJ`` (6, Nq) world Jacobian and its derivative,
-    ``placements_joint_world`` the (4, 4) placements of the end effector's joint and of each
-    rotor's joint; ``q`` [rad], ``qd`` [rad/s]; ``ref_vel_acc[step]`` (2, 3) the target velocity
-    [m/s] and acceleration [m/s²]. Precomputed targets, row ``row``: ``plan_q_des`` (·, Nq),
-    ``plan_axes_world`` (·, 3, Nq) joint axes at q_des, ``plan_rotations_parent`` (·, G, 3, 3).
-    Constants: ``frame_offsets`` (1 + Nr, 4, 4) the end-effector and rotor frames in their
-    joints; ``masks`` (1 + Nr + G + Nq, Nq) the supporting joints of the end effector, each
-    rotor, each gimbal's parent link and each joint; ``index`` = [Ns, G, vertical, sk…, slots…];
-    ``gains`` (2, Nq) eq. (7)'s Kp, Kd; ``params`` = [δ, σ…, held gimbal angles…].
+    The chain (``parents``, ``placements_parent``, ``axes_local``: a
+        :class:`~dynarm_cli.model.chain.RevoluteChain`) gives, at the measured ``q`` [rad], ``qd``
+        [rad/s], the joint placements, the world Jacobian J and its derivative J̇ in one pass
+        (:func:`~dynarm_cli.model.chain.chain_kinematics`); ``ref_vel_acc[step]`` (2, 3) is the target
+        velocity [m/s] and acceleration [m/s²]. Precomputed targets, row ``row``: ``plan_q_des`` (·, Nq),
+        ``plan_axes_world`` (·, 3, Nq) joint axes at q_des, ``plan_rotations_parent`` (·, G, 3, 3).
+        Constants: ``frame_offsets`` (1 + Nr, 4, 4) the end-effector and rotor frames in their
+        joints; ``masks`` (1 + Nr + G + Nq, Nq) the supporting joints of the end effector, each
+        rotor, each gimbal's parent link and each joint; ``index`` = [Ns, G, vertical, sk…, slots…,
+        vectoring joints…, joint ids of the end-effector and rotor frames…];
+        ``gains`` (2, Nq) eq. (7)'s Kp, Kd; ``params`` = [δ, σ…, held gimbal angles…].
 
-    Writes ``references_out[row]`` (4, Nq) rows q_des, q̇_des, q̈_ff, q̈_des;
-    ``thrust_map_out[row]`` (Nq, Nr) = B(q); ``ee_out[row]`` (2, 3) end-effector position [m] and
-    velocity [m/s]. Returns False when J Jᵀ + δI was singular (q̇_des then from least squares).
+        Writes ``references_out[row]`` (4, Nq) rows q_des, q̇_des, q̈_ff, q̈_des;
+        ``thrust_map_out[row]`` (Nq, Nr) = B(q); ``ee_out[row]`` (2, 3) end-effector position [m] and
+        velocity [m/s]. Returns False when J Jᵀ + δI was singular (q̇_des then from least squares).
     """
     nq = q.shape[0]
     nr = frame_offsets.shape[0] - 1
+    n_v = params.shape[0] - 1 - nr
     ns, n_gimbals, vertical = index[0], index[1], index[2]
     sk = index[3 : 3 + ns]
     slots = index[3 + ns : 3 + ns + 2 * n_gimbals].reshape((n_gimbals, 2))
+    vi = index[3 + ns + 2 * n_gimbals : 3 + ns + 2 * n_gimbals + n_v]
+    frame_joints = index[3 + ns + 2 * n_gimbals + n_v :]
+    oMi = np.empty((parents.shape[0], 4, 4))
+    J = np.empty((6, nq))
+    dJ = np.empty((6, nq))
+    chain_kinematics(parents, placements_parent, axes_local, q, qd, oMi, J, dJ)
     damping = params[0]
     ee_mask = masks[0]
     ee = ee_out[row]
     # End-effector point: placement, the 3×Nq Jacobian of its position, its velocity.
-    M_ee = _frame_in_world(placements_joint_world[0], frame_offsets[0])
+    M_ee = frame_in_world(oMi[frame_joints[0]], frame_offsets[0])
     p = M_ee[:3, 3]
     J_ee = np.zeros((3, nq))
     for i in range(3):
@@ -160,7 +149,6 @@ def closed_loop_cycle(
     pinv_acceleration(J_ee, sk, pinv, y, va[1], drift, J_ee, False, qdd_ff)
     # Eq. (8) at the target skeleton motion, from the joint axes at q_des.
     if n_gimbals > 0:
-        n_v = params.shape[0] - 1 - nr
         q_v, qd_v, qdd_v = np.empty(n_v), np.empty(n_v), np.empty(n_v)
         if vertical:
             axes = plan_axes_world[row]
@@ -199,7 +187,6 @@ def closed_loop_cycle(
                 q_v[c] = params[1 + nr + c]
                 qd_v[c] = 0.0
                 qdd_v[c] = 0.0
-        vi = index[3 + ns + 2 * n_gimbals :]
         for c in range(vi.shape[0]):
             q_des[vi[c]] = q_v[c]
             qd_des[vi[c]] = qd_v[c]
@@ -211,7 +198,7 @@ def closed_loop_cycle(
     # B(q): column i = z·(v_k + a_k × p) + σ_i z·a_k over the rotor frame's supporting joints.
     B = thrust_map_out[row]
     for i in range(nr):
-        M_r = _frame_in_world(placements_joint_world[1 + i], frame_offsets[1 + i])
+        M_r = frame_in_world(oMi[frame_joints[1 + i]], frame_offsets[1 + i])
         z0, z1, z2 = M_r[0, 2], M_r[1, 2], M_r[2, 2]
         p0, p1, p2 = M_r[0, 3], M_r[1, 3], M_r[2, 3]
         sigma = params[1 + i]

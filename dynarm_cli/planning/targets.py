@@ -23,12 +23,19 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from dynarm_cli.model.chain import RevoluteChain, revolute_chain
 from dynarm_cli.model.dynamics import as_6xn
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import PositionIK
 from dynarm_cli.planning.joint_planner import PlannerSettings, lstsq_pinv
 from dynarm_cli.planning.kernels import pinv_velocity, predict_configuration
 from dynarm_cli.planning.loop_kernels import closed_loop_cycle
+from dynarm_cli.planning.target_kernels import (
+    STATE_FIRST,
+    STATE_HAS_RATES,
+    STATE_T_PREV,
+    plan_targets,
+)
 from dynarm_cli.planning.vectoring import VerticalThrustRule
 
 FloatArray = NDArray[np.float64]
@@ -47,9 +54,10 @@ class PlannedTargets:
 
 def closed_loop_planner_supported(robot: RobotModel, settings: PlannerSettings) -> bool:
     """True when :class:`ClosedLoopPlanner` covers the options: ``acceleration: pinv``, eq. (8)
-    from the world Jacobians (or held gimbals), and neither the end effector nor a gimbal's parent
-    link moved by a thrust-vectoring joint (so q_des of the skeleton decides them)."""
-    if settings.acceleration != "pinv":
+    from the world Jacobians (or held gimbals), revolute joints only (the compiled forward
+    kinematics of :mod:`dynarm_cli.model.chain`), and neither the end effector nor a gimbal's
+    parent link moved by a thrust-vectoring joint (so q_des of the skeleton decides them)."""
+    if settings.acceleration != "pinv" or revolute_chain(robot.model) is None:
         return False
     rule = VerticalThrustRule(robot)
     if settings.vectoring == "vertical" and not rule.from_jacobians:
@@ -60,25 +68,53 @@ def closed_loop_planner_supported(robot: RobotModel, settings: PlannerSettings) 
 
 
 class TargetPlanner:
-    """The warm-started IK and the eq. (8) geometry at q_des, block by block, in cycle order."""
+    """The warm-started IK and the eq. (8) geometry at q_des, block by block, in cycle order.
+
+    With a revolute chain (:func:`~dynarm_cli.model.chain.revolute_chain`) the cycles of a block
+    are planned in one compiled call (:func:`~dynarm_cli.planning.target_kernels.plan_targets`);
+    a cycle it cannot finish (a bounded IK step, an unreached target, singular planned rates) and
+    every cycle of another robot go through :class:`~dynarm_cli.planning.ik.PositionIK` and
+    Pinocchio, the same sequence as ``dynarm plan``.
+    """
 
     def __init__(self, robot: RobotModel, settings: PlannerSettings, q_start: FloatArray) -> None:
         self.robot = robot
         self.settings = settings
         self.ik = PositionIK(robot, settings.ik)
         self.data = robot.model.createData()
-        self._q_prev = q_start.copy()
-        self._qd_prev: FloatArray | None = None
-        self._t_prev = 0.0
-        self._first = True
+        self._q_prev = np.array(q_start, dtype=float)
+        self._qd_prev = np.zeros(robot.nq)
+        #: [t_prev [s], has rates, first solve]: the warm start carried from cycle to cycle.
+        self._state = np.zeros(3)
+        self._state[STATE_FIRST] = 1.0
         gimbals = [r for r in robot.rotors if r.vectoring_idx]
-        self._parent_joints = [
-            int(robot.model.frames[r.parent_frame_id].parentJoint) for r in gimbals
-        ]
+        model = robot.model
+        self._parent_joints = [int(model.frames[r.parent_frame_id].parentJoint) for r in gimbals]
         # Every gimbal's parent link moved by the end effector's joints only: the IK's last
         # Jacobian (world-aligned, at q_des) holds their axes and its data their placements.
         ee = robot.support_mask(robot.ee_frame_id)
         self._from_ik = all(not (robot.support_mask(r.parent_frame_id) > ee).any() for r in gimbals)
+        self.chain: RevoluteChain | None = revolute_chain(model)
+        ik = settings.ik
+        self._kernel_settings = np.array(
+            [
+                ik.damping,
+                ik.max_step,
+                ik.tolerance * ik.tolerance,
+                ik.max_iterations,
+                settings.first_ik_iterations,
+            ],
+            dtype=float,
+        )
+        frame = model.frames[robot.ee_frame_id]
+        self._ee_joint = int(frame.parentJoint)
+        self._ee_offset = np.array(frame.placement.homogeneous)
+        self._ee_mask = ee
+        self._sk_lower = robot.q_lower[robot.skeleton_idx].copy()
+        self._sk_upper = robot.q_upper[robot.skeleton_idx].copy()
+        self._parent_joint_ids = np.array(self._parent_joints, dtype=np.intp)
+        #: Cycles the compiled plan handed to the Pinocchio path (diagnostics, tests).
+        self.python_cycles = 0
 
     def block(
         self, pos_world: FloatArray, vel_world: FloatArray, times: FloatArray
@@ -87,47 +123,90 @@ class TargetPlanner:
 
         Raises :class:`~dynarm_cli.errors.UnreachableTargetError` like the planner's IK.
         """
+        robot = self.robot
+        m, nq, ng = len(times), robot.nq, len(self._parent_joints)
+        out = PlannedTargets(
+            np.empty((m, nq)),
+            np.empty((m, 3, nq)),
+            np.empty((m, ng, 3, 3)),
+            np.empty(m, dtype=np.int64),
+            np.empty(m),
+        )
+        pos = np.ascontiguousarray(pos_world, dtype=float)
+        vel = np.ascontiguousarray(vel_world, dtype=float)
+        t_all = np.ascontiguousarray(times, dtype=float)
+        chain = self.chain
+        j = 0
+        while j < m:
+            if chain is not None:
+                j = plan_targets(
+                    chain.parents,
+                    chain.placements_parent,
+                    chain.axes_local,
+                    self._ee_joint,
+                    self._ee_offset,
+                    self._ee_mask,
+                    robot.skeleton_idx,
+                    self._sk_lower,
+                    self._sk_upper,
+                    self._parent_joint_ids,
+                    self._kernel_settings,
+                    pos,
+                    vel,
+                    t_all,
+                    j,
+                    self._q_prev,
+                    self._qd_prev,
+                    self._state,
+                    out.q_des,
+                    out.axes_world,
+                    out.rotations_parent_world,
+                    out.ik_iterations,
+                    out.ik_error,
+                )
+                if j == m:
+                    break
+            self._plan_cycle(j, pos[j], vel[j], float(t_all[j]), out)
+            j += 1
+        return out
+
+    def _plan_cycle(
+        self, j: int, pos_world: FloatArray, vel_world: FloatArray, t: float, out: PlannedTargets
+    ) -> None:
+        """Row ``j`` of ``out`` through PositionIK and Pinocchio (the reference path)."""
+        self.python_cycles += 1
         robot, s = self.robot, self.settings
         model, data = robot.model, self.data
         sk = robot.skeleton_idx
-        m, nq, ng = len(times), robot.nq, len(self._parent_joints)
-        q_des = np.empty((m, nq))
-        axes = np.empty((m, 3, nq))
-        rotations = np.empty((m, ng, 3, 3))
-        iterations = np.empty(m, dtype=np.int64)
-        errors = np.empty(m)
+        state = self._state
+        iters = s.first_ik_iterations if state[STATE_FIRST] else None
+        if state[STATE_HAS_RATES]:
+            seed = predict_configuration(self._q_prev, self._qd_prev, t - state[STATE_T_PREV])
+            ik = self.ik.solve(pos_world, seed, t=t, max_iterations=iters, seed_is_scratch=True)
+        else:
+            ik = self.ik.solve(pos_world, self._q_prev, t=t, max_iterations=iters)
+        qd_plan = np.zeros(robot.nq)
         pinv, y, ee_vel = np.empty((sk.size, 3)), np.empty(3), np.empty(3)
-        for j in range(m):
-            t = float(times[j])
-            iters = s.first_ik_iterations if self._first else None
-            if self._qd_prev is not None:
-                seed = predict_configuration(self._q_prev, self._qd_prev, t - self._t_prev)
-                ik = self.ik.solve(
-                    pos_world[j], seed, t=t, max_iterations=iters, seed_is_scratch=True
-                )
-            else:
-                ik = self.ik.solve(pos_world[j], self._q_prev, t=t, max_iterations=iters)
-            self._first = False
-            qd_plan = np.zeros(nq)
-            if not pinv_velocity(
-                ik.jacobian_ee_world, sk, s.ik.damping, vel_world[j], qd_plan, pinv, y, ee_vel
-            ):
-                J = ik.jacobian_ee_world[:3, sk]
-                qd_plan[sk] = J.T @ lstsq_pinv(J, s.ik.damping, vel_world[j])[:, -1]
-            q_des[j] = ik.q
-            if self._from_ik:  # the IK's last pass at q_des holds the parent links' joints
-                axes[j] = ik.jacobian_ee_world[3:]
-                oMi = self.ik.data.oMi
-            else:
-                pin.computeJointJacobians(model, data, ik.q)
-                axes[j] = as_6xn(data.J)[3:]
-                oMi = data.oMi
-            for g, joint in enumerate(self._parent_joints):
-                rotations[j, g] = oMi[joint].rotation
-            iterations[j] = ik.iterations
-            errors[j] = ik.error
-            self._q_prev, self._qd_prev, self._t_prev = ik.q, qd_plan, t
-        return PlannedTargets(q_des, axes, rotations, iterations, errors)
+        if not pinv_velocity(
+            ik.jacobian_ee_world, sk, s.ik.damping, vel_world, qd_plan, pinv, y, ee_vel
+        ):
+            J = ik.jacobian_ee_world[:3, sk]
+            qd_plan[sk] = J.T @ lstsq_pinv(J, s.ik.damping, vel_world)[:, -1]
+        out.q_des[j] = ik.q
+        if self._from_ik:  # the IK's last pass at q_des holds the parent links' joints
+            out.axes_world[j] = ik.jacobian_ee_world[3:]
+            oMi = self.ik.data.oMi
+        else:
+            pin.computeJointJacobians(model, data, ik.q)
+            out.axes_world[j] = as_6xn(data.J)[3:]
+            oMi = data.oMi
+        for g, joint in enumerate(self._parent_joints):
+            out.rotations_parent_world[j, g] = oMi[joint].rotation
+        out.ik_iterations[j] = ik.iterations
+        out.ik_error[j] = ik.error
+        self._q_prev[:] = ik.q
+        self._qd_prev[:] = qd_plan
+        state[STATE_T_PREV], state[STATE_HAS_RATES], state[STATE_FIRST] = t, 1.0, 0.0
 
 
 @dataclass(slots=True)  # per-cycle object: not frozen, which costs ~0.3 µs per field
@@ -164,7 +243,10 @@ class ClosedLoopPlanner:
         model = robot.model
         self.robot = robot
         self.targets = TargetPlanner(robot, settings, q_start)
-        self.data = model.createData()
+        chain = self.targets.chain
+        if chain is None:
+            raise ValueError("ClosedLoopPlanner needs revolute joints (see revolute_chain)")
+        self.chain = chain
         self.plan_time = 0.0
         self._pos, self._vel, self._times = pos_world, vel_world, times
         self._vel_acc = np.ascontiguousarray(np.stack([vel_world, acc_world], axis=1))
@@ -173,7 +255,7 @@ class ClosedLoopPlanner:
         self._stop = 0
         self._block: PlannedTargets | None = None
         frame_ids = [robot.ee_frame_id, *robot.rotor_frame_ids]
-        self._joints = [int(model.frames[f].parentJoint) for f in frame_ids]
+        joints = [int(model.frames[f].parentJoint) for f in frame_ids]
         self._offsets = np.array([model.frames[f].placement.homogeneous for f in frame_ids])
         gimbals = [r for r in robot.rotors if r.vectoring_idx]
         joint_supports = np.zeros((robot.nq, robot.nq))
@@ -197,6 +279,7 @@ class ClosedLoopPlanner:
                 robot.skeleton_idx,
                 slots.ravel(),
                 robot.vectoring_idx,
+                joints,
             ]
         ).astype(np.intp)
         self._gains = np.ascontiguousarray(np.vstack([settings.kp, settings.kd]), dtype=float)
@@ -227,14 +310,11 @@ class ClosedLoopPlanner:
         block = self._block
         assert block is not None
         row = k - self._start
-        model, data = self.robot.model, self.data
-        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
-        oMi = data.oMi
-        placements = tuple([oMi[j].homogeneous for j in self._joints])
+        chain = self.chain
         if not closed_loop_cycle(
-            as_6xn(data.J),
-            as_6xn(data.dJ),
-            placements,
+            chain.parents,
+            chain.placements_parent,
+            chain.axes_local,
             self._offsets,
             self._masks,
             self._index,
