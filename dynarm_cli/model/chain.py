@@ -76,30 +76,39 @@ def chain_placements(
     """World placement of every joint frame at ``q`` [rad] into ``oMi_out`` (Nj, 4, 4).
 
     oMi = oMi(parent) · placement · (R(axis, q), 0), with R = c I + s [u]× + (1 − c) u uᵀ.
+    Scalar arithmetic, no temporaries (0.75 instead of 1.25 µs for 12 joints).
     """
-    oMi_out[0, :, :] = 0.0
-    for i in range(4):
-        oMi_out[0, i, i] = 1.0
-    A = np.empty((3, 3))
-    Rq = np.empty((3, 3))
+    M, P = oMi_out, placements_parent
+    for r in range(4):
+        for k in range(4):
+            M[0, r, k] = 1.0 if r == k else 0.0
     for j in range(1, parents.shape[0]):
         u0, u1, u2 = axes_local[j, 0], axes_local[j, 1], axes_local[j, 2]
         c, s = math.cos(q[j - 1]), math.sin(q[j - 1])
         t = 1.0 - c
-        Rq[0, 0], Rq[0, 1], Rq[0, 2] = c + t * u0 * u0, t * u0 * u1 - s * u2, t * u0 * u2 + s * u1
-        Rq[1, 0], Rq[1, 1], Rq[1, 2] = t * u1 * u0 + s * u2, c + t * u1 * u1, t * u1 * u2 - s * u0
-        Rq[2, 0], Rq[2, 1], Rq[2, 2] = t * u2 * u0 - s * u1, t * u2 * u1 + s * u0, c + t * u2 * u2
-        P = placements_parent[j]
-        for r in range(3):
-            for k in range(3):
-                A[r, k] = P[r, 0] * Rq[0, k] + P[r, 1] * Rq[1, k] + P[r, 2] * Rq[2, k]
-        W = oMi_out[parents[j]]
-        out = oMi_out[j]
-        for r in range(3):
-            for k in range(3):
-                out[r, k] = W[r, 0] * A[0, k] + W[r, 1] * A[1, k] + W[r, 2] * A[2, k]
-            out[r, 3] = W[r, 0] * P[0, 3] + W[r, 1] * P[1, 3] + W[r, 2] * P[2, 3] + W[r, 3]
-        out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+        r00, r01, r02 = c + t * u0 * u0, t * u0 * u1 - s * u2, t * u0 * u2 + s * u1
+        r10, r11, r12 = t * u1 * u0 + s * u2, c + t * u1 * u1, t * u1 * u2 - s * u0
+        r20, r21, r22 = t * u2 * u0 - s * u1, t * u2 * u1 + s * u0, c + t * u2 * u2
+        w = parents[j]
+        for r in range(3):  # translation: oMi(parent) applied to the placement's origin
+            M[j, r, 3] = M[w, r, 0] * P[j, 0, 3] + M[w, r, 1] * P[j, 1, 3] + M[w, r, 2] * P[j, 2, 3]
+            M[j, r, 3] += M[w, r, 3]
+        # A = placement rotation · R(axis, q), row by row
+        a00 = P[j, 0, 0] * r00 + P[j, 0, 1] * r10 + P[j, 0, 2] * r20
+        a01 = P[j, 0, 0] * r01 + P[j, 0, 1] * r11 + P[j, 0, 2] * r21
+        a02 = P[j, 0, 0] * r02 + P[j, 0, 1] * r12 + P[j, 0, 2] * r22
+        a10 = P[j, 1, 0] * r00 + P[j, 1, 1] * r10 + P[j, 1, 2] * r20
+        a11 = P[j, 1, 0] * r01 + P[j, 1, 1] * r11 + P[j, 1, 2] * r21
+        a12 = P[j, 1, 0] * r02 + P[j, 1, 1] * r12 + P[j, 1, 2] * r22
+        a20 = P[j, 2, 0] * r00 + P[j, 2, 1] * r10 + P[j, 2, 2] * r20
+        a21 = P[j, 2, 0] * r01 + P[j, 2, 1] * r11 + P[j, 2, 2] * r21
+        a22 = P[j, 2, 0] * r02 + P[j, 2, 1] * r12 + P[j, 2, 2] * r22
+        for r in range(3):  # rotation: oMi(parent) rotation · A
+            w0, w1, w2 = M[w, r, 0], M[w, r, 1], M[w, r, 2]
+            M[j, r, 0] = w0 * a00 + w1 * a10 + w2 * a20
+            M[j, r, 1] = w0 * a01 + w1 * a11 + w2 * a21
+            M[j, r, 2] = w0 * a02 + w1 * a12 + w2 * a22
+        M[j, 3, 0], M[j, 3, 1], M[j, 3, 2], M[j, 3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -176,9 +176,13 @@ def run_simulation(
     direct_id = cfg.controller == "integrated"
     flagged_run = 0
     wall = 0.0
-    for k, t in enumerate(times):
-        t0 = time.perf_counter()
-        q_true, qd_true = arm.state()
+    # Bound methods and Python floats, looked up and converted once (~1 µs per cycle).
+    clock, read_state, apply, step = time.perf_counter, arm.state, arm.apply, arm.step
+    rnea, solve, command = pin.rnea, ident.solve, joints.command
+    cycle = None if loop_planner is None else loop_planner.cycle
+    for k, t in enumerate(times.tolist()):
+        t0 = clock()
+        q_true, qd_true = read_state()
         bad = check_state(q_true, qd_true, q_lo, q_hi)
         if bad == STATE_NOT_FINITE:
             raise SimulationDivergedError(f"t={t:.4f} s: the simulated state is not finite")
@@ -194,21 +198,19 @@ def run_simulation(
             q_m = q_true + rng.normal(0.0, noise_q, robot.nq)
         if noise_qd > 0.0:
             qd_m = qd_true + rng.normal(0.0, noise_qd, robot.nq)
-        if loop_planner is not None:
-            cyc = loop_planner.cycle(k, q_m, qd_m)
+        if cycle is not None:
+            cyc = cycle(k, q_m, qd_m)
             q_des, qd_des, qdd_des = cyc.q_des, cyc.qd_des, cyc.qdd_des
-            terms = DynamicsTerms(
-                rnea=pin.rnea(model, data, q_m, qd_m, qdd_des), thrust_map=cyc.thrust_map
-            )
+            terms = DynamicsTerms(rnea(model, data, q_m, qd_m, qdd_des), cyc.thrust_map)
         else:
-            jr = planner.step(refs[k], float(t), q=q_m, qd=qd_m)
+            jr = planner.step(refs[k], t, q=q_m, qd=qd_m)
             q_des, qd_des, qdd_des = jr.q_des, jr.qd_des, jr.qdd_des
             terms = compute_dynamics_terms(robot, data, q_m, qd_m, qdd_des)
         if direct_id:  # integrated: FeedforwardPolicy.compute is the ID's result itself
-            res = ident.solve(terms, float(t))
+            res = solve(terms, t)
             tau_ff, thrust_cmd = res.tau, res.thrust
         else:
-            ff = policy.compute(terms, q_m, float(t))
+            ff = policy.compute(terms, q_m, t)
             res, tau_ff, thrust_cmd = ff.result, ff.tau, ff.thrust
         flagged_run = flagged_run + 1 if res.flagged else 0
         if flagged_run > cfg.max_flagged_steps:
@@ -217,11 +219,11 @@ def run_simulation(
                 f"{flagged_run} consecutive steps (sim.max_flagged_steps {cfg.max_flagged_steps}); "
                 f"binding limits: {', '.join(res.active_limits)}"
             )
-        tau_cmd, tau_applied = joints.command(tau_ff, q_des, qd_des, q_m, qd_m)
+        tau_cmd, tau_applied = command(tau_ff, q_des, qd_des, q_m, qd_m)
         target = np.minimum(np.maximum(thrust_cmd, lam_lo), lam_hi)
         if direct_thrust:  # one physics step, no rotor lag, no thrust noise
-            arm.apply(tau_applied, target)
-            arm.step()
+            apply(tau_applied, target)
+            step()
             thrust_applied = target
         else:
             if lam_state is None:
@@ -235,14 +237,14 @@ def run_simulation(
                     applied = np.clip(
                         lam_state + rng.normal(0.0, noise_thrust, robot.nr), lam_lo, lam_hi
                     )
-                arm.apply(tau_applied, applied)
-                arm.step()
+                apply(tau_applied, applied)
+                step()
                 thrust_sum += applied
             thrust_applied = thrust_sum / n_sub if n_sub > 1 else thrust_sum
-        wall += time.perf_counter() - t0
+        wall += clock() - t0
         noiseless = q_m is q_true and qd_m is qd_true
         # what the robot would compute from its sensors (the same arrays without sensor noise)
-        if loop_planner is not None:
+        if cycle is not None:
             ee_pos_m, ee_vel_m = cyc.ee_pos_world, cyc.ee_vel_world
             ee_pos, ee_vel = (
                 (ee_pos_m, ee_vel_m) if noiseless else ee_state(robot, ee_data, q_true, qd_true)
@@ -261,7 +263,7 @@ def run_simulation(
             )
         sink(
             StepRecord(
-                t=float(t),
+                t=t,
                 q=q_m,
                 qd=qd_m,
                 qdd=qdd_des,
