@@ -57,7 +57,7 @@ def _initial_state(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
 
 #: The parts of a closed-loop step timed by :func:`breakdown` (object, method, label).
 PARTS = (
-    ("targets", "ClosedLoopPlanner.cycle", "planner per cycle (J, J̇q̇, J⁺v, eq. 7/8, B)"),
+    ("targets", "ClosedLoopPlanner.cycle", "planner per cycle (FK, J, J̇q̇, J⁺v, eq. 7/8, B)"),
     ("pinocchio", "rnea", "RNEA"),
     ("id_qp", "TorqueThrustID.solve", "ID (integrated)"),
     ("controllers", "JointTorqueController.command", "joint PD + saturation"),

@@ -304,23 +304,14 @@ class TorqueThrustID:
                 if len(self._active_labels) < 4096:
                     self._active_labels[key] = cached
             active = cached
+        # Positional, in field order (~0.5 µs less than keywords on this per-cycle path): tau,
+        # thrust, tau_by_thrust, rnea, status, flagged, active_limits, residual, solve_time,
+        # objective, dual_eq, dual_ineq, dual_box, form, solver.
         return IDResult(
-            tau=out[:nq],
-            thrust=thrust,
-            tau_by_thrust=out[nq : 2 * nq],
-            rnea=terms.rnea,
-            status="optimal",
-            flagged=False,
-            active_limits=active,
-            residual=residual,
-            solve_time=time.perf_counter() - start,
-            objective=objective,
-            dual_eq=None,
-            dual_ineq=out[2 * nq : 4 * nq],
-            dual_box=lam[:nr],
-            form=self.form,
-            solver=self.solver,
-        )
+            out[:nq], thrust, out[nq : 2 * nq], terms.rnea, "optimal", False, active, residual,
+            time.perf_counter() - start, objective, None, out[2 * nq : 4 * nq], lam[:nr],
+            self.form, self.solver,
+        )  # fmt: skip
 
     def _solve_daqp(self, terms: DynamicsTerms) -> tuple[FloatArray, FloatArray] | None:
         """Reduced form through daqp's own API: (λ, multipliers) or None when infeasible."""

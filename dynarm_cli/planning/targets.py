@@ -29,7 +29,7 @@ from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.planning.ik import PositionIK
 from dynarm_cli.planning.joint_planner import PlannerSettings, lstsq_pinv
 from dynarm_cli.planning.kernels import pinv_velocity, predict_configuration
-from dynarm_cli.planning.loop_kernels import closed_loop_cycle
+from dynarm_cli.planning.loop_kernels import ROW_Q_DES, ROW_QD_DES, ROW_QDD_DES, closed_loop_cycle
 from dynarm_cli.planning.target_kernels import (
     STATE_FIRST,
     STATE_HAS_RATES,
@@ -333,6 +333,12 @@ class ClosedLoopPlanner:
             self._ee,
         ):
             self.singular_cycles += 1
-        q_des, qd_des, _, qdd_des = self._refs[row]
-        ee_pos, ee_vel = self._ee[row]
-        return CycleReferences(q_des, qd_des, qdd_des, self._thrust_map[row], ee_pos, ee_vel)
+        refs, ee = self._refs[row], self._ee[row]
+        return CycleReferences(
+            refs[ROW_Q_DES],
+            refs[ROW_QD_DES],
+            refs[ROW_QDD_DES],
+            self._thrust_map[row],
+            ee[0],
+            ee[1],
+        )
