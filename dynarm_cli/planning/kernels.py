@@ -1,9 +1,10 @@
 """Compiled (numba) kernels of the per-cycle joint planner (paper Sec. IV-A).
 
 Each kernel replaces a run of small numpy/LAPACK calls (3×3 Cholesky solves, 3×Ns products,
-bound checks) whose per-call overhead (~1 µs each) dominated a planner cycle. Pinocchio stays the
-only source of kinematics: the kernels take the Jacobians, placements and frame motions it
-returns. Arrays named ``*_out`` are written in place. ``cache=True``: compiled once per machine.
+bound checks) whose per-call overhead (~1 µs each) dominated a planner cycle. The kernels take
+the Jacobians, placements and frame motions Pinocchio returns — or, in the closed loop's compiled
+paths (:mod:`dynarm_cli.planning.target_kernels`, :mod:`dynarm_cli.planning.loop_kernels`), those
+of :mod:`dynarm_cli.model.chain`, the same forward kinematics checked against Pinocchio. Arrays named ``*_out`` are written in place. ``cache=True``: compiled once per machine.
 """
 
 from __future__ import annotations
