@@ -4,10 +4,12 @@ The paper solves the IK for q_des from the end-effector target and computes eq. 
 target joint angles": neither depends on the measured state. :class:`TargetPlanner` computes that
 part for a block of cycles before they run (the warm-started IK, the joint axes and the gimbals'
 parent-link rotations at q_des) — the same IK sequence as ``dynarm plan``, whose predictor follows
-the planned rates J(q_des)⁺ v. :class:`ClosedLoopPlanner` then does, every cycle, only what
-depends on the measured state, in one Pinocchio pass and one compiled call
-(:func:`~dynarm_cli.planning.loop_kernels.closed_loop_cycle`): J(q), J̇q̇, q̇_des = J⁺ v, q̈_ff,
-the gimbal rates of eq. (8), eq. (7), B(q) and the end-effector state.
+the planned rates J(q_des)⁺ v — block by block in one compiled call
+(:func:`~dynarm_cli.planning.target_kernels.plan_targets`). :class:`ClosedLoopPlanner` then does,
+every cycle, only what depends on the measured state, in one compiled call
+(:func:`~dynarm_cli.planning.loop_kernels.closed_loop_cycle`): the forward kinematics
+(:mod:`dynarm_cli.model.chain`), J(q), J̇q̇, q̇_des = J⁺ v, q̈_ff, the gimbal rates of eq. (8),
+eq. (7), B(q) and the end-effector state.
 
 It gives the same references as :meth:`JointPlanner.step` with a measured state (tests: 1e-9),
 which stays the reference and the path of options it does not cover
