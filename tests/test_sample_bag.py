@@ -39,14 +39,21 @@ def _analyze(bag: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> dict[s
     return dict(json.loads((out / "summary.json").read_text()))
 
 
+def _rounding_level(value: Any) -> bool:
+    """A maximum within rounding of zero (e.g. the ID check's |τ_log − τ_ID| of 1e-20–1e-14 N·m)."""
+    return isinstance(value, float) and abs(value) <= 1e-12
+
+
 def _differences(a: Any, b: Any, path: str = "") -> list[str]:
-    """Paths where two JSON documents differ beyond 1e-9 relative, run-specific keys left out."""
+    """Paths where two JSON documents differ beyond 1e-9 relative, run-specific keys left out
+    (and the time of a maximum that is itself at rounding level)."""
     if isinstance(a, dict) and isinstance(b, dict):
         if set(a) != set(b):
             return [f"{path}: keys {sorted(set(a) ^ set(b))}"]
-        return [
-            d for k in a if k not in _RUN_SPECIFIC for d in _differences(a[k], b[k], f"{path}.{k}")
-        ]
+        skip = set(_RUN_SPECIFIC)
+        if _rounding_level(a.get("max")) and _rounding_level(b.get("max")):
+            skip.add("t_max")  # where a signal of rounding errors peaks says nothing of the run
+        return [d for k in a if k not in skip for d in _differences(a[k], b[k], f"{path}.{k}")]
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             return [f"{path}: lengths {len(a)} != {len(b)}"]
