@@ -299,13 +299,22 @@ def test_yaml12_numbers_in_topic_map_and_robot_file(tmp_path: Path) -> None:
         ),
         (
             "name: s\nruns: [{scenario: x.yaml, mode: plan, ctrl: separated}]\n",
-            r"runs\[0\]\(x\.yaml\)\.ctrl: unknown key \(allowed: scenario, mode, controller\)$",
+            r"runs\[0\]\(x\.yaml\)\.ctrl: unknown key \(allowed: scenario, mode, controller, set, "
+            r"label\)$",
         ),
         (
             "name: s\nruns: [{scenario: x.yaml, mode: simulate, controller: pid}]\n",
             r"controller: invalid value 'pid' \(allowed: integrated, separated, quasi_static\)$",
         ),
         ("name: s\nruns: [{scenario: nope.yaml, mode: plan}]\n", r"nope\.yaml: file not found"),
+        (
+            "name: s\nruns: [{scenario: x.yaml, mode: plan, label: 'a b'}]\n",
+            r"runs\[0\]\(x\.yaml\)\.label: .*\[A-Za-z0-9_\.-\]\+",
+        ),
+        (
+            "name: s\nruns: [{scenario: x.yaml, mode: plan, set: [1]}]\n",
+            r"runs\[0\]\(x\.yaml\)\.set: .*mapping of dotted scenario keys",
+        ),
     ],
 )
 def test_suite_errors(tmp_path: Path, text: str, pattern: str) -> None:
@@ -327,6 +336,32 @@ def test_suite_scenarios_relative_to_the_suite(tmp_path: Path) -> None:
     )
     assert name == "s" and runs[0].folder == "00_fig5_case_C_simulate_separated"
     assert runs[0].scenario.sim.controller == "separated"
+
+
+def test_suite_run_sets_scenario_keys_and_labels_its_folder(tmp_path: Path) -> None:
+    """``set`` edits the scenario as a sweep's ``set`` does; ``label`` names the folder."""
+    write(tmp_path, FIG5.read_text(), "f.yaml")
+    text = (
+        "name: s\nruns:\n  - {scenario: f.yaml, mode: simulate, set: {task.duration: 0.5, "
+        "sim.controller: separated}, label: short}\n  - {scenario: f.yaml, mode: plan}\n"
+    )
+    _, runs = load_suite(write(tmp_path, text, "suite.yaml"))
+    assert runs[0].folder == "00_fig5_case_C_simulate_short"
+    assert runs[0].scenario.task.duration == 0.5
+    assert runs[0].scenario.sim.controller == "separated"
+    assert runs[1].folder == "01_fig5_case_C_plan" and runs[1].scenario.task.duration != 0.5
+
+
+def test_suite_run_with_a_bad_set_names_the_suite_run(tmp_path: Path) -> None:
+    write(tmp_path, FIG5.read_text(), "f.yaml")
+    path = write(
+        tmp_path, "name: s\nruns: [{scenario: f.yaml, mode: plan, set: {task.nope: 1}}]\n", "s.yaml"
+    )
+    with pytest.raises(
+        ScenarioError, match=r"f\.yaml \(set by .*s\.yaml runs\[0\]\).*nope"
+    ) as info:
+        load_suite(path)
+    assert "\n" not in str(info.value)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -14,3 +14,11 @@ runs:
   - {scenario: scenarios/fig8_figure_eight.yaml, mode: simulate}  # Fig. 9
   - {scenario: scenarios/fig8_figure_eight.yaml, mode: simulate, controller: separated}
   - {scenario: scenarios/fig8_figure_eight.yaml, mode: simulate, controller: quasi_static}
+  # Flight (issue 15, docs/flight.md): dragon4's aerial swing (1.5 s) with the whole-body
+  # controller, the multirotor baseline on the same task and the planned trajectory; a hover of
+  # 2 s (the shipped flight_hover is 10 s, the must-show run: `dynarm simulate
+  # scenarios/flight_hover.yaml`). The report's flight figures (Fig. F…) and flight table.
+  - {scenario: scenarios/flight_swing.yaml, mode: simulate}                # Fig. F1, F2
+  - {scenario: scenarios/flight_swing.yaml, mode: simulate, set: {flight.controller: multirotor}, label: multirotor}
+  - {scenario: scenarios/flight_swing.yaml, mode: plan}
+  - {scenario: scenarios/flight_hover.yaml, mode: simulate, set: {task.hold_after: 1.9}, label: 2s}

@@ -1,7 +1,9 @@
 """Suites: several runs (plan or simulate) reported together — the default of ``dynarm run``.
 
-A suite file lists runs, each a scenario (path relative to the suite file's folder), a mode and
-an optional controller override. ``dynarm run SCENARIO`` is the one-scenario suite
+A suite file lists runs, each a scenario (path relative to the suite file's folder), a mode, an
+optional controller override, optional dotted-key edits of the scenario (``set``, as a sweep's
+``set``: e.g. ``{flight.controller: multirotor}``, ``{task.hold_after: 1.9}``) and an optional
+``label`` for the run's folder. ``dynarm run SCENARIO`` is the one-scenario suite
 (plan + simulate of it); ``dynarm run`` with no scenario runs the embedded paper suite
 (:func:`dynarm_cli.resources.paper_suite_file`).
 """
@@ -11,14 +13,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from dynarm_cli.config import read_yaml, require_mapping, validate_model
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
-from dynarm_cli.scenario import Scenario, load_scenario, with_overrides
+from dynarm_cli.scenario import Scenario, load_scenario, with_edits, with_overrides
 
 
 class SuiteRun(BaseModel):
@@ -32,6 +34,15 @@ class SuiteRun(BaseModel):
     controller: Literal["integrated", "separated", "quasi_static"] | None = Field(
         default=None, description="integrated, separated, quasi_static or null (the scenario's)"
     )
+    set: dict[str, Any] = Field(
+        default_factory=dict,
+        description="mapping of dotted scenario keys to values (e.g. task.hold_after: 1.9)",
+    )
+    label: str | None = Field(
+        default=None,
+        pattern=r"^[A-Za-z0-9_.-]+$",
+        description="[A-Za-z0-9_.-]+ appended to the run's folder name, or null",
+    )
 
 
 class SuiteSpec(BaseModel):
@@ -40,7 +51,8 @@ class SuiteSpec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="[A-Za-z0-9_.-]+")
     runs: tuple[SuiteRun, ...] = Field(
-        min_length=1, description="list of runs, each with scenario, mode and controller"
+        min_length=1,
+        description="list of runs, each with scenario, mode and optional controller, set, label",
     )
 
 
@@ -69,9 +81,12 @@ def load_suite(path: Path) -> tuple[str, list[PlannedRun]]:
     runs = []
     for i, run in enumerate(spec.runs):
         s = load_scenario(base_dir / run.scenario)
+        if run.set:
+            s = with_edits(s, run.set, label=f" (set by {doc.source} runs[{i}])")
         if run.controller is not None:
             s = with_overrides(s, controller=run.controller)
         folder = f"{i:02d}_{s.name}_{run.mode}" + (f"_{run.controller}" if run.controller else "")
+        folder += f"_{run.label}" if run.label else ""
         runs.append(PlannedRun(s, run.mode, folder))
     return spec.name, runs
 

@@ -21,6 +21,7 @@ from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
 from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
+from dynarm_cli.report.flight_tables import flight_table
 from dynarm_cli.report.html_page import HtmlSection, write_html
 from dynarm_cli.report.paper_tables import TextTable, table_ii, table_iii
 from dynarm_cli.report.pdf_pages import cover_page, tables_page, write_pdf
@@ -172,6 +173,9 @@ def build_report(
     weights = table_iii(infos)
     if weights is not None:
         tables.append(weights)
+    flight = flight_table(infos)  # the flight runs' must-show numbers (report/flight_tables.py)
+    if flight is not None:
+        tables.append(flight)
     ctx = _context(runs, logs, robot, list(skipped))
     files: dict[str, Path] = {}
     out_dir = Path(out_dir)

@@ -398,6 +398,10 @@ def _plan_group(
     for robot_run in (i for i in infos if i.kind == "robot"):
         out.extend(_robot_figures(keys, robot_run))
     infos = [i for i in infos if i.kind != "robot"]
+    from dynarm_cli.report.flight_select import is_flight, plan_flight_group
+
+    out.extend(plan_flight_group([i for i in infos if is_flight(i)], keys, skipped))
+    infos = [i for i in infos if not is_flight(i)]  # flight logs: their own figures only
     if not infos:
         return out
     plans = [i for i in infos if i.kind == "plan"]
@@ -481,7 +485,7 @@ def number_figures(figures: Sequence[PlannedFigure]) -> list[PlannedFigure]:
     9``), the other figures ``Fig. S1``, ``Fig. S2``, … and those of robot runs ``Fig. R1``, …,
     each series in report order."""
     seen: set[str] = set()
-    counts = {"S": 0, "R": 0}
+    counts = {"S": 0, "R": 0, "F": 0}
     out = []
     for p in figures:
         if p.kind in PAPER_KINDS and p.kind not in seen:
@@ -489,6 +493,7 @@ def number_figures(figures: Sequence[PlannedFigure]) -> list[PlannedFigure]:
             number = f"Fig. {p.kind[3:]}"
         else:
             series = "R" if p.kind.startswith("robot-") else "S"
+            series = "F" if p.kind.startswith("flight-") else series
             counts[series] += 1
             number = f"Fig. {series}{counts[series]}"
         out.append(PlannedFigure(replace(p.spec, number=number), p.kind, p.logs))

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure, FigureBase, SubFigure
 
 from dynarm_cli.report.figures.baselines import draw_baselines
 from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
+from dynarm_cli.report.figures.flight import FLIGHT_DRAW, flight_figure_size
 from dynarm_cli.report.figures.motion import draw_fig5, moving_joints
 from dynarm_cli.report.figures.robot_run import (
     draw_robot_actuators,
@@ -46,6 +47,7 @@ _DRAW: dict[str, Callable[[FigureBase, PlannedFigure, DrawContext], None]] = {
     "robot-id-check": draw_robot_id_check,
     "robot-solve-time": draw_robot_solve_time,
     "robot-topics": draw_robot_topics,
+    **FLIGHT_DRAW,
 }
 #: Height [in] of the figure kinds of fixed size.
 _HEIGHTS: dict[str, float] = {
@@ -68,6 +70,8 @@ def figure_size(planned: PlannedFigure) -> tuple[float, float]:
         return FIG_WIDTH, 3.1 + 1.75 * rows
     if kind == "fig6":
         return FIG_WIDTH, 1.45 * len(planned.logs) + 1.3
+    if kind in FLIGHT_DRAW:
+        return flight_figure_size(planned, FIG_WIDTH)
     return FIG_WIDTH, _HEIGHTS.get(kind, 5.4)
 
 
