@@ -65,7 +65,8 @@ def _first_values(raw: bytes, msgtype: str) -> np.ndarray:
 
 
 def read_flight_arrays(path: Path, rotor_names: tuple[str, ...]) -> FlightSeries:
-    """The flight channels of the log at ``path``, as :func:`read_flight_series` gives them.
+    """The flight channels of the log at ``path``, as :func:`read_flight_series` gives them
+    (no fields for a log without flight channels).
 
     Raises:
         LogFormatError: missing, not MCAP, truncated or corrupt file.
@@ -75,6 +76,8 @@ def read_flight_arrays(path: Path, rotor_names: tuple[str, ...]) -> FlightSeries
     raw: dict[str, list[bytes]] = {}
     for topic, _t, data in read_topics(Path(path), list(by_topic)):
         raw.setdefault(topic, []).append(data)
+    if not raw:  # not a flight log
+        return FlightSeries(np.empty(0), {})
     fields: dict[str, np.ndarray] = {}
     thrust: list[np.ndarray] = []
     stamps: np.ndarray | None = None
