@@ -350,3 +350,24 @@ def test_dynarm_run_of_a_flight_scenario(tmp_path: Path) -> None:
     table = html[html.index('<section id="flight">') :]
     table = table[: table.index("</section>")]
     assert table.count("<tr><td>#") == 2  # the plan and the simulation
+
+
+def test_suite_pool_starts_the_flight_runs_first(tmp_path: Path) -> None:
+    """The slow flight runs start first (the results keep the suite order); a scenario without
+    ``base`` flies when its robot file's base is floating."""
+    from dynarm_cli.pipeline.suite import load_suite, submission_order
+    from dynarm_cli.resources import paper_suite_file
+
+    _, runs = load_suite(paper_suite_file())
+    assert submission_order(runs) == [11, 12, 13, 14, *range(11)]
+    text = (SCENARIOS / "flight_hover.yaml").read_text().replace("base: floating\n", "")
+    (tmp_path / "hover.yaml").write_text(text)
+    fig5 = SCENARIOS / "fig5_case_C.yaml"
+    suite = tmp_path / "s.yaml"
+    suite.write_text(
+        f"name: s\nruns:\n  - {{scenario: {fig5}, mode: plan}}\n"
+        "  - {scenario: hover.yaml, mode: plan}\n"
+    )
+    _, runs = load_suite(suite)
+    assert runs[1].scenario.base is None
+    assert submission_order(runs) == [1, 0]

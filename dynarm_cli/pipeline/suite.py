@@ -91,6 +91,32 @@ def load_suite(path: Path) -> tuple[str, list[PlannedRun]]:
     return spec.name, runs
 
 
+def submission_order(runs: list[PlannedRun]) -> list[int]:
+    """The order a pool starts the runs in: the ``base: floating`` runs first, then the others,
+    each in suite order (the results stay in suite order).
+
+    The flight closed loop and plan are by far the slowest per step (0.4–0.7× real time on the
+    development VM, against about 15× for the fixed-base loop, whose runs take well under a
+    second each): started first, they run while the short fixed-base runs fill the other cores,
+    instead of starting last and leaving the other cores idle at the end.
+    """
+    return sorted(range(len(runs)), key=lambda i: (not _flies(runs[i].scenario), i))
+
+
+def _flies(s: Scenario) -> bool:
+    """The run's base is floating: the scenario's ``base``, else its robot file's (read as a
+    spec only, no model is built)."""
+    if s.base is not None:
+        return s.base == "floating"
+    from dynarm_cli.errors import DynarmError
+    from dynarm_cli.model.robot_spec import load_robot_spec
+
+    try:
+        return load_robot_spec(s.robot_file).base == "floating"
+    except DynarmError:  # the run itself reports it
+        return False
+
+
 def scenario_suite(s: Scenario) -> tuple[str, list[PlannedRun]]:
     """Plan and simulate one scenario."""
     return s.name, [PlannedRun(s, "plan", "plan"), PlannedRun(s, "simulate", "sim")]

@@ -8,8 +8,9 @@ written them (:func:`~dynarm_cli.log.atomic.record_committed`), so an interrupte
 names the complete files written before it. On an interrupt the workers are terminated and
 their temporary files removed; a simulation stopped mid-run leaves no partial log then.
 
-The results are those of :func:`~dynarm_cli.pipeline.suite.run_suite` run serially (the same
-files, summaries and datasets, in suite order).
+The runs start in :func:`~dynarm_cli.pipeline.suite.submission_order` (the slow flight runs
+first). The results are those of :func:`~dynarm_cli.pipeline.suite.run_suite` run serially (the
+same files, summaries and datasets, in suite order).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from dynarm_cli.log.atomic import Committed, record_committed, recorded_outputs
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
-from dynarm_cli.pipeline.suite import PlannedRun, run_suite
+from dynarm_cli.pipeline.suite import PlannedRun, run_suite, submission_order
 from dynarm_cli.sweep.engines import _context, _init_worker, default_workers, stop_pool
 
 __all__ = ["run_suite_parallel"]
@@ -58,8 +59,8 @@ def run_suite_parallel(
     )
     running: dict[Future[tuple[RunFiles, list[Committed]]], int] = {}
     try:
-        for i, run in enumerate(runs):
-            running[pool.submit(_run_one, run, out_dir / run.folder)] = i
+        for i in submission_order(runs):  # the slow flight runs first
+            running[pool.submit(_run_one, runs[i], out_dir / runs[i].folder)] = i
         while running:
             finished, _ = wait(set(running), return_when=FIRST_COMPLETED)
             for fut in sorted(finished, key=lambda f: running[f]):
