@@ -11,11 +11,14 @@ and robot name. Within a group:
   controller (``integrated`` when present, else the first log's), one per weight variant;
 - sim logs of one weight variant with at least two controllers → ``baselines``;
 - recorded robot runs (bags, ``kind`` ``"robot"``) → the recorded-run figures
-  :data:`ROBOT_FIGURES`, whatever their task.
+  :data:`ROBOT_FIGURES`, whatever their task;
+- flight logs (``base: floating``) → the flight figures only
+  (:mod:`~dynarm_cli.report.flight_select`).
 
 Figures are numbered as in the paper (``Fig. 5`` … ``Fig. 9`` for the first figure of each
 kind), supplementary ones ``Fig. S1``, ``Fig. S2``, … (controller comparisons, the planned motion
-of a second task) and those of recorded robot runs ``Fig. R1``, … (:func:`number_figures`).
+of a second task), those of recorded robot runs ``Fig. R1``, … and the flight figures
+``Fig. F1``, … (:func:`number_figures`).
 A figure that cannot be drawn becomes a :class:`Skipped` entry with the reason.
 """
 
@@ -482,8 +485,8 @@ def plan_report(logs: Sequence[LogData]) -> tuple[list[PlannedFigure], list[Skip
 
 def number_figures(figures: Sequence[PlannedFigure]) -> list[PlannedFigure]:
     """Number the figures: the first of each paper kind as in the paper (``Fig. 5`` … ``Fig.
-    9``), the other figures ``Fig. S1``, ``Fig. S2``, … and those of robot runs ``Fig. R1``, …,
-    each series in report order."""
+    9``), the other figures ``Fig. S1``, ``Fig. S2``, …, those of robot runs ``Fig. R1``, …
+    and the flight figures ``Fig. F1``, …, each series in report order."""
     seen: set[str] = set()
     counts = {"S": 0, "R": 0, "F": 0}
     out = []
