@@ -17,6 +17,7 @@ from dynarm_cli import __version__
 
 if TYPE_CHECKING:
     from dynarm_cli.model.robot import RobotModel
+    from dynarm_cli.report.select import ReportResult
     from dynarm_cli.runs.dataset import Dataset
     from dynarm_cli.scenario import Scenario
 
@@ -230,7 +231,11 @@ def _write_report(
             typer.echo(f"animation not drawn: {exc}", err=True)
         else:
             typer.echo(f"animation: {animation}")
-    result = build_report(runs, out, formats, robot=robot, extra_sections=sections)
+    _print_report_result(build_report(runs, out, formats, robot=robot, extra_sections=sections))
+
+
+def _print_report_result(result: ReportResult) -> None:
+    """Say which figures were skipped and why (stderr), and the report files written."""
     for skipped in result.skipped:
         typer.echo(f"figure {skipped.figure} not drawn: {skipped.reason}", err=True)
     for path in result.files:

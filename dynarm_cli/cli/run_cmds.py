@@ -17,8 +17,8 @@ from dynarm_cli.cli.app import (
     SolverOpt,
     _formats,
     _load,
+    _print_report_result,
     _progress,
-    _write_report,
     app,
     default_out_dir,
 )
@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from dynarm_cli.metrics.expect import Expectation
     from dynarm_cli.metrics.summary import RunSummary
     from dynarm_cli.pipeline.runs import Progress, RunFiles
+    from dynarm_cli.pipeline.suite import PlannedRun
     from dynarm_cli.scenario import Scenario
 
 
@@ -257,12 +258,28 @@ def run(
 
     Writes the logs and the report (report.pdf, report.html) to reports/<name>/ unless -o is given.
     """
+    from dynarm_cli.local_pool import start_forkserver, stop_early_forkserver
+
+    # The paper suite runs on the local pool: its forkserver imports and warms up the pipeline
+    # while this process imports, validates the suite and loads the drawing code.
+    early = scenario is None and start_forkserver()
+    try:
+        formats, name, runs, out_dir = _run_input(scenario, out, fmt)
+    except BaseException:
+        if early:
+            stop_early_forkserver()
+        raise
+    _run_and_report(name, runs, out_dir, formats)
+
+
+def _run_input(
+    scenario: Path | None, out: Path | None, fmt: str
+) -> tuple[tuple[str, ...], str, list[PlannedRun], Path]:
+    """The report formats, the suite's name and runs, and the checked output folder."""
     from dynarm_cli.pipeline.outputs import check_output
     from dynarm_cli.pipeline.suite import load_suite, scenario_suite
     from dynarm_cli.resources import paper_suite_file
-    from dynarm_cli.runs.sources.dynarm import load_log
     from dynarm_cli.scenario import load_scenario
-    from dynarm_cli.sweep.suite_pool import run_suite_parallel
 
     formats = _formats(fmt)
     name, runs = (
@@ -271,18 +288,36 @@ def run(
         else scenario_suite(load_scenario(scenario))
     )
     out_dir = check_output(out if out is not None else Path("reports") / name, "dir")
-    with _progress("run") as bar:
-        task = bar.add_task(name, total=len(runs))
+    return formats, name, runs, out_dir
 
-        def step(i: int, n: int, label: str) -> None:
-            bar.update(task, completed=i, total=n, description=f"{name}: {label}")
 
-        # the runs side by side on the cores (the paper suite; plan + simulate of one
-        # scenario stay in order)
-        files = run_suite_parallel(runs, out_dir, step)
-    for f in files:
-        typer.echo(f"log: {f.log}")
-    # the logs as their summaries read them back (the same as load_log of each file)
-    _write_report(
-        [f.dataset if f.dataset is not None else load_log(f.log) for f in files], out_dir, formats
-    )
+def _run_and_report(
+    name: str, runs: list[PlannedRun], out_dir: Path, formats: tuple[str, ...]
+) -> None:
+    """Run the suite and write its report; the figures of the runs that are done are drawn
+    while the others run (:class:`~dynarm_cli.report.suite_report.SuiteReport`)."""
+    from dynarm_cli.pipeline.suite import report_groups
+    from dynarm_cli.report.suite_report import SuiteReport
+    from dynarm_cli.runs.sources.dynarm import load_log
+    from dynarm_cli.sweep.suite_pool import run_suite_parallel
+
+    with SuiteReport(out_dir, formats, len(runs), groups=report_groups(runs)) as report:
+        report.prepare()  # matplotlib and the figures, while the forkserver warms up
+
+        def add(i: int, files: RunFiles) -> None:
+            # the log as its summary read it back (the same as load_log of the file)
+            report.add(i, files.dataset if files.dataset is not None else load_log(files.log))
+
+        with _progress("run") as bar:
+            task = bar.add_task(name, total=len(runs))
+
+            def step(i: int, n: int, label: str) -> None:
+                bar.update(task, completed=i, total=n, description=f"{name}: {label}")
+
+            # the runs side by side on the cores (the paper suite; plan + simulate of one
+            # scenario stay in order)
+            files = run_suite_parallel(runs, out_dir, step, on_result=add)
+        for f in files:
+            typer.echo(f"log: {f.log}")
+        result = report.finish()
+    _print_report_result(result)

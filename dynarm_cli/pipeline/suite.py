@@ -8,17 +8,19 @@ an optional controller override. ``dynarm run SCENARIO`` is the one-scenario sui
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import json
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from dynarm_cli.config import read_yaml, require_mapping, validate_model
 from dynarm_cli.errors import ScenarioError
 from dynarm_cli.pipeline.runs import RunFiles, plan_to_files, simulate_to_files
-from dynarm_cli.scenario import Scenario, load_scenario, with_overrides
+from dynarm_cli.scenario import Scenario, load_scenario, scenario_to_yaml, with_overrides
 
 
 class SuiteRun(BaseModel):
@@ -81,12 +83,27 @@ def scenario_suite(s: Scenario) -> tuple[str, list[PlannedRun]]:
     return s.name, [PlannedRun(s, "plan", "plan"), PlannedRun(s, "simulate", "sim")]
 
 
+def report_groups(runs: Sequence[PlannedRun]) -> list[str]:
+    """Each run's figure group as its log will tell the report: the canonical JSON of its
+    scenario's ``task`` as the log stores it (the report groups logs by robot and task,
+    :attr:`~dynarm_cli.report.select.LogInfo.group_key`; runs of one task on two robots share a
+    label here, which only makes the report wait for both)."""
+    out = []
+    for run in runs:
+        doc = yaml.safe_load(scenario_to_yaml(run.scenario))
+        task = doc.get("task") if isinstance(doc, dict) else None
+        out.append(json.dumps(task, sort_keys=True, default=str) if task is not None else "")
+    return out
+
+
 def run_suite(
     runs: list[PlannedRun],
     out_dir: Path,
     progress: Callable[[int, int, str], None] | None = None,
+    on_result: Callable[[int, RunFiles], None] | None = None,
 ) -> list[RunFiles]:
-    """Run every run of the suite into ``out_dir/<folder>/``; returns their files in order."""
+    """Run every run of the suite into ``out_dir/<folder>/``; returns their files in order
+    (``on_result(i, files)`` is called after run ``i``)."""
     files = []
     for i, run in enumerate(runs):
         if progress is not None:
@@ -94,6 +111,8 @@ def run_suite(
         target = out_dir / run.folder
         fn = plan_to_files if run.mode == "plan" else simulate_to_files
         files.append(fn(run.scenario, target))
+        if on_result is not None:
+            on_result(i, files[-1])
     if progress is not None:
         progress(len(runs), len(runs), "done")
     return files

@@ -16,6 +16,7 @@ from dynarm_cli.report.select import Skipped
 from dynarm_cli.report.tables import METRIC_COLUMNS, PROVENANCE_COLUMNS, Provenance
 
 if TYPE_CHECKING:
+    from matplotlib.backends.backend_pdf import PdfPages
     from matplotlib.figure import Figure
 
     from dynarm_cli.report.figures import DrawnFigure
@@ -138,14 +139,63 @@ def tables_page(tables: Sequence[TextTable]) -> Figure:
     return page.fig
 
 
-def write_pdf(
-    path: Path,
-    title: str,
-    date: datetime,
-    pages: Sequence[Figure],
-    figures: Sequence[DrawnFigure],
+def _page_list(pdf: PdfPages) -> list[object] | None:
+    """The page tree's list of an open PdfPages (matplotlib's ``PdfFile.pageList``), or None."""
+    kids = getattr(getattr(pdf, "_file", None), "pageList", None)
+    return kids if isinstance(kids, list) else None
+
+
+class PdfReport:
+    """The PDF report written page by page into an open file: the figure pages as they are
+    drawn, then the cover and table pages (which need every run), moved to the front.
+
+    Pages are saved in this order by every caller (figures in report order, then cover and
+    tables), so the file depends on its pages alone, not on when each was drawn. The PDF's
+    page tree is reordered before it is written (matplotlib's ``PdfFile.pageList``; when that
+    private attribute is missing, :meth:`finish` returns False and the caller writes the file
+    again in page order).
+    """
+
+    def __init__(self, path: Path, title: str, date: datetime) -> None:
+        from matplotlib.backends.backend_pdf import PdfPages
+
+        self._pdf = PdfPages(
+            path,
+            metadata={
+                "Title": title,
+                "Creator": f"dynarm {__version__}",
+                "Subject": "Torque-thrust integrated inverse dynamics report",
+                "Keywords": "",  # set by finish (the keys of the figures)
+                "CreationDate": date,
+            },
+        )
+        #: Keys of the figure pages saved so far, in order.
+        self.keys: list[str] = []
+
+    def add_figure(self, drawn: DrawnFigure) -> None:
+        """Save the page of one figure (with its caption)."""
+        self._pdf.savefig(drawn.figure)
+        self.keys.append(drawn.planned.spec.key)
+
+    def finish(self, pages: Sequence[Figure]) -> bool:
+        """Save ``pages`` (cover, tables), put them first and close the file; False (file
+        left unfinished) when the page tree cannot be reordered."""
+        for page in pages:
+            self._pdf.savefig(page)
+        kids = _page_list(self._pdf)
+        if kids is None or len(kids) != len(self.keys) + len(pages):
+            self._pdf.close()
+            return False
+        kids[:] = kids[len(self.keys) :] + kids[: len(self.keys)]
+        self._pdf.infodict()["Keywords"] = " ".join(self.keys)
+        self._pdf.close()
+        return True
+
+
+def _write_in_order(
+    path: Path, title: str, date: datetime, pages: Sequence[Figure], figures: Sequence[DrawnFigure]
 ) -> None:
-    """``pages`` (cover, tables) plus one page per figure (with its caption), vector."""
+    """The same pages saved in page order (no reordering)."""
     from matplotlib.backends.backend_pdf import PdfPages
 
     metadata = {
@@ -155,8 +205,25 @@ def write_pdf(
         "Keywords": " ".join(d.planned.spec.key for d in figures),
         "CreationDate": date,
     }
-    with atomic_write(path) as tmp, PdfPages(tmp, metadata=metadata) as pdf:
+    with PdfPages(path, metadata=metadata) as pdf:
         for page in pages:
             pdf.savefig(page)
         for drawn in figures:
             pdf.savefig(drawn.figure)
+
+
+def write_pdf(
+    path: Path,
+    title: str,
+    date: datetime,
+    pages: Sequence[Figure],
+    figures: Sequence[DrawnFigure],
+) -> None:
+    """``pages`` (cover, tables) plus one page per figure (with its caption), vector, written
+    atomically (as :class:`PdfReport` writes them)."""
+    with atomic_write(path) as tmp:
+        report = PdfReport(tmp, title, date)
+        for drawn in figures:
+            report.add_figure(drawn)
+        if not report.finish(pages):
+            _write_in_order(tmp, title, date, pages, figures)

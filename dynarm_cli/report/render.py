@@ -21,22 +21,17 @@ from dynarm_cli.log.atomic import atomic_write
 from dynarm_cli.log.records import LogData
 from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
-from dynarm_cli.report.html_page import HtmlSection, write_html
-from dynarm_cli.report.paper_tables import TextTable, table_ii, table_iii
-from dynarm_cli.report.pdf_pages import cover_page, tables_page, write_pdf
+from dynarm_cli.report.html_page import HtmlSection
 from dynarm_cli.report.select import (
     PlannedFigure,
     ReportResult,
     Skipped,
-    describe_logs,
     plan_report,
 )
-from dynarm_cli.report.side_by_side import write_side_by_side
-from dynarm_cli.report.tables import metrics_rows, provenance
 
 if TYPE_CHECKING:
     from dynarm_cli.model.robot import RobotModel
-    from dynarm_cli.report.figures import DrawContext, DrawnFigure
+    from dynarm_cli.report.figures import DrawContext
     from dynarm_cli.runs.dataset import Dataset
 
 #: Output formats :func:`build_report` writes, and their file names.
@@ -93,21 +88,6 @@ def _plan(logs: Sequence[LogData]) -> tuple[list[PlannedFigure], list[Skipped]]:
     return planned, skipped
 
 
-def _draw_all(
-    planned: Sequence[PlannedFigure], ctx: DrawContext, *, caption: bool
-) -> list[DrawnFigure]:
-    """Draw every figure that can be drawn; the others go to ``ctx.skipped``."""
-    from dynarm_cli.report.figures import CannotDrawError, make_figure
-
-    out = []
-    for p in planned:
-        try:
-            out.append(make_figure(p, ctx, caption=caption))
-        except CannotDrawError as exc:
-            ctx.skip(p.spec.key, str(exc))
-    return out
-
-
 # ------------------------------------------------------------------------------------------
 # public
 
@@ -158,56 +138,14 @@ def build_report(
     Raises:
         ReportError: an unknown format, no logs, or no figure at all can be drawn.
     """
-    from dynarm_cli.report.figures import report_style
+    from dynarm_cli.report.suite_report import SuiteReport
 
-    fmts = _formats(formats)
-    logs = report_logs(runs, robot)
-    planned, skipped = _plan(logs)
-    title = title or DEFAULT_TITLE
-    date = report_date()
-    infos = describe_logs(logs)
-    rows = metrics_rows(infos)
-    prov = provenance(infos, date)
-    tables: list[TextTable] = table_ii(infos)
-    weights = table_iii(infos)
-    if weights is not None:
-        tables.append(weights)
-    ctx = _context(runs, logs, robot, list(skipped))
-    files: dict[str, Path] = {}
-    out_dir = Path(out_dir)
-    with report_style():
-        # One drawing serves both formats: the PDF pages carry the caption, the HTML reuses the
-        # laid-out figure with the caption hidden.
-        drawn = _draw_all(planned, ctx, caption="pdf" in fmts)
-        if not drawn:
-            why = "; ".join(f"{s.figure}: {s.reason}" for s in ctx.skipped)
-            raise ReportError(f"no figure can be drawn from the {len(logs)} log(s) ({why})")
-        if "pdf" in fmts:
-            files["pdf"] = out_dir / FORMATS["pdf"]
-        if "html" in fmts:
-            files["html"] = out_dir / FORMATS["html"]
-
-        def pdf() -> None:
-            pages = [cover_page(title, rows, prov, ctx.skipped)]
-            if tables:
-                pages.append(tables_page(tables))
-            write_pdf(files["pdf"], title, date, pages, drawn)
-
-        def html(target: Path) -> None:
-            write_html(target, title, rows, prov, tables, drawn, ctx.skipped, extra_sections)
-
-        if len(files) == 2:  # the HTML's SVG rendered in a forked process beside the PDF
-            write_side_by_side(html, files["html"], pdf)
-        elif "pdf" in files:
-            pdf()
-        else:
-            with atomic_write(files["html"]) as tmp:
-                html(tmp)
-    return ReportResult(
-        files=tuple(files[f] for f in fmts),
-        figures=tuple(d.planned.spec.key for d in drawn),
-        skipped=tuple(ctx.skipped),
-    )
+    with SuiteReport(
+        out_dir, formats, len(runs), title=title, robot=robot, extra_sections=extra_sections
+    ) as report:
+        for k, run in enumerate(runs):
+            report.add(k, run)
+        return report.finish()
 
 
 def render_png(

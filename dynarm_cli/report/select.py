@@ -461,9 +461,19 @@ def plan_report(logs: Sequence[LogData]) -> tuple[list[PlannedFigure], list[Skip
     Returns:
         The figures in report order (groups in order of their first log) and what was skipped.
     """
+    return plan_indexed(list(enumerate(logs, start=1)))
+
+
+def plan_indexed(
+    logs: Sequence[tuple[int, LogData]],
+) -> tuple[list[PlannedFigure], list[Skipped]]:
+    """:func:`plan_report` of logs numbered by the caller (``(index, log)``, indices from 1
+    in increasing order): the figures of some of a report's logs with the numbers they have
+    in the whole report (a report drawn while its runs finish,
+    :mod:`~dynarm_cli.report.suite_report`)."""
     skipped: list[Skipped] = []
     groups: dict[tuple[str, str], list[LogInfo]] = {}
-    for k, log in enumerate(logs, start=1):
+    for k, log in logs:
         info = describe_log(log, k)
         if log.n_steps == 0:
             skipped.append(Skipped("all figures", f"log {info.source}: no steps"))

@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
+from dynarm_cli.local_pool import PRELOAD_MODULES, default_workers
 from dynarm_cli.log.atomic import process_running, remove_stale_temps
 from dynarm_cli.sweep.errors import SweepEngineError
 from dynarm_cli.sweep.runner import PointResult, PointTask, failed_result
@@ -59,14 +60,6 @@ ResultCallback = Callable[[PointResult], None]
 """Receives each point's result in the main process, in completion order."""
 
 
-def default_workers() -> int:
-    """Number of CPU cores this process may use (affinity mask when available), at least 1."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
-
-
 def _died(task: PointTask, attempts: int, detail: str) -> PointResult:
     """The result of a point whose worker died too often."""
     return PointResult(
@@ -77,17 +70,6 @@ def _died(task: PointTask, attempts: int, detail: str) -> PointResult:
         error=f"the worker process died while running this point ({attempts} attempt(s)): {detail}",
         attempts=attempts,
     )
-
-
-#: Modules the forkserver imports once, so that forked workers start with them loaded.
-PRELOAD_MODULES: tuple[str, ...] = (
-    "dynarm_cli.sweep.runner",
-    "dynarm_cli.pipeline.plan",
-    "dynarm_cli.pipeline.simulate",
-    "dynarm_cli.log",
-    "dynarm_cli.metrics.summary",
-    "dynarm_cli.sweep.preload",  # last: runs the warm-up (a few steps of a plan and a simulation)
-)
 
 
 def _context(method: str) -> multiprocessing.context.BaseContext:

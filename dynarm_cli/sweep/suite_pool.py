@@ -40,12 +40,18 @@ def run_suite_parallel(
     out_dir: Path,
     progress: Callable[[int, int, str], None] | None = None,
     workers: int | None = None,
+    on_result: Callable[[int, RunFiles], None] | None = None,
 ) -> list[RunFiles]:
     """:func:`~dynarm_cli.pipeline.suite.run_suite` with up to ``workers`` (default: the
-    cores) runs at once; serial when that is one worker or the suite has fewer than 3 runs."""
+    cores) runs at once; serial when that is one worker or the suite has fewer than 3 runs.
+
+    ``on_result(i, files)`` is called in this process as run ``i`` finishes (in completion
+    order; the runs are submitted in suite order): ``dynarm run`` draws the report's figures
+    of the finished runs while the others run. Its exception stops the suite as a run's does.
+    """
     size = min(workers or default_workers(), len(runs))
     if size <= 1 or len(runs) < 3:
-        return run_suite(runs, out_dir, progress)
+        return run_suite(runs, out_dir, progress, on_result)
     results: list[RunFiles | None] = [None] * len(runs)
     done = 0
     if progress is not None:
@@ -70,6 +76,8 @@ def run_suite_parallel(
                 done += 1
                 if progress is not None:
                     progress(done, len(runs), runs[i].folder)
+                if on_result is not None:
+                    on_result(i, files)
     except BaseException:
         stop_pool(pool, [out_dir / runs[i].folder for i in running.values()])
         raise

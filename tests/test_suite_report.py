@@ -1,0 +1,145 @@
+"""The report drawn while the runs finish (``dynarm run``): the same files as the serial report,
+whatever the order of the runs and whatever the groups said; the PDF's page order."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dynarm_cli.log.records import LogData
+from dynarm_cli.report import build_report, pdf_pages
+from dynarm_cli.report.suite_report import SuiteReport
+from tests.report_support import _runs
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Two figure groups: the Fig. 5 task (plans and simulations) and the figure-eight.
+NAMES = ("A", "B", "sC", "sC_sep", "f8", "s8")
+GROUPS = ("fig5", "fig5", "fig5", "fig5", "fig8", "fig8")
+PDFTOTEXT = shutil.which("pdftotext")
+
+
+def _serial(logs: dict[str, LogData], out: Path) -> None:
+    build_report(_runs([logs[n] for n in NAMES]), out)
+
+
+def _ahead(
+    logs: dict[str, LogData], out: Path, order: tuple[int, ...], groups: tuple[str, ...]
+) -> int:
+    """The report added in ``order``; the number of figures drawn before ``finish``."""
+    runs = _runs([logs[n] for n in NAMES])
+    with SuiteReport(out, ("pdf", "html"), len(runs), groups=groups) as report:
+        for k in order:
+            report.add(k, runs[k])
+        ahead = report.drawn
+        report.finish()
+    return ahead
+
+
+def _same_files(a: Path, b: Path) -> None:
+    for name in ("report.pdf", "report.html"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+@pytest.mark.parametrize(
+    ("order", "groups", "drawn_ahead"),
+    [
+        ((0, 1, 2, 3, 4, 5), GROUPS, 6),  # fig5, fig6, fig7, baselines; fig5-2, fig8 (+ fig9)
+        ((5, 4, 3, 2, 1, 0), GROUPS, 6),
+        ((0, 4, 1, 5, 2, 3), ("x", "y", "x", "y", "x", "y"), 1),  # wrong groups
+    ],
+)
+def test_report_drawn_ahead_is_the_serial_report(
+    logs: dict[str, LogData],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    order: tuple[int, ...],
+    groups: tuple[str, ...],
+    drawn_ahead: int,
+) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    _serial(logs, tmp_path / "serial")
+    assert _ahead(logs, tmp_path / "ahead", order, groups) >= drawn_ahead
+    _same_files(tmp_path / "serial", tmp_path / "ahead")
+
+
+def test_a_page_tree_that_cannot_be_reordered_is_written_in_page_order(
+    logs: dict[str, LogData], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    _serial(logs, tmp_path / "serial")
+    monkeypatch.setattr(pdf_pages, "_page_list", lambda _pdf: None)
+    _ahead(logs, tmp_path / "ahead", (0, 1, 2, 3, 4, 5), GROUPS)
+    serial, ahead = (tmp_path / d / "report.pdf" for d in ("serial", "ahead"))
+    assert ahead.read_bytes() != serial.read_bytes()  # another object order ...
+    if PDFTOTEXT is None:
+        pytest.skip("pdftotext (poppler-utils) not installed")
+    text = [
+        subprocess.run([PDFTOTEXT, str(p), "-"], capture_output=True, check=True, text=True).stdout
+        for p in (serial, ahead)
+    ]
+    assert text[0] == text[1]  # ... the same pages in the same order
+
+
+def test_pdf_pages_start_with_the_cover_and_the_tables(
+    logs: dict[str, LogData], tmp_path: Path
+) -> None:
+    if PDFTOTEXT is None:
+        pytest.skip("pdftotext (poppler-utils) not installed")
+    _ahead(logs, tmp_path, (0, 1, 2, 3, 4, 5), GROUPS)
+    pages = subprocess.run(
+        [PDFTOTEXT, str(tmp_path / "report.pdf"), "-"], capture_output=True, check=True, text=True
+    ).stdout.split("\f")
+    assert "Metrics" in pages[0] and "Provenance" in pages[0]
+    assert "Table II" in pages[1]
+    assert pages[2].count("Fig. 5") >= 1 and "Fig. 6" in pages[3]
+
+
+def test_an_error_after_pages_were_saved_leaves_no_file(
+    logs: dict[str, LogData], tmp_path: Path
+) -> None:
+    runs = _runs([logs[n] for n in NAMES])
+    with (
+        pytest.raises(KeyboardInterrupt),
+        SuiteReport(tmp_path, ("pdf", "html"), len(runs), groups=GROUPS) as report,
+    ):
+        for k in range(4):
+            report.add(k, runs[k])
+        assert report.drawn >= 4
+        raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_report_with_a_run_missing_is_an_error(logs: dict[str, LogData], tmp_path: Path) -> None:
+    runs = _runs([logs["A"], logs["B"]])
+    with SuiteReport(tmp_path, ("pdf",), 2) as report:
+        report.add(1, runs[1])
+        with pytest.raises(Exception, match=r"run\(s\) \[0\] of the report were never added"):
+            report.finish()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bench_suite_counts_the_cpu_of_processes_that_outlive_the_command() -> None:
+    """The pool's workers are the forkserver's children and outlive ``dynarm run``: their CPU
+    time must count (it did not: ``os.times`` counted the command and the processes it waited
+    for)."""
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.4: pass"
+    orphan = f"import subprocess, sys; subprocess.Popen([sys.executable, '-c', {burn!r}])"
+    code = (
+        "import sys, bench_suite\n"
+        "assert bench_suite.become_subreaper()\n"
+        f"wall, cpu = bench_suite.wall_and_cpu([sys.executable, '-c', {orphan!r}])\n"
+        "print(wall, cpu)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=ROOT / "benchmarks",
+        capture_output=True,
+        check=True,
+        text=True,
+    ).stdout.split()
+    wall, cpu = float(out[0]), float(out[1])
+    assert cpu >= 0.35, (wall, cpu)  # the orphan's 0.4 s, after the command ended
