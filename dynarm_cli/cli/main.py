@@ -159,17 +159,16 @@ def entry() -> None:
     SIGTERM during the interpreter's shutdown is ignored, so the exit code is the command's (not
     a silent -15 after a finished run).
 
-    An interrupted command (130 / 143) skips the interpreter's teardown (:func:`exit_now`): with
-    the pipeline, numba and Dask loaded, freeing the modules takes 0.4–2 s of a busy machine,
-    longer than the 2 s an interrupt may take; the command has already closed its files, its
-    workers and its clusters.
+    Every command then skips the interpreter's teardown (:func:`exit_now`): with the pipeline,
+    numba, matplotlib and Dask loaded, freeing the modules and the data takes 0.4–2 s of a busy
+    machine — longer than the 2 s an interrupt may take, and a fifth of ``dynarm run``'s time —
+    and changes nothing: the command has already closed its files, its workers and its
+    clusters.
     """
     code = main()
     for s in HANDLED_SIGNALS:
         signal.signal(s, signal.SIG_IGN)
-    if code in INTERRUPTED_CODES:
-        exit_now(code)
-    sys.exit(code)
+    exit_now(code)
 
 
 #: Exit codes of an interrupted command: 128 + the signal.

@@ -80,8 +80,14 @@ def svg_markup(drawn: DrawnFigure, prefix: str, label: str) -> str:
     # (outside the style context) the ids are salted with a random uuid on every save.
     import matplotlib
 
-    with matplotlib.rc_context({"svg.hashsalt": "dynarm"}):
-        fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": f"dynarm {__version__}"})
+    try:
+        with matplotlib.rc_context({"svg.hashsalt": "dynarm"}):
+            fig.savefig(
+                buf, format="svg", metadata={"Date": None, "Creator": f"dynarm {__version__}"}
+            )
+    finally:
+        if drawn.caption is not None:  # the PDF page, if saved after this, keeps its caption
+            drawn.caption.set_visible(True)
     text = buf.getvalue()
     start = text.find("<svg")
     text = text[start:] if start >= 0 else text
@@ -110,6 +116,15 @@ def svg_markup(drawn: DrawnFigure, prefix: str, label: str) -> str:
     text = _HREF_RE.sub(lambda m: f'href="#{rename(m.group(1))}"', text)
     attrs = f'<svg role="img" aria-label="{html.escape(label, quote=True)}"'
     return attrs + text[len("<svg") :].rstrip() + "\n"
+
+
+def figure_svg(drawn: DrawnFigure) -> str:
+    """The HTML markup of a report figure (:func:`svg_markup` with its key as the id prefix),
+    rendered once: kept in ``drawn.svg``."""
+    if drawn.svg is None:
+        spec = drawn.planned.spec
+        drawn.svg = svg_markup(drawn, spec.key, spec.title)
+    return drawn.svg
 
 
 def _esc(text: str) -> str:
@@ -228,7 +243,7 @@ def write_html(
         spec = drawn.planned.spec
         key = spec.key
         parts.append(
-            f'<figure id="{_esc(key)}">\n{svg_markup(drawn, key, spec.title)}'
+            f'<figure id="{_esc(key)}">\n{figure_svg(drawn)}'
             f"<figcaption><strong>{_esc(spec.number)}: {_esc(spec.title)}.</strong> "
             f"{_esc(spec.caption)}</figcaption>\n</figure>\n"
         )

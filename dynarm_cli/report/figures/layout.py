@@ -87,12 +87,14 @@ class DrawnFigure:
         figure: the matplotlib figure.
         caption: subfigure with the wrapped title and caption (PDF pages), or ``None``.
         body_fraction: fraction of the figure height above the caption (1 without caption).
+        svg: its HTML markup once rendered (:func:`~dynarm_cli.report.html_page.figure_svg`).
     """
 
     planned: PlannedFigure
     figure: Figure
     caption: SubFigure | None = None
     body_fraction: float = 1.0
+    svg: str | None = None
 
 
 def make_figure(planned: PlannedFigure, ctx: DrawContext, *, caption: bool = False) -> DrawnFigure:
