@@ -143,3 +143,29 @@ def test_bench_suite_counts_the_cpu_of_processes_that_outlive_the_command() -> N
     ).stdout.split()
     wall, cpu = float(out[0]), float(out[1])
     assert cpu >= 0.35, (wall, cpu)  # the orphan's 0.4 s, after the command ended
+
+
+def test_an_early_forkserver_is_stopped_while_it_still_imports() -> None:
+    """``dynarm run`` starts the pool's forkserver before it validates its input; a bad input or
+    a Ctrl-C then must not leave it running (it would import the pipeline for another second
+    before it noticed the command's end)."""
+    code = (
+        "import os, time\n"
+        "from multiprocessing import forkserver\n"
+        "from dynarm_cli.local_pool import start_forkserver, stop_early_forkserver\n"
+        "assert start_forkserver()\n"
+        "pid = forkserver._forkserver._forkserver_pid\n"
+        "time.sleep(0.2)\n"
+        "os.kill(pid, 0)\n"  # running (importing)
+        "t = time.perf_counter()\n"
+        "stop_early_forkserver()\n"
+        "took = time.perf_counter() - t\n"
+        "try:\n"
+        "    os.kill(pid, 0)\n"
+        "except ProcessLookupError:\n"
+        "    print('gone', took)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, check=True, text=True, cwd=ROOT
+    ).stdout.split()
+    assert out[0] == "gone" and float(out[1]) < 0.5
