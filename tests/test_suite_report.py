@@ -169,3 +169,45 @@ def test_an_early_forkserver_is_stopped_while_it_still_imports() -> None:
         [sys.executable, "-c", code], capture_output=True, check=True, text=True, cwd=ROOT
     ).stdout.split()
     assert out[0] == "gone" and float(out[1]) < 0.5
+
+
+def test_an_interrupt_that_comes_out_of_drawing_ahead_as_another_error_is_raised(
+    logs: dict[str, LogData], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A failure of drawing ahead is only a lost guess, but an interrupt turned into another
+    error (matplotlib's C code does that) must still stop the command."""
+    from dynarm_cli.interrupts import Interrupted
+    from dynarm_cli.report import suite_report
+
+    def interrupted_draw(self: SuiteReport) -> None:
+        try:
+            raise Interrupted(2)
+        except Interrupted as exc:
+            raise ValueError("Invalid affine transformation matrix") from exc
+
+    monkeypatch.setattr(suite_report.SuiteReport, "_draw_ahead", interrupted_draw)
+    runs = _runs([logs["A"], logs["B"]])
+    with (
+        pytest.raises(ValueError, match="affine"),
+        SuiteReport(tmp_path, ("pdf",), 2, groups=("a", "a")) as report,
+    ):
+        report.add(0, runs[0])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failure_while_drawing_ahead_leaves_the_drawing_to_finish(
+    logs: dict[str, LogData], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dynarm_cli.report import suite_report
+
+    def broken(self: SuiteReport) -> None:
+        raise RuntimeError("a bug in a guess")
+
+    monkeypatch.setattr(suite_report.SuiteReport, "_draw_ahead", broken)
+    runs = _runs([logs["A"], logs["B"]])
+    with SuiteReport(tmp_path, ("pdf",), 2, groups=("a", "a")) as report:
+        report.add(0, runs[0])
+        report.add(1, runs[1])
+        assert report.drawn == 0
+        result = report.finish()
+    assert result.files == (tmp_path / "report.pdf",) and "fig6" in result.figures

@@ -23,6 +23,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING
 
+from dynarm_cli.interrupts import interrupt_in_chain, received_signal
 from dynarm_cli.log.atomic import atomic_write, check_replaceable, commit, create_temp, discard
 from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
@@ -150,7 +151,9 @@ class SuiteReport:
         if self._groups is not None:
             try:
                 self._draw_ahead()
-            except Exception:  # a guess never decides the outcome: finish() draws it again
+            except Exception as exc:  # a guess never decides the outcome: finish() draws again
+                if interrupt_in_chain(exc) is not None or received_signal() is not None:
+                    raise  # an interrupt that came out as another error (matplotlib's C code)
                 self._groups = None
 
     # --------------------------------------------------------------------------------------
