@@ -47,9 +47,10 @@ def _same_files(a: Path, b: Path) -> None:
 @pytest.mark.parametrize(
     ("order", "groups", "drawn_ahead"),
     [
-        ((0, 1, 2, 3, 4, 5), GROUPS, 6),  # fig5, fig6, fig7, baselines; fig5-2, fig8 (+ fig9)
-        ((5, 4, 3, 2, 1, 0), GROUPS, 6),
-        ((0, 4, 1, 5, 2, 3), ("x", "y", "x", "y", "x", "y"), 1),  # wrong groups
+        ((0, 1, 2, 3, 4, 5), GROUPS, 4),  # fig5, fig6, fig7, baselines (the last: in finish)
+        ((2, 0, 3, 1, 5, 4), GROUPS, 4),
+        ((4, 5, 0, 1, 2, 3), GROUPS, 0),  # the leading group is complete with the last run
+        ((0, 4, 1, 5, 2, 3), ("x", "y", "x", "y", "x", "y"), 4),  # wrong groups: 4 guesses
     ],
 )
 def test_report_drawn_ahead_is_the_serial_report(
@@ -62,7 +63,7 @@ def test_report_drawn_ahead_is_the_serial_report(
 ) -> None:
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
     _serial(logs, tmp_path / "serial")
-    assert _ahead(logs, tmp_path / "ahead", order, groups) >= drawn_ahead
+    assert _ahead(logs, tmp_path / "ahead", order, groups) == drawn_ahead
     _same_files(tmp_path / "serial", tmp_path / "ahead")
 
 
@@ -108,7 +109,7 @@ def test_an_error_after_pages_were_saved_leaves_no_file(
     ):
         for k in range(4):
             report.add(k, runs[k])
-        assert report.drawn >= 4
+        assert report.drawn == 4
         raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
 

@@ -139,7 +139,8 @@ class SuiteReport:
             self._ctx = DrawContext()
 
     def add(self, index: int, run: Dataset) -> None:
-        """Take run ``index``; draw the figures of the groups it completes."""
+        """Take run ``index``; draw the figures of the groups it completes (unless it is the
+        last run)."""
         from dynarm_cli.report.recorded import recorded_run
 
         self.prepare()
@@ -148,7 +149,9 @@ class SuiteReport:
         self._runs[index], self._views[index] = run, view
         if recorded_format(view):
             self._ctx.recorded[id(view)] = recorded_run(run, self._robot)
-        if self._groups is not None:
+        # The last run's figures are drawn by finish(), beside the HTML's renderer (a forked
+        # process renders their SVG while this one saves their PDF pages).
+        if self._groups is not None and any(v is None for v in self._views):
             try:
                 self._draw_ahead()
             except Exception as exc:  # a guess never decides the outcome: finish() draws again
