@@ -27,7 +27,7 @@ from dynarm_cli.interrupts import interrupt_in_chain, received_signal
 from dynarm_cli.log.atomic import atomic_write, check_replaceable, commit, create_temp, discard
 from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
-from dynarm_cli.report.html_page import HtmlSection, figure_svg, write_html
+from dynarm_cli.report.html_page import HtmlSection, write_html
 from dynarm_cli.report.paper_tables import TextTable, table_ii, table_iii
 from dynarm_cli.report.pdf_pages import PdfReport, cover_page, tables_page, write_pdf
 from dynarm_cli.report.render import DEFAULT_TITLE, FORMATS, _formats, report_date
@@ -225,10 +225,8 @@ class SuiteReport:
         with report_style():
             new = len(self._saved)
             for sig, (drawn, _) in zip(sigs[new:], drawings[new:], strict=True):
-                if drawn is not None:
+                if drawn is not None:  # (the SVG is left to the HTML's forked renderer)
                     self._pdf.add_figure(drawn)
-                    if "html" in self._fmts:  # left to the HTML's renderer in finish() else
-                        figure_svg(drawn)
                 self._saved.append(sig)
 
     # --------------------------------------------------------------------------------------
