@@ -265,11 +265,11 @@ def run(
     early = scenario is None and start_forkserver()
     try:
         formats, name, runs, out_dir = _run_input(scenario, out, fmt)
+        _run_and_report(name, runs, out_dir, formats)
     except BaseException:
-        if early:
+        if early:  # e.g. bad input or a Ctrl-C before the pool forked from it
             stop_early_forkserver()
         raise
-    _run_and_report(name, runs, out_dir, formats)
 
 
 def _run_input(
