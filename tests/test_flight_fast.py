@@ -199,28 +199,45 @@ def test_cone_fast_path_is_as_accurate_as_the_reference_on_dynarm4x2() -> None:
         assert a.residual <= 1e-9
 
 
+@pytest.mark.parametrize("base", ["floating", "fixed"])
 @pytest.mark.parametrize("robot_name", ["dynarm3", "dynarm4x2"])
-def test_compiled_rotor_terms_equal_the_numpy_formulas(robot_name: str) -> None:
-    """FlightModel.compute's compiled B_vector, axes and symmetric M against the numpy formulas
-    they replaced, from Pinocchio's data at the same state."""
+def test_compiled_rotor_terms_equal_the_numpy_formulas(robot_name: str, base: str) -> None:
+    """FlightModel.compute's compiled terms (model/flight_kernels.py: frame placements, both
+    rotor maps from the world-frame joint Jacobians, the end-effector Jacobian and drift from
+    a_gf) against Pinocchio's own frame Jacobians, placements and classical acceleration at the
+    same state, computed on a separate Data."""
     import pinocchio as pin
 
-    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]))
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]), base)  # type: ignore[arg-type]
     rng = np.random.default_rng(13)
+    data = fm.model.createData()
+    local, aligned = pin.ReferenceFrame.LOCAL, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for _ in range(5):
-        q = fm.configuration(rng.uniform(-0.5, 0.5, fm.n_joints), rng.normal(size=3),
-                             np.concatenate([rng.normal(0, 0.3, 3), [1.0]]))  # fmt: skip
-        t = fm.compute(q, rng.normal(size=fm.nv))
-        M = pin.crba(fm.model, fm.data, q)
+        qj = rng.uniform(-0.5, 0.5, fm.n_joints)
+        q = (
+            fm.configuration(qj, rng.normal(size=3), np.concatenate([rng.normal(0, 0.3, 3), [1.0]]))
+            if base == "floating"
+            else fm.configuration(qj)
+        )
+        v = rng.normal(size=fm.nv)
+        t = fm.compute(q, v)
+        M = pin.crba(fm.model, data, q)
         np.testing.assert_allclose(t.mass_matrix, np.triu(M) + np.triu(M, 1).T, atol=1e-12)
-        pin.computeJointJacobians(fm.model, fm.data, q)
-        pin.updateFramePlacements(fm.model, fm.data)
+        np.testing.assert_allclose(
+            t.bias, pin.rnea(fm.model, data, q, v, np.zeros(fm.nv)), atol=1e-12
+        )
+        pin.forwardKinematics(fm.model, data, q, v, np.zeros(fm.nv))
+        pin.computeJointJacobians(fm.model, data, q)
+        pin.updateFramePlacements(fm.model, data)
         for i, rotor in enumerate(fm.rotors):
-            J = pin.getFrameJacobian(fm.model, fm.data, rotor.frame_id, pin.LOCAL)
-            R_wr = fm.data.oMf[rotor.frame_id].rotation
-            R_wp = fm.data.oMf[rotor.parent_frame_id].rotation
+            J = pin.getFrameJacobian(fm.model, data, rotor.frame_id, local).reshape(6, fm.nv)
+            R_wr = data.oMf[rotor.frame_id].rotation
+            R_wp = data.oMf[rotor.parent_frame_id].rotation
             B_i = (J[:3] + rotor.sigma * J[3:]).T @ R_wr.T
             np.testing.assert_allclose(t.thrust_map_vector[:, 3 * i : 3 * i + 3], B_i, atol=1e-12)
+            np.testing.assert_allclose(
+                t.thrust_map_axis[:, i], J[2] + rotor.sigma * J[5], atol=1e-12
+            )
             np.testing.assert_allclose(t.rotor_axis_world[i], R_wr[:, 2], atol=1e-15)
             np.testing.assert_allclose(
                 t.nominal_axis_world[i], R_wp @ rotor.nominal_axis_parent, atol=1e-12
@@ -229,5 +246,11 @@ def test_compiled_rotor_terms_equal_the_numpy_formulas(robot_name: str) -> None:
                 t.roll_axis_world[i], R_wp @ rotor.roll_axis_parent, atol=1e-12
             )
             np.testing.assert_allclose(
-                t.rotor_pos_world[i], fm.data.oMf[rotor.frame_id].translation, atol=1e-15
+                t.rotor_pos_world[i], data.oMf[rotor.frame_id].translation, atol=1e-14
             )
+        ee = fm.ee_frame_id
+        np.testing.assert_allclose(t.ee_pos_world, data.oMf[ee].translation, atol=1e-14)
+        J_ee = pin.getFrameJacobian(fm.model, data, ee, aligned).reshape(6, fm.nv)[:3]
+        np.testing.assert_allclose(t.ee_jacobian_world, J_ee, atol=1e-12)
+        drift = pin.getFrameClassicalAcceleration(fm.model, data, ee, aligned).linear
+        np.testing.assert_allclose(t.ee_drift_world, drift, atol=1e-12)

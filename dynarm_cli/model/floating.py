@@ -29,18 +29,15 @@ Rotor wrench maps (the paper's eq. 1 generalised to a 3-D thrust vector):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from dynarm_cli.errors import RobotModelError
-from dynarm_cli.model.kernels import (
-    symmetric_from_upper,
-    thrust_map_from_jacobians,
-    vector_thrust_terms,
-)
+from dynarm_cli.model.flight_kernels import flight_terms
+from dynarm_cli.model.kernels import thrust_map_from_jacobians
 from dynarm_cli.model.robot import RobotModel
 
 FloatArray = NDArray[np.float64]
@@ -154,12 +151,44 @@ class FlightModel:
         self.nr = robot.nr
         self.sigma: FloatArray = robot.sigma.copy()
         self._rotor_frames = tuple(r.frame_id for r in self.rotors)
-        self._zero_v = np.zeros(self.nv)
-        self._parent_frames = tuple(r.parent_frame_id for r in self.rotors)
         self._nominal_parent = np.array([r.nominal_axis_parent for r in self.rotors]).reshape(-1, 3)
         self._roll_parent = np.array([r.roll_axis_parent for r in self.rotors]).reshape(-1, 3)
-        self._rot_rotor = np.zeros((self.nr, 3, 3))  # R_WR per rotor, rewritten by compute()
-        self._rot_parent = np.zeros((self.nr, 3, 3))  # R_WP per rotor, rewritten by compute()
+        self._kernel_args = self._views()
+
+    def _views(self) -> tuple[Any, ...]:
+        """The arguments of :func:`~dynarm_cli.model.flight_kernels.flight_terms`, built once:
+        views into ``self.data`` (M, h, J, the joint placements, the end-effector joint's velocity
+        and ``a_gf``; Pinocchio writes them in place at every pass, so reading a view costs
+        nothing, while fetching a placement from ``data`` costs ~0.6 µs each) and the constant
+        frame placements and supports. Frames: the rotors, their parent links, the end effector."""
+        model, data = self.model, self.data
+        frame_ids = [
+            *self._rotor_frames, *(r.parent_frame_id for r in self.rotors), self.ee_frame_id
+        ]  # fmt: skip
+        joints = [int(model.frames[f].parentJoint) for f in frame_ids]
+        support = np.zeros((len(frame_ids), self.nv), dtype=bool)
+        for k, j in enumerate(joints):
+            for s in model.supports[j]:
+                if s > 0:  # the universe has no velocity
+                    idx, nv = model.joints[s].idx_v, model.joints[s].nv
+                    support[k, idx : idx + nv] = True
+        ee_joint = joints[-1]
+        return (
+            data.M,
+            data.nle,
+            data.J,
+            tuple(data.oMi[j].rotation for j in joints),
+            tuple(data.oMi[j].translation for j in joints),
+            np.array([model.frames[f].placement.rotation for f in frame_ids]),
+            np.array([model.frames[f].placement.translation for f in frame_ids]),
+            support,
+            self.sigma,
+            self._nominal_parent,
+            self._roll_parent,
+            data.v[ee_joint].vector,
+            data.a_gf[ee_joint].vector,
+            self.gravity_world,
+        )
 
     def _frame(self, fixed_frame_id: int) -> int:
         name = self.robot.model.frames[fixed_frame_id].name
@@ -256,35 +285,29 @@ class FlightModel:
     # -- dynamics ------------------------------------------------------------------------------
 
     def compute(self, q: FloatArray, v: FloatArray) -> FlightTerms:
-        """All terms at (q, v): M, h, both rotor maps, rotor axes and the end-effector task terms."""
+        """All terms at (q, v): M, h, both rotor maps, rotor axes and the end-effector task terms.
+
+        Three Pinocchio passes — ``crba`` (M), ``computeJointJacobians`` (the joint placements and
+        world-frame joint Jacobians) and ``nonLinearEffects`` (h, the joint velocities and
+        accelerations at q̈ = 0) —, then one compiled call
+        (:func:`~dynarm_cli.model.flight_kernels.flight_terms`) on views of their results. With
+        ``base: fixed`` the axis map is Pinocchio's rotor-frame Jacobians' (the fixed-base
+        :func:`~dynarm_cli.model.dynamics.thrust_map`, bit for bit).
+        """
         model, data = self.model, self.data
-        M = symmetric_from_upper(pin.crba(model, data, q))  # crba fills the upper triangle
-        h = np.array(pin.nonLinearEffects(model, data, q, v))
+        pin.crba(model, data, q)  # fills the upper triangle of data.M
         pin.computeJointJacobians(model, data, q)
-        pin.forwardKinematics(model, data, q, v, self._zero_v)
-        pin.updateFramePlacements(model, data)
-        local = pin.ReferenceFrame.LOCAL
-        jacobians = tuple(
-            np.asarray(pin.getFrameJacobian(model, data, fid, local)).reshape(6, self.nv)
-            for fid in self._rotor_frames
+        pin.nonLinearEffects(model, data, q, v)
+        M, h, B_vec, B_axis, axis, nominal, roll, pos, ee_pos, J_ee, drift = flight_terms(
+            *self._kernel_args
         )
-        B_axis = thrust_map_from_jacobians(jacobians, self.sigma)
-        oMf = data.oMf
-        # into preallocated buffers: np.array over a list of Pinocchio's (Fortran-ordered)
-        # rotations took 17 µs for six of them, assigning them one by one 11 µs
-        rot_rotor, rot_parent = self._rot_rotor, self._rot_parent
-        pos = np.empty((self.nr, 3))  # returned: a fresh array per call
-        for i, (fid, pid) in enumerate(zip(self._rotor_frames, self._parent_frames, strict=True)):
-            placement = oMf[fid]
-            rot_rotor[i] = placement.rotation
-            pos[i] = placement.translation
-            rot_parent[i] = oMf[pid].rotation
-        B_vec, axis, nominal, roll = vector_thrust_terms(
-            jacobians, self.sigma, rot_rotor, rot_parent, self._nominal_parent, self._roll_parent
-        )
-        aligned = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        J_ee = np.asarray(pin.getFrameJacobian(model, data, self.ee_frame_id, aligned))
-        drift = pin.getFrameClassicalAcceleration(model, data, self.ee_frame_id, aligned).linear
+        if self.base == "fixed":
+            local = pin.ReferenceFrame.LOCAL
+            jacobians = tuple(
+                np.asarray(pin.getFrameJacobian(model, data, fid, local)).reshape(6, self.nv)
+                for fid in self._rotor_frames
+            )
+            B_axis = thrust_map_from_jacobians(jacobians, self.sigma)
         return FlightTerms(
             mass_matrix=M,
             bias=h,
@@ -294,9 +317,9 @@ class FlightModel:
             nominal_axis_world=nominal,
             roll_axis_world=roll,
             rotor_pos_world=pos,
-            ee_pos_world=np.array(data.oMf[self.ee_frame_id].translation),
-            ee_jacobian_world=J_ee.reshape(6, self.nv)[:3].copy(),
-            ee_drift_world=np.array(drift),
+            ee_pos_world=ee_pos,
+            ee_jacobian_world=J_ee,
+            ee_drift_world=drift,
         )
 
     def rnea(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
