@@ -254,3 +254,58 @@ def test_compiled_rotor_terms_equal_the_numpy_formulas(robot_name: str, base: st
         np.testing.assert_allclose(t.ee_jacobian_world, J_ee, atol=1e-12)
         drift = pin.getFrameClassicalAcceleration(fm.model, data, ee, aligned).linear
         np.testing.assert_allclose(t.ee_drift_world, drift, atol=1e-12)
+
+
+# -- Clarabel's screened torque rows (control/flight_qp.py) --------------------------------------
+
+
+def _screened_pair(
+    fm: FlightModel, lim: FlightLimits, thrust_model: str
+) -> tuple[FlightID, FlightID]:
+    """The controller's stage (joints hard) through Clarabel, with and without screening."""
+    w = FlightWeights.uniform(fm)
+    args = (fm, w, lim, thrust_model, "cone", "clarabel")
+    screened = FlightID(*args, hard_tasks=("joints",))  # type: ignore[arg-type]
+    plain = FlightID(*args, hard_tasks=("joints",))  # type: ignore[arg-type]
+    plain.screen_torque_rows = False
+    assert screened.screen_torque_rows and screened._screen is not None
+    return screened, plain
+
+
+@pytest.mark.parametrize("thrust_model", ["vector", "axis"])
+@pytest.mark.parametrize("robot_name", ["dynarm3", "dynarm4x2"])
+def test_screened_torque_rows_give_the_same_optimum(robot_name: str, thrust_model: str) -> None:
+    """Torques free of their limits: the QP without the torque rows is accepted at every state,
+    and it is the optimum of the QP with them (same cost to 1e-8, points to Clarabel's 1e-3)."""
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES[robot_name]))
+    screened, plain = _screened_pair(fm, FlightLimits.of(fm), thrust_model)
+    states = _states(fm, 8, seed=8)
+    for terms, targets in states:
+        a, b = screened.solve(terms, targets), plain.solve(terms, targets)
+        assert not any(label.startswith("tau.") for label in a.active_limits)
+        assert a.objective == pytest.approx(b.objective, rel=1e-8, abs=1e-8)
+        np.testing.assert_allclose(a.thrust, b.thrust, atol=1e-3)
+        assert a.residual <= 1e-9 and a.status in ("optimal", "AlmostSolved")
+    assert screened.screen_fallbacks == 0  # every step was solved without the torque rows
+    assert plain.screen_fallbacks == 0 and plain._clarabel_screened is None
+
+
+@pytest.mark.parametrize("thrust_model", ["vector", "axis"])
+def test_screened_solve_outside_a_torque_limit_is_solved_again(thrust_model: str) -> None:
+    """Torque limits at 5 %: where the QP without the torque rows leaves a limit, the step is
+    solved again with them — the very result of the unscreened QP, within every limit."""
+    fm = FlightModel(RobotModel.from_file(ROBOT_FILES["dynarm3"]))
+    full = FlightLimits.of(fm)
+    lim = FlightLimits(0.05 * full.tau_min, 0.05 * full.tau_max, full.thrust_min, full.thrust_max)
+    screened, plain = _screened_pair(fm, lim, thrust_model)
+    left = 0
+    for terms, targets in _states(fm, 8, seed=8):
+        before = screened.screen_fallbacks
+        a, b = screened.solve(terms, targets), plain.solve(terms, targets)
+        if screened.screen_fallbacks > before:
+            left += 1
+            for name in ("qdd", "tau", "thrust"):
+                np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        assert np.all(a.tau <= lim.tau_max + 1e-6) and np.all(a.tau >= lim.tau_min - 1e-6)
+        assert a.objective == pytest.approx(b.objective, rel=1e-8, abs=1e-8)
+    assert left > 0

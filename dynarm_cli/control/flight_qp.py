@@ -181,6 +181,16 @@ class FlightID:
             self._fallback_options = {**CLARABEL_SETTINGS, "equilibrate_enable": True, **user}
         self._clarabel: Any = None
         self._clarabel_fallback: Any = None
+        #: Clarabel, condensed form: first solve without the torque-limit rows (their dense
+        #: 2n × nz block is most of A and halves Clarabel's time), accepted when every torque is
+        #: then inside its limits by more than ACTIVE_TOL; otherwise the step is solved again
+        #: with them (docs/model.md, "Screened torque rows"). False: always with them.
+        self.screen_torque_rows = solver == "clarabel" and condensed
+        #: Steps whose screened solve was not accepted (solved again with the torque rows).
+        self.screen_fallbacks = 0
+        self._screen = self._screen_pattern()
+        self._clarabel_screened: Any = None
+        self._torques_inside = False  # set by _result: every |τ − limit| > ACTIVE_TOL
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
         #: qpsolvers (the reference path).
         self.direct_api = solver == "daqp"
@@ -188,6 +198,22 @@ class FlightID:
         self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
         self._daqp_sense[:ne] = 5  # equality rows: active and immutable
         self._daqp_lower = np.full(ne + ni, -1e30)
+
+    def _screen_pattern(
+        self,
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], int] | None:
+        """The CSC pattern of A without the torque-limit rows: (kept rows, the full-A row of
+        each stored value, its column, indptr, inequality rows left); None when there is nothing
+        to screen (no joints, or no other inequality row)."""
+        lay, n = self.layout, self.model.n_joints
+        if not self.screen_torque_rows or n == 0 or self.n_ineq - 2 * n <= 0:
+            return None
+        keep = np.ones(lay.rows, dtype=bool)
+        keep[lay.blocks["tau"] : lay.blocks["tau"] + 2 * n] = False
+        kept = np.flatnonzero(keep)
+        cols, rows = np.nonzero(lay.mask[keep].T)  # column-major (CSC) order
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.nx))])
+        return kept, kept[rows], cols, indptr, self.n_ineq - 2 * n
 
     # -- per step ------------------------------------------------------------------------------
 
@@ -281,6 +307,13 @@ class FlightID:
         tasks admit no solution, :class:`FlightSolverError` when the backend fails otherwise."""
         start = time.perf_counter()
         self._fill(terms, targets)
+        if self._screen is not None and self.screen_torque_rows:
+            screened = self._solve_clarabel_screened()
+            if screened is not None:
+                result = self._result(terms, targets, self._full_x(screened[0]), screened[1], start)
+                if self._torques_inside and result.status in ("optimal", "AlmostSolved"):
+                    return result  # feasible for the full QP, so its optimum (convexity)
+            self.screen_fallbacks += 1
         if self.solver == "clarabel":
             x, status = self._solve_clarabel(t, self._fallback_options is None)
         elif self.direct_api:
@@ -332,6 +365,33 @@ class FlightID:
         if status == "AlmostSolved":
             return np.asarray(sol.x, dtype=float), status
         return np.zeros(self.nx), status  # not a point: solve() retries
+
+    def _solve_clarabel_screened(self) -> tuple[FloatArray, str] | None:
+        """Clarabel (the fast settings) on this step's QP without the torque-limit rows; None
+        unless it ends Solved or AlmostSolved."""
+        assert self._screen is not None
+        kept, value_rows, cols, indptr, n_ineq = self._screen
+        lay = self.layout
+        a_data = self._A[value_rows, cols].tolist()
+        p_data = self._P[lay.p_rows, lay.p_cols].tolist()
+        q, b = self._q.tolist(), self._b[kept].tolist()
+        solver = self._clarabel_screened
+        if solver is not None:
+            solver.update(P=p_data, q=q, A=a_data, b=b)
+        else:
+            rows = np.searchsorted(kept, value_rows)  # row numbers within the screened A
+            A = sparse.csc_matrix((a_data, rows, indptr), shape=(len(kept), self.nx))
+            P = sparse.csc_matrix((p_data, lay.p_rows, lay.p_indptr), shape=(self.nx,) * 2)
+            solver = self._clarabel_screened = build_clarabel(
+                P, np.array(q), A, np.array(b), self.n_eq, n_ineq, len(lay.soc), self._options
+            )
+        sol = solver.solve()
+        status = str(sol.status)
+        if status == "Solved":
+            return np.asarray(sol.x, dtype=float), "optimal"
+        if status == "AlmostSolved":
+            return np.asarray(sol.x, dtype=float), status
+        return None
 
     def _run_clarabel(
         self,
@@ -431,6 +491,7 @@ class FlightID:
         )
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
+        self._torques_inside = not joint.any()
         tight = None
         if self.layout.polytope_any:
             tight = tight_facets(thrust, *self.layout.tight_args, ACTIVE_TOL)
