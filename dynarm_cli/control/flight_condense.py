@@ -113,6 +113,7 @@ def condense_dynamics(
             for c in range(nz):
                 Q[i, c] = X[i, c]
             q0[i] = X[i, nz]
+    q_rows = n_base if joints_hard else nv  # Q's rows below are zero (q̈_j fixed)
     for r in range(n):
         row = n_base + r
         s = h[row]
@@ -121,7 +122,7 @@ def condense_dynamics(
         t0[r] = s
         for c in range(nz):
             s = 0.0
-            for k in range(nv):
+            for k in range(q_rows):
                 s += M[row, k] * Q[k, c]
             T[r, c] = s
         for k in range(nu):
@@ -132,27 +133,26 @@ def condense_dynamics(
 def add_quadratic(
     P: FloatArray, p: FloatArray, AQ: FloatArray, r0: FloatArray, w: FloatArray
 ) -> None:
-    """P += 2 AQᵀ diag(w) AQ and p += 2 AQᵀ (w r0): the term ‖AQ z + r0‖²_w (upper and lower)."""
+    """P += 2 AQᵀ diag(w) AQ (upper triangle only) and p += 2 AQᵀ (w r0): the term
+    ‖AQ z + r0‖²_w; rows of zero weight and zero entries are skipped."""
     rows, nz = AQ.shape
-    for i in range(nz):
-        s = 0.0
-        for r in range(rows):
-            s += AQ[r, i] * w[r] * r0[r]
-        p[i] += 2.0 * s
-        for j in range(i, nz):
-            s = 0.0
-            for r in range(rows):
-                s += AQ[r, i] * w[r] * AQ[r, j]
-            P[i, j] += 2.0 * s
-            if j != i:
-                P[j, i] += 2.0 * s
+    for r in range(rows):
+        if w[r] == 0.0:
+            continue
+        for i in range(nz):
+            a = 2.0 * w[r] * AQ[r, i]
+            if a == 0.0:
+                continue
+            p[i] += a * r0[r]
+            for j in range(i, nz):
+                P[i, j] += a * AQ[r, j]
 
 
 @njit(cache=True, nogil=True)
 def times_q(
-    J: FloatArray, Q: FloatArray, q0: FloatArray, a: FloatArray
+    J: FloatArray, Q: FloatArray, q0: FloatArray, a: FloatArray, q_rows: int
 ) -> tuple[FloatArray, FloatArray]:
-    """(J Q, J q0 − a): a task A q̈ − a in z."""
+    """(J Q, J q0 − a): a task A q̈ − a in z; rows of Q from ``q_rows`` on are zero."""
     rows, nv = J.shape
     nz = Q.shape[1]
     JQ = np.zeros((rows, nz))
@@ -161,8 +161,9 @@ def times_q(
         s = -a[r]
         for k in range(nv):
             s += J[r, k] * q0[k]
-            for c in range(nz):
-                JQ[r, c] += J[r, k] * Q[k, c]
+            if k < q_rows:
+                for c in range(nz):
+                    JQ[r, c] += J[r, k] * Q[k, c]
         r0[r] = s
     return JQ, r0
 
@@ -261,15 +262,20 @@ def fill_condensed(
     nv, nz = M.shape[0], P.shape[0]
     n = nv - n_base
     condense_dynamics(M, h, B, n_base, col_u, joints_hard, a_joints, Q, q0, T, t0)
+    q_rows = n_base if joints_hard else nv  # Q's rows below are zero (q̈_j fixed)
     P[:, :] = P_static
     p[:] = 0.0
     add_quadratic(P, p, T, t0, w_torque)
-    add_quadratic(P, p, Q, q0, np.full(nv, eps))
+    add_quadratic(P, p, Q[:q_rows], q0[:q_rows], np.full(q_rows, eps))
     if n_base:
         add_quadratic(P, p, Q[:n_base], q0[:n_base] - a_base, w_base)
-    add_quadratic(P, p, Q[n_base:], q0[n_base:] - a_joints, w_joints)
-    JQ, r_ee = times_q(J_ee, Q, q0, a_ee)
+    if not joints_hard:  # hard: zero rows and zero weights
+        add_quadratic(P, p, Q[n_base:], q0[n_base:] - a_joints, w_joints)
+    JQ, r_ee = times_q(J_ee, Q, q0, a_ee, q_rows)
     add_quadratic(P, p, JQ, r_ee, w_ee)
+    for i in range(nz):  # the lower triangle from the upper one
+        for j in range(i + 1, nz):
+            P[j, i] = P[i, j]
     b[:] = b_static
     if row_base >= 0:
         for r in range(n_base):

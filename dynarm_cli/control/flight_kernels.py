@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from dynarm_cli.control.flight_condense import cholesky_lower, cholesky_solve
+from dynarm_cli.control.flight_condense import cholesky_lower, cholesky_solve, flight_objective
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -264,3 +264,48 @@ def limit_codes(
         elif along[i] <= thrust_min[i] + tol:
             rotor[i] = 2
     return outside, joint, rotor
+
+
+@njit(cache=True, nogil=True)
+def finish_step(
+    M: FloatArray,
+    h: FloatArray,
+    B: FloatArray,
+    x: FloatArray,
+    layout: tuple[int, int, int, bool, float, float],
+    rotor_axis_world: FloatArray,
+    nominal_axis_world: FloatArray,
+    out: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    limits: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    tight_args: tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, NDArray[np.bool_]],
+    cost_weights: tuple[FloatArray, FloatArray, float],
+    J_ee: FloatArray,
+    targets: tuple[FloatArray, FloatArray, FloatArray],
+    task_weights: tuple[FloatArray, FloatArray, FloatArray],
+) -> tuple[float, float, float, bool, IntArray, IntArray, NDArray[np.bool_], float]:
+    """The whole result of a solved step in one call: :func:`consistent_result`,
+    :func:`limit_codes`, :func:`tight_facets` and the cost
+    (:func:`~dynarm_cli.control.flight_condense.flight_objective`).
+
+    ``layout`` = (n_base, col_tau, col_u, vector, slack, tol); ``out`` = (q̈, τ, thrust,
+    magnitude, along), written; ``limits`` = (τ_min, τ_max, λ_min, λ_max); ``cost_weights`` =
+    (W1, W2, ε). Returns (correction, residual, solver residual, outside, joint codes, rotor
+    codes, tight facets (Nr, 2), cost).
+    """
+    n_base, col_tau, col_u, vector, slack, tol = layout
+    qdd, tau, thrust, magnitude, along = out
+    correction, residual, solver_residual = consistent_result(
+        M, h, B, x, n_base, col_tau, col_u, vector, rotor_axis_world, nominal_axis_world,
+        qdd, tau, thrust, magnitude, along,
+    )  # fmt: skip
+    tau_min, tau_max, thrust_min, thrust_max = limits
+    outside, joint, rotor = limit_codes(
+        tau, tau_min, tau_max, magnitude, along, thrust_min, thrust_max, slack, tol
+    )
+    bases, start, count, facets, offsets, apex = tight_args
+    tight = tight_facets(thrust, bases, start, count, facets, offsets, apex, tol)
+    w_torque, w_thrust, eps = cost_weights
+    objective = flight_objective(
+        qdd, tau, magnitude, w_torque, w_thrust, eps, n_base, J_ee, targets, task_weights
+    )
+    return correction, residual, solver_residual, outside, joint, rotor, tight, objective

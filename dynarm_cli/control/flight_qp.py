@@ -50,13 +50,8 @@ from dynarm_cli.control.flight_backends import (
     solve_daqp,
     solve_qpsolvers,
 )
-from dynarm_cli.control.flight_condense import expand, fill_condensed, flight_objective
-from dynarm_cli.control.flight_kernels import (
-    consistent_result,
-    fill_thrust_rows,
-    limit_codes,
-    tight_facets,
-)
+from dynarm_cli.control.flight_condense import expand, fill_condensed
+from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
 from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
 from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_types import (
@@ -198,6 +193,13 @@ class FlightID:
         self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
         self._daqp_sense[:ne] = 5  # equality rows: active and immutable
         self._daqp_lower = np.full(ne + ni, -1e30)
+        # finish_step's constant arguments
+        self._result_layout = (
+            model.n_base, model.nv, model.nv + model.n_joints, self.thrust_model == "vector",
+            1e-6, ACTIVE_TOL,
+        )  # fmt: skip
+        self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
+        self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
 
     def _screen_pattern(
         self,
@@ -456,62 +458,36 @@ class FlightID:
         status: str,
         start: float,
     ) -> FlightIDResult:
-        m = self.model
+        m, lay = self.model, self.layout
         qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
         thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        correction, residual, solver_residual = consistent_result(
-            terms.mass_matrix,
-            terms.bias,
-            terms.thrust_map_vector if vector else terms.thrust_map_axis,
-            np.ascontiguousarray(x, dtype=float),
-            m.n_base,
-            m.nv,
-            m.nv + m.n_joints,
-            vector,
-            terms.rotor_axis_world,
-            terms.nominal_axis_world,
-            qdd,
-            tau,
-            thrust,
-            magnitude,
-            along,
-        )
-        lim = self.limits
-        outside, joint, rotor_code = limit_codes(
-            tau,
-            lim.tau_min,
-            lim.tau_max,
-            magnitude,
-            along,
-            lim.thrust_min,
-            lim.thrust_max,
-            1e-6,
-            ACTIVE_TOL,
-        )
+        correction, residual, solver_residual, outside, joint, rotor_code, tight, objective = (
+            finish_step(
+                terms.mass_matrix, terms.bias,
+                terms.thrust_map_vector if vector else terms.thrust_map_axis,
+                np.ascontiguousarray(x, dtype=float), self._result_layout,
+                terms.rotor_axis_world, terms.nominal_axis_world,
+                (qdd, tau, thrust, magnitude, along), self._limit_arrays, lay.tight_args,
+                self._cost_weights, terms.ee_jacobian_world, self._step_targets,
+                self._step_weights,
+            )
+        )  # fmt: skip
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
         self._torques_inside = not joint.any()
-        tight = None
-        if self.layout.polytope_any:
-            tight = tight_facets(thrust, *self.layout.tight_args, ACTIVE_TOL)
         active = active_labels(
             self._labels,
             self._rotor_names,
             joint,
             rotor_code,
-            tight,
-            self.layout.cone_gimbal,
+            tight if lay.polytope_any else None,
+            lay.cone_gimbal,
             magnitude,
             along,
-            self.layout.cos_range,
+            lay.cos_range,
             ACTIVE_TOL,
         )
-        objective = flight_objective(
-            qdd, tau, magnitude, self.weights.torque, self.weights.thrust,
-            self.weights.acceleration, m.n_base, terms.ee_jacobian_world, self._step_targets,
-            self._step_weights,
-        )  # fmt: skip
         return FlightIDResult(
             qdd=qdd,
             tau=tau,
