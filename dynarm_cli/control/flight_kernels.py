@@ -282,7 +282,7 @@ def finish_step(
     J_ee: FloatArray,
     targets: tuple[FloatArray, FloatArray, FloatArray],
     task_weights: tuple[FloatArray, FloatArray, FloatArray],
-) -> tuple[float, float, float, bool, IntArray, IntArray, NDArray[np.bool_], float]:
+) -> tuple[float, float, float, bool, IntArray, IntArray, NDArray[np.bool_], float, bool, bool]:
     """The whole result of a solved step in one call: :func:`consistent_result`,
     :func:`limit_codes`, :func:`tight_facets` and the cost
     (:func:`~dynarm_cli.control.flight_condense.flight_objective`).
@@ -290,7 +290,8 @@ def finish_step(
     ``layout`` = (n_base, col_tau, col_u, vector, slack, tol); ``out`` = (q̈, τ, thrust,
     magnitude, along), written; ``limits`` = (τ_min, τ_max, λ_min, λ_max); ``cost_weights`` =
     (W1, W2, ε). Returns (correction, residual, solver residual, outside, joint codes, rotor
-    codes, tight facets (Nr, 2), cost).
+    codes, tight facets (Nr, 2), cost, whether any code or facet is set, whether every torque is
+    off its limits (no joint code)).
     """
     n_base, col_tau, col_u, vector, slack, tol = layout
     qdd, tau, thrust, magnitude, along = out
@@ -308,4 +309,9 @@ def finish_step(
     objective = flight_objective(
         qdd, tau, magnitude, w_torque, w_thrust, eps, n_base, J_ee, targets, task_weights
     )
-    return correction, residual, solver_residual, outside, joint, rotor, tight, objective
+    torques_inside = not joint.any()
+    anything = not torques_inside or bool(rotor.any()) or bool(tight.any())
+    return (
+        correction, residual, solver_residual, outside, joint, rotor, tight, objective, anything,
+        torques_inside,
+    )  # fmt: skip

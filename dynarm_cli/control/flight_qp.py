@@ -200,6 +200,7 @@ class FlightID:
         )  # fmt: skip
         self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
         self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
+        self._any_cone_gimbal = any(lay.cone_gimbal)
 
     def _screen_pattern(
         self,
@@ -462,7 +463,8 @@ class FlightID:
         qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
         thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        correction, residual, solver_residual, outside, joint, rotor_code, tight, objective = (
+        (correction, residual, solver_residual, outside, joint, rotor_code, tight, objective,
+         anything, self._torques_inside) = (
             finish_step(
                 terms.mass_matrix, terms.bias,
                 terms.thrust_map_vector if vector else terms.thrust_map_axis,
@@ -475,19 +477,20 @@ class FlightID:
         )  # fmt: skip
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
-        self._torques_inside = not joint.any()
-        active = active_labels(
-            self._labels,
-            self._rotor_names,
-            joint,
-            rotor_code,
-            tight if lay.polytope_any else None,
-            lay.cone_gimbal,
-            magnitude,
-            along,
-            lay.cos_range,
-            ACTIVE_TOL,
-        )
+        active: tuple[str, ...] = ()
+        if anything or self._any_cone_gimbal:  # else no limit binds: no labels to build
+            active = active_labels(
+                self._labels,
+                self._rotor_names,
+                joint,
+                rotor_code,
+                tight if lay.polytope_any else None,
+                lay.cone_gimbal,
+                magnitude,
+                along,
+                lay.cos_range,
+                ACTIVE_TOL,
+            )
         return FlightIDResult(
             qdd=qdd,
             tau=tau,
