@@ -8,7 +8,8 @@ median and p95 [µs] per step of
 * ``flight terms``: :meth:`FlightModel.compute` (M, h, both rotor maps, axes, end-effector terms);
 * ``flight cone``: :meth:`FlightID.solve` of the flight controller's direction stage (thrust
   vectors, ‖f‖ ≤ λ_max and the gimbal range as second-order cones, Clarabel updated in place),
-  condensed to the 9 thrust components (the default);
+  condensed to the 9 thrust components (the default), the torque rows screened (solved without
+  them first; the last lines count the steps solved again with them);
 * ``flight polyhedral``: the same QP with the polyhedral thrust set, daqp's own API;
 * ``flight axis``: the controller's applied stage (thrust along each rotor's actual +z, the
   gimbal servo task in it; 3 unknowns condensed) through the controller's solver (Clarabel) and
@@ -194,6 +195,7 @@ def main() -> None:
     }
     for _, fn in methods:  # warm-up: numba's cached kernels, Clarabel's first setup
         fn(0)
+    cone.screen_fallbacks = axis.screen_fallbacks = 0
     times = _time_interleaved(methods, len(states), args.repeat)
     med = {name: float(np.median(t)) * 1e6 for (name, _), t in zip(methods, times, strict=True)}
     scale = PROTOTYPE_AUTHORS_US / med["authors (OSQP)"]
@@ -217,6 +219,11 @@ def main() -> None:
         )
     for label, dx in checks.items():
         print(f"{label}: max |Δf| = {dx:.1e} N")
+    for label, ident, calls in (("cone", cone, 2), ("axis (clarabel)", axis, 1)):
+        print(
+            f"{label}: {ident.screen_fallbacks} of {calls * len(states) * args.repeat} timed steps "
+            "solved again with the torque rows (a torque within 1e-6 of its limit without them)"
+        )
     # for run_all.py's table: prototype-scale medians [µs] and the ratios to the fixed-base step
     names = (
         ("cone", "flight cone"),
