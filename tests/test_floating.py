@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -181,6 +183,24 @@ def test_terms_of_one_state_survive_the_next_compute(robot: RobotModel) -> None:
     for name, value in kept.items():
         np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
         np.testing.assert_array_equal(getattr(again, name), value, err_msg=name)
+
+
+def test_copied_and_unpickled_models_compute_their_own_terms(robot: RobotModel) -> None:
+    """compute() reads views into its Pinocchio data: a deep copy or an unpickled model must
+    take views into its own data, not keep stale copies of the original's."""
+    fm = FlightModel(robot)
+    rng = np.random.default_rng(23)
+    states = [
+        (fm.configuration(rng.uniform(-0.4, 0.4, fm.n_joints), rng.normal(size=3),
+                          np.concatenate([rng.normal(0, 0.3, 3), [1.0]])), rng.normal(size=fm.nv))
+        for _ in range(2)
+    ]  # fmt: skip
+    fm.compute(*states[0])
+    expected = FlightModel(robot).compute(*states[1])
+    for other in (copy.deepcopy(fm), pickle.loads(pickle.dumps(fm))):
+        got = other.compute(*states[1])
+        for name in expected.__slots__:
+            np.testing.assert_array_equal(getattr(got, name), getattr(expected, name), name)
 
 
 def test_bad_base_and_arguments(dynarm3: RobotModel) -> None:

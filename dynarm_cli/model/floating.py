@@ -155,6 +155,17 @@ class FlightModel:
         self._roll_parent = np.array([r.roll_axis_parent for r in self.rotors]).reshape(-1, 3)
         self._kernel_args = self._views()
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Copies and pickles without the views: they would become arrays of their own, no
+        longer written by the copy's Pinocchio data (stale terms)."""
+        state = self.__dict__.copy()
+        del state["_kernel_args"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._kernel_args = self._views()  # into this object's own data
+
     def _views(self) -> tuple[Any, ...]:
         """The arguments of :func:`~dynarm_cli.model.flight_kernels.flight_terms`, built once:
         views into ``self.data`` (M, h, J, the joint placements, the end-effector joint's velocity
