@@ -55,7 +55,8 @@ def solve_daqp(
     """The QP through daqp's own API (dense): rows ``:n_eq`` equalities (sense 5), the rest
     ``A x ≤ b``; ``lower`` is −1e30 on the inequality rows and is overwritten on the equality
     rows. None when daqp finds no solution."""
-    lower[:n_eq] = b[:n_eq]
+    if n_eq:
+        lower[:n_eq] = b[:n_eq]
     x, _, exitflag, _ = daqp.solve(P, q, A, b, lower, sense, **options)
     return None if exitflag <= 0 else np.asarray(x, dtype=float)
 

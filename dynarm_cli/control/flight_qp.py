@@ -193,6 +193,11 @@ class FlightID:
         self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
         self._daqp_sense[:ne] = 5  # equality rows: active and immutable
         self._daqp_lower = np.full(ne + ni, -1e30)
+        #: solve_daqp's arrays: views of the preallocated P, q, A, b (written in place per step)
+        self._daqp_args = (
+            self._P, self._q, self._A[: ne + ni], self._b[: ne + ni], ne, self._daqp_lower,
+            self._daqp_sense,
+        )  # fmt: skip
         # finish_step's constant arguments
         self._result_layout = (
             model.n_base, model.nv, model.nv + model.n_joints, self.thrust_model == "vector",
@@ -418,17 +423,7 @@ class FlightID:
         )
 
     def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
-        rows = self.n_eq + self.n_ineq
-        x = solve_daqp(
-            self._P,
-            self._q,
-            self._A[:rows],
-            self._b[:rows],
-            self.n_eq,
-            self._daqp_lower,
-            self._daqp_sense,
-            self._options,
-        )
+        x = solve_daqp(*self._daqp_args, self._options)
         if x is None:
             raise self._infeasible(t, "no solution")
         return x, "optimal"
