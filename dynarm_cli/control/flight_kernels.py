@@ -208,10 +208,11 @@ def tight_facets(
     offsets: FloatArray,
     through_apex: NDArray[np.bool_],
     tol: float,
-) -> NDArray[np.bool_]:
-    """(Nr, 2): whether a magnitude facet (column 0) or a direction facet (column 1) of rotor i's
-    polytope binds within ``tol`` at its thrust: h − G (Eᵀ f) ≤ tol (E = ``bases[i]``)."""
-    out = np.zeros((thrust.shape[0], 2), dtype=np.bool_)
+    out: NDArray[np.bool_],
+) -> None:
+    """``out`` (Nr, 2): whether a magnitude facet (column 0) or a direction facet (column 1) of
+    rotor i's polytope binds within ``tol`` at its thrust: h − G (Eᵀ f) ≤ tol (E = ``bases[i]``)."""
+    out[:, :] = False
     for i in range(thrust.shape[0]):
         if facet_start[i] < 0:
             continue
@@ -225,7 +226,6 @@ def tight_facets(
             slack = offsets[row] - (g[0] * local[0] + g[1] * local[1] + g[2] * local[2])
             if slack <= tol:
                 out[i, 1 if through_apex[row] else 0] = True
-    return out
 
 
 @njit(cache=True, nogil=True)
@@ -239,15 +239,19 @@ def limit_codes(
     thrust_max: FloatArray,
     slack: float,
     tol: float,
-) -> tuple[bool, IntArray, IntArray]:
-    """(outside, joint codes (n,), rotor codes (Nr,)) of a solved step.
+    joint: IntArray,
+    rotor: IntArray,
+) -> bool:
+    """Whether the step is outside, and its joint codes (n,) and rotor codes (Nr,) into ``joint``
+    and ``rotor``.
 
     ``outside``: a torque or a thrust magnitude leaves its limit by more than ``slack``. Codes:
     0 free, 1 at the upper limit (within ``tol``), 2 at the lower one (τ ≤ τ_min + tol; rotors:
     the component ``along`` the nominal axis ≤ λ_min + tol).
     """
     outside = False
-    joint = np.zeros(tau.shape[0], dtype=np.int64)
+    joint[:] = 0
+    rotor[:] = 0
     for k in range(tau.shape[0]):
         if tau[k] > tau_max[k] + slack or tau[k] < tau_min[k] - slack:
             outside = True
@@ -255,7 +259,6 @@ def limit_codes(
             joint[k] = 1
         elif tau[k] <= tau_min[k] + tol:
             joint[k] = 2
-    rotor = np.zeros(magnitude.shape[0], dtype=np.int64)
     for i in range(magnitude.shape[0]):
         if magnitude[i] > thrust_max[i] + slack:
             outside = True
@@ -263,7 +266,7 @@ def limit_codes(
             rotor[i] = 1
         elif along[i] <= thrust_min[i] + tol:
             rotor[i] = 2
-    return outside, joint, rotor
+    return outside
 
 
 @njit(cache=True, nogil=True)
@@ -276,22 +279,23 @@ def finish_step(
     rotor_axis_world: FloatArray,
     nominal_axis_world: FloatArray,
     out: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    codes: tuple[IntArray, IntArray, NDArray[np.bool_]],
     limits: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
     tight_args: tuple[FloatArray, IntArray, IntArray, FloatArray, FloatArray, NDArray[np.bool_]],
     cost_weights: tuple[FloatArray, FloatArray, float],
     J_ee: FloatArray,
     targets: tuple[FloatArray, FloatArray, FloatArray],
     task_weights: tuple[FloatArray, FloatArray, FloatArray],
-) -> tuple[float, float, float, bool, IntArray, IntArray, NDArray[np.bool_], float, bool, bool]:
+) -> tuple[float, float, float, bool, float, bool, bool]:
     """The whole result of a solved step in one call: :func:`consistent_result`,
     :func:`limit_codes`, :func:`tight_facets` and the cost
     (:func:`~dynarm_cli.control.flight_condense.flight_objective`).
 
     ``layout`` = (n_base, col_tau, col_u, vector, slack, tol); ``out`` = (q̈, τ, thrust,
-    magnitude, along), written; ``limits`` = (τ_min, τ_max, λ_min, λ_max); ``cost_weights`` =
-    (W1, W2, ε). Returns (correction, residual, solver residual, outside, joint codes, rotor
-    codes, tight facets (Nr, 2), cost, whether any code or facet is set, whether every torque is
-    off its limits (no joint code)).
+    magnitude, along) and ``codes`` = (joint codes, rotor codes, tight facets (Nr, 2)), written;
+    ``limits`` = (τ_min, τ_max, λ_min, λ_max); ``cost_weights`` = (W1, W2, ε). Returns
+    (correction, residual, solver residual, outside, cost, whether any code or facet is set,
+    whether every torque is off its limits (no joint code)).
     """
     n_base, col_tau, col_u, vector, slack, tol = layout
     qdd, tau, thrust, magnitude, along = out
@@ -300,18 +304,16 @@ def finish_step(
         qdd, tau, thrust, magnitude, along,
     )  # fmt: skip
     tau_min, tau_max, thrust_min, thrust_max = limits
-    outside, joint, rotor = limit_codes(
-        tau, tau_min, tau_max, magnitude, along, thrust_min, thrust_max, slack, tol
+    joint, rotor, tight = codes
+    outside = limit_codes(
+        tau, tau_min, tau_max, magnitude, along, thrust_min, thrust_max, slack, tol, joint, rotor
     )
     bases, start, count, facets, offsets, apex = tight_args
-    tight = tight_facets(thrust, bases, start, count, facets, offsets, apex, tol)
+    tight_facets(thrust, bases, start, count, facets, offsets, apex, tol, tight)
     w_torque, w_thrust, eps = cost_weights
     objective = flight_objective(
         qdd, tau, magnitude, w_torque, w_thrust, eps, n_base, J_ee, targets, task_weights
     )
     torques_inside = not joint.any()
     anything = not torques_inside or bool(rotor.any()) or bool(tight.any())
-    return (
-        correction, residual, solver_residual, outside, joint, rotor, tight, objective, anything,
-        torques_inside,
-    )  # fmt: skip
+    return correction, residual, solver_residual, outside, objective, anything, torques_inside

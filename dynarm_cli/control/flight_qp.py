@@ -206,6 +206,11 @@ class FlightID:
         self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
         self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
         self._any_cone_gimbal = any(lay.cone_gimbal)
+        self._codes = (
+            np.zeros(model.n_joints, dtype=np.int64),
+            np.zeros(model.nr, dtype=np.int64),
+            np.zeros((model.nr, 2), dtype=np.bool_),
+        )
 
     def _screen_pattern(
         self,
@@ -458,14 +463,15 @@ class FlightID:
         qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
         thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        (correction, residual, solver_residual, outside, joint, rotor_code, tight, objective,
-         anything, self._torques_inside) = (
+        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
+        correction, residual, solver_residual, outside, objective, anything, self._torques_inside = (
             finish_step(
                 terms.mass_matrix, terms.bias,
                 terms.thrust_map_vector if vector else terms.thrust_map_axis,
                 np.ascontiguousarray(x, dtype=float), self._result_layout,
                 terms.rotor_axis_world, terms.nominal_axis_world,
-                (qdd, tau, thrust, magnitude, along), self._limit_arrays, lay.tight_args,
+                (qdd, tau, thrust, magnitude, along), self._codes, self._limit_arrays,
+                lay.tight_args,
                 self._cost_weights, terms.ee_jacobian_world, self._step_targets,
                 self._step_weights,
             )

@@ -71,39 +71,37 @@ def flight_terms(
     velocity_ee_joint: FloatArray,
     accel_gf_ee_joint: FloatArray,
     gravity_world: FloatArray,
-) -> tuple[
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-    FloatArray,
-]:
-    """(M, h, B_vector, B_axis, rotor axes, nominal axes, roll axes, rotor origins, end-effector
-    position, its Jacobian (3, nv), its drift J̇v), all fresh arrays, world frame.
+    M: FloatArray,
+    h: FloatArray,
+    B: FloatArray,
+    B_axis: FloatArray,
+    axis: FloatArray,
+    nominal: FloatArray,
+    roll: FloatArray,
+    pos: FloatArray,
+    ee_pos: FloatArray,
+    J_ee: FloatArray,
+    drift: FloatArray,
+) -> None:
+    """Write M, h, B_vector, B_axis, the rotor axes, nominal axes, roll axes, rotor origins, the
+    end-effector position, its Jacobian (3, nv) and its drift J̇v (world frame) into the arrays
+    given last (every entry; the caller allocates them: ~1.6 µs less than returning them).
 
     Frames k = 0 … Nr−1 are the rotors, Nr … 2Nr−1 their parent links, 2Nr the end effector:
     ``rot_joint[k]`` / ``pos_joint[k]`` the placement of frame k's joint (views of Pinocchio's
     ``oMi``), ``rot_static[k]`` / ``pos_static[k]`` the frame in that joint, ``support[k]`` the
     velocity columns that move it. ``mass_upper``: M's upper triangle (``crba``); ``nle``: h;
-    ``jacobian_world`` (6, nv): Pinocchio's ``data.J``; the end-effector
-    joint's velocity and ``a_gf`` (6,) in its frame, [linear; angular].
+    ``jacobian_world`` (6, nv): Pinocchio's ``data.J``; the end-effector joint's velocity and
+    ``a_gf`` (6,) in its frame, [linear; angular].
     """
     nv, nr = nle.shape[0], sigma.shape[0]
-    M = np.empty((nv, nv))
     for r in range(nv):
+        h[r] = nle[r]
         for c in range(nv):
             M[r, c] = mass_upper[r, c] if c >= r else mass_upper[c, r]
-    h = nle.copy()
-    B = np.zeros((nv, 3 * nr))
-    B_axis = np.zeros((nv, nr))
-    axis, nominal, roll = np.empty((nr, 3)), np.empty((nr, 3)), np.empty((nr, 3))
-    pos = np.empty((nr, 3))
+    B[:, :] = 0.0
+    B_axis[:, :] = 0.0
+    J_ee[:, :] = 0.0
     R = np.empty((3, 3))
     p = np.empty(3)
     for i in range(nr):
@@ -136,9 +134,7 @@ def flight_terms(
                 + R[c, 2] * roll_axis_parent[i, 2]
             )
     e = 2 * nr
-    ee_pos = np.empty(3)
     _frame_placement(rot_joint[e], pos_joint[e], rot_static[e], pos_static[e], R, ee_pos)
-    J_ee = np.zeros((3, nv))
     for k in range(nv):
         if not support[e, k]:
             continue
@@ -162,7 +158,5 @@ def flight_terms(
     acc[0] = al[0] + g_joint[0] + aw[1] * r[2] - aw[2] * r[1] + w[1] * vp[2] - w[2] * vp[1]
     acc[1] = al[1] + g_joint[1] + aw[2] * r[0] - aw[0] * r[2] + w[2] * vp[0] - w[0] * vp[2]
     acc[2] = al[2] + g_joint[2] + aw[0] * r[1] - aw[1] * r[0] + w[0] * vp[1] - w[1] * vp[0]
-    drift = np.empty(3)
     for c in range(3):
         drift[c] = Rj[c, 0] * acc[0] + Rj[c, 1] * acc[1] + Rj[c, 2] * acc[2]
-    return M, h, B, B_axis, axis, nominal, roll, pos, ee_pos, J_ee, drift

@@ -309,8 +309,22 @@ class FlightModel:
         pin.crba(model, data, q)  # fills the upper triangle of data.M
         pin.computeJointJacobians(model, data, q)
         pin.nonLinearEffects(model, data, q, v)
-        M, h, B_vec, B_axis, axis, nominal, roll, pos, ee_pos, J_ee, drift = flight_terms(
-            *self._kernel_args
+        nv, nr = self.nv, self.nr
+        M, h, B_vec, B_axis = (
+            np.empty((nv, nv)),
+            np.empty(nv),
+            np.empty((nv, 3 * nr)),
+            np.empty((nv, nr)),
+        )
+        axis, nominal, roll, pos = (
+            np.empty((nr, 3)),
+            np.empty((nr, 3)),
+            np.empty((nr, 3)),
+            np.empty((nr, 3)),
+        )
+        ee_pos, J_ee, drift = np.empty(3), np.empty((3, nv)), np.empty(3)
+        flight_terms(  # type: ignore[call-arg]  # mypy cannot count the star-args
+            *self._kernel_args, M, h, B_vec, B_axis, axis, nominal, roll, pos, ee_pos, J_ee, drift
         )
         if self.base == "fixed":
             local = pin.ReferenceFrame.LOCAL
