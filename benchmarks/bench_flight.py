@@ -62,8 +62,8 @@ from dynarm_cli.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 #: dynarm3's hover posture of tests/test_flight_qp.py: centre of mass between the rotors.
 HOVER_POSTURE = {"joint1_pitch": 0.2, "joint2_yaw": 2.0, "joint3_yaw": 2.0}
-#: The issue's targets per flight step [µs].
-TARGET_US = {"flight cone": 100.0, "flight polyhedral": 40.0}
+#: The issue's targets per flight step [µs], read with the step's terms (as the fixed-base row).
+TARGET_US = {"flight cone + terms": 100.0, "flight polyhedral + terms": 40.0}
 
 
 class FlightState:
@@ -234,6 +234,10 @@ def main() -> None:
     for key, name in names:
         print(f"RESULT flight_{key}_norm_us={med[name] * scale:.4g}")
         print(f"RESULT flight_{key}_ratio={med[name] / base:.4g}")
+    for key in ("cone", "polyhedral"):  # the whole step, as the fixed-base row counts its own
+        name = f"flight {key} + terms"
+        print(f"RESULT flight_{key}_terms_norm_us={med[name] * scale:.4g}")
+        print(f"RESULT flight_{key}_terms_ratio={med[name] / base:.4g}")
 
 
 if __name__ == "__main__":

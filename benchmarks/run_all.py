@@ -96,12 +96,17 @@ def _table(results: dict[str, float]) -> None:
         ("ID step [µs], dynarm3 / dynarm4x2", ("id_us_dynarm3", "id_us_dynarm4x2")),
         ("paper suite CPU [s] (all processes)", ("suite_cpu_s",)),
         (
-            "flight ID step [µs, prototype scale], cone / polyhedral (issue 15: ≤ 100 / ≤ 40)",
+            "flight ID step with its terms [µs, prototype scale], cone / polyhedral "
+            "(issue 15: ≤ 100 / ≤ 40)",
+            ("flight_cone_terms_norm_us", "flight_polyhedral_terms_norm_us"),
+        ),
+        (
+            "flight ID solve alone [µs, prototype scale], cone / polyhedral",
             ("flight_cone_norm_us", "flight_polyhedral_norm_us"),
         ),
         (
-            "flight ID step / fixed-base step, cone / polyhedral",
-            ("flight_cone_ratio", "flight_polyhedral_ratio"),
+            "flight ID step with its terms / fixed-base step, cone / polyhedral",
+            ("flight_cone_terms_ratio", "flight_polyhedral_terms_ratio"),
         ),
     ]
     for label, keys in extra:
