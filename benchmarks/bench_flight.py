@@ -8,7 +8,8 @@ median and p95 [µs] per step of
 * ``flight terms``: :meth:`FlightModel.compute` (M, h, both rotor maps, axes, end-effector terms);
 * ``flight cone``: :meth:`FlightID.solve` of the flight controller's direction stage (thrust
   vectors, ‖f‖ ≤ λ_max and the gimbal range as second-order cones, Clarabel updated in place),
-  condensed to the 9 thrust components (the default);
+  condensed to the 9 thrust components (the default), the torque rows screened (solved without
+  them first; the last lines count the steps solved again with them);
 * ``flight polyhedral``: the same QP with the polyhedral thrust set, daqp's own API;
 * ``flight axis``: the controller's applied stage (thrust along each rotor's actual +z, the
   gimbal servo task in it; 3 unknowns condensed) through the controller's solver (Clarabel) and
@@ -61,8 +62,8 @@ from dynarm_cli.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 #: dynarm3's hover posture of tests/test_flight_qp.py: centre of mass between the rotors.
 HOVER_POSTURE = {"joint1_pitch": 0.2, "joint2_yaw": 2.0, "joint3_yaw": 2.0}
-#: The issue's targets per flight step [µs].
-TARGET_US = {"flight cone": 100.0, "flight polyhedral": 40.0}
+#: The issue's targets per flight step [µs], read with the step's terms (as the fixed-base row).
+TARGET_US = {"flight cone + terms": 100.0, "flight polyhedral + terms": 40.0}
 
 
 class FlightState:
@@ -194,6 +195,7 @@ def main() -> None:
     }
     for _, fn in methods:  # warm-up: numba's cached kernels, Clarabel's first setup
         fn(0)
+    cone.screen_fallbacks = axis.screen_fallbacks = 0
     times = _time_interleaved(methods, len(states), args.repeat)
     med = {name: float(np.median(t)) * 1e6 for (name, _), t in zip(methods, times, strict=True)}
     scale = PROTOTYPE_AUTHORS_US / med["authors (OSQP)"]
@@ -217,6 +219,11 @@ def main() -> None:
         )
     for label, dx in checks.items():
         print(f"{label}: max |Δf| = {dx:.1e} N")
+    for label, ident, calls in (("cone", cone, 2), ("axis (clarabel)", axis, 1)):
+        print(
+            f"{label}: {ident.screen_fallbacks} of {calls * len(states) * args.repeat} timed steps "
+            "solved again with the torque rows (a torque within 1e-6 of its limit without them)"
+        )
     # for run_all.py's table: prototype-scale medians [µs] and the ratios to the fixed-base step
     names = (
         ("cone", "flight cone"),
@@ -227,6 +234,10 @@ def main() -> None:
     for key, name in names:
         print(f"RESULT flight_{key}_norm_us={med[name] * scale:.4g}")
         print(f"RESULT flight_{key}_ratio={med[name] / base:.4g}")
+    for key in ("cone", "polyhedral"):  # the whole step, as the fixed-base row counts its own
+        name = f"flight {key} + terms"
+        print(f"RESULT flight_{key}_terms_norm_us={med[name] * scale:.4g}")
+        print(f"RESULT flight_{key}_terms_ratio={med[name] / base:.4g}")
 
 
 if __name__ == "__main__":

@@ -50,13 +50,8 @@ from dynarm_cli.control.flight_backends import (
     solve_daqp,
     solve_qpsolvers,
 )
-from dynarm_cli.control.flight_condense import expand, fill_condensed, flight_objective
-from dynarm_cli.control.flight_kernels import (
-    consistent_result,
-    fill_thrust_rows,
-    limit_codes,
-    tight_facets,
-)
+from dynarm_cli.control.flight_condense import expand, fill_condensed
+from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
 from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
 from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_types import (
@@ -181,6 +176,16 @@ class FlightID:
             self._fallback_options = {**CLARABEL_SETTINGS, "equilibrate_enable": True, **user}
         self._clarabel: Any = None
         self._clarabel_fallback: Any = None
+        #: Clarabel, condensed form: first solve without the torque-limit rows (their dense
+        #: 2n × nz block is most of A and halves Clarabel's time), accepted when every torque is
+        #: then inside its limits by more than ACTIVE_TOL; otherwise the step is solved again
+        #: with them (docs/model.md, "Screened torque rows"). False: always with them.
+        self.screen_torque_rows = solver == "clarabel" and condensed
+        #: Steps whose screened solve was not accepted (solved again with the torque rows).
+        self.screen_fallbacks = 0
+        self._screen = self._screen_pattern()
+        self._clarabel_screened: Any = None
+        self._torques_inside = False  # set by _result: every |τ − limit| > ACTIVE_TOL
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
         #: qpsolvers (the reference path).
         self.direct_api = solver == "daqp"
@@ -188,6 +193,40 @@ class FlightID:
         self._daqp_sense = np.zeros(ne + ni, dtype=np.intc)
         self._daqp_sense[:ne] = 5  # equality rows: active and immutable
         self._daqp_lower = np.full(ne + ni, -1e30)
+        #: solve_daqp's arrays: views of the preallocated P, q, A, b (written in place per step)
+        self._daqp_args = (
+            self._P, self._q, self._A[: ne + ni], self._b[: ne + ni], ne, self._daqp_lower,
+            self._daqp_sense,
+        )  # fmt: skip
+        # finish_step's constant arguments
+        self._result_layout = (
+            model.n_base, model.nv, model.nv + model.n_joints, self.thrust_model == "vector",
+            1e-6, ACTIVE_TOL,
+        )  # fmt: skip
+        self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
+        self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
+        self._any_cone_gimbal = any(lay.cone_gimbal)
+        self._codes = (
+            np.zeros(model.n_joints, dtype=np.int64),
+            np.zeros(model.nr, dtype=np.int64),
+            np.zeros((model.nr, 2), dtype=np.bool_),
+        )
+
+    def _screen_pattern(
+        self,
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], int] | None:
+        """The CSC pattern of A without the torque-limit rows: (kept rows, the full-A row of
+        each stored value, its column, indptr, inequality rows left); None when there is nothing
+        to screen (no joints, or no other inequality row)."""
+        lay, n = self.layout, self.model.n_joints
+        if not self.screen_torque_rows or n == 0 or self.n_ineq - 2 * n <= 0:
+            return None
+        keep = np.ones(lay.rows, dtype=bool)
+        keep[lay.blocks["tau"] : lay.blocks["tau"] + 2 * n] = False
+        kept = np.flatnonzero(keep)
+        cols, rows = np.nonzero(lay.mask[keep].T)  # column-major (CSC) order
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.nx))])
+        return kept, kept[rows], cols, indptr, self.n_ineq - 2 * n
 
     # -- per step ------------------------------------------------------------------------------
 
@@ -281,6 +320,13 @@ class FlightID:
         tasks admit no solution, :class:`FlightSolverError` when the backend fails otherwise."""
         start = time.perf_counter()
         self._fill(terms, targets)
+        if self._screen is not None and self.screen_torque_rows:
+            screened = self._solve_clarabel_screened()
+            if screened is not None:
+                result = self._result(terms, targets, self._full_x(screened[0]), screened[1], start)
+                if self._torques_inside and result.status in ("optimal", "AlmostSolved"):
+                    return result  # feasible for the full QP, so its optimum (convexity)
+            self.screen_fallbacks += 1
         if self.solver == "clarabel":
             x, status = self._solve_clarabel(t, self._fallback_options is None)
         elif self.direct_api:
@@ -333,6 +379,33 @@ class FlightID:
             return np.asarray(sol.x, dtype=float), status
         return np.zeros(self.nx), status  # not a point: solve() retries
 
+    def _solve_clarabel_screened(self) -> tuple[FloatArray, str] | None:
+        """Clarabel (the fast settings) on this step's QP without the torque-limit rows; None
+        unless it ends Solved or AlmostSolved."""
+        assert self._screen is not None
+        kept, value_rows, cols, indptr, n_ineq = self._screen
+        lay = self.layout
+        a_data = self._A[value_rows, cols].tolist()
+        p_data = self._P[lay.p_rows, lay.p_cols].tolist()
+        q, b = self._q.tolist(), self._b[kept].tolist()
+        solver = self._clarabel_screened
+        if solver is not None:
+            solver.update(P=p_data, q=q, A=a_data, b=b)
+        else:
+            rows = np.searchsorted(kept, value_rows)  # row numbers within the screened A
+            A = sparse.csc_matrix((a_data, rows, indptr), shape=(len(kept), self.nx))
+            P = sparse.csc_matrix((p_data, lay.p_rows, lay.p_indptr), shape=(self.nx,) * 2)
+            solver = self._clarabel_screened = build_clarabel(
+                P, np.array(q), A, np.array(b), self.n_eq, n_ineq, len(lay.soc), self._options
+            )
+        sol = solver.solve()
+        status = str(sol.status)
+        if status == "Solved":
+            return np.asarray(sol.x, dtype=float), "optimal"
+        if status == "AlmostSolved":
+            return np.asarray(sol.x, dtype=float), status
+        return None
+
     def _run_clarabel(
         self,
         solver: Any,
@@ -355,17 +428,7 @@ class FlightID:
         )
 
     def _solve_daqp(self, t: float) -> tuple[FloatArray, str]:
-        rows = self.n_eq + self.n_ineq
-        x = solve_daqp(
-            self._P,
-            self._q,
-            self._A[:rows],
-            self._b[:rows],
-            self.n_eq,
-            self._daqp_lower,
-            self._daqp_sense,
-            self._options,
-        )
+        x = solve_daqp(*self._daqp_args, self._options)
         if x is None:
             raise self._infeasible(t, "no solution")
         return x, "optimal"
@@ -396,61 +459,39 @@ class FlightID:
         status: str,
         start: float,
     ) -> FlightIDResult:
-        m = self.model
+        m, lay = self.model, self.layout
         qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
         thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        correction, residual, solver_residual = consistent_result(
-            terms.mass_matrix,
-            terms.bias,
-            terms.thrust_map_vector if vector else terms.thrust_map_axis,
-            np.ascontiguousarray(x, dtype=float),
-            m.n_base,
-            m.nv,
-            m.nv + m.n_joints,
-            vector,
-            terms.rotor_axis_world,
-            terms.nominal_axis_world,
-            qdd,
-            tau,
-            thrust,
-            magnitude,
-            along,
-        )
-        lim = self.limits
-        outside, joint, rotor_code = limit_codes(
-            tau,
-            lim.tau_min,
-            lim.tau_max,
-            magnitude,
-            along,
-            lim.thrust_min,
-            lim.thrust_max,
-            1e-6,
-            ACTIVE_TOL,
-        )
+        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
+        correction, residual, solver_residual, outside, objective, anything, self._torques_inside = (
+            finish_step(
+                terms.mass_matrix, terms.bias,
+                terms.thrust_map_vector if vector else terms.thrust_map_axis,
+                np.ascontiguousarray(x, dtype=float), self._result_layout,
+                terms.rotor_axis_world, terms.nominal_axis_world,
+                (qdd, tau, thrust, magnitude, along), self._codes, self._limit_arrays,
+                lay.tight_args,
+                self._cost_weights, terms.ee_jacobian_world, self._step_targets,
+                self._step_weights,
+            )
+        )  # fmt: skip
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
-        tight = None
-        if self.layout.polytope_any:
-            tight = tight_facets(thrust, *self.layout.tight_args, ACTIVE_TOL)
-        active = active_labels(
-            self._labels,
-            self._rotor_names,
-            joint,
-            rotor_code,
-            tight,
-            self.layout.cone_gimbal,
-            magnitude,
-            along,
-            self.layout.cos_range,
-            ACTIVE_TOL,
-        )
-        objective = flight_objective(
-            qdd, tau, magnitude, self.weights.torque, self.weights.thrust,
-            self.weights.acceleration, m.n_base, terms.ee_jacobian_world, self._step_targets,
-            self._step_weights,
-        )  # fmt: skip
+        active: tuple[str, ...] = ()
+        if anything or self._any_cone_gimbal:  # else no limit binds: no labels to build
+            active = active_labels(
+                self._labels,
+                self._rotor_names,
+                joint,
+                rotor_code,
+                tight if lay.polytope_any else None,
+                lay.cone_gimbal,
+                magnitude,
+                along,
+                lay.cos_range,
+                ACTIVE_TOL,
+            )
         return FlightIDResult(
             qdd=qdd,
             tau=tau,
