@@ -133,6 +133,7 @@ class FlightController:
         self._skeleton = robot.skeleton_idx
         self.gimbal_command = self.joint_reference[self._gimbal].copy()
         self._steering = GimbalSteering(model, s.min_thrust_for_direction)
+        self._last_direction: FlightIDResult | None = None
 
     def set_joint_reference(
         self, q_ref: FloatArray, qd_ref: FloatArray, qdd_ref: FloatArray
@@ -163,12 +164,22 @@ class FlightController:
         a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
 
     def step(
-        self, q: FloatArray, v: FloatArray, t: float = 0.0, terms: FlightTerms | None = None
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        t: float = 0.0,
+        terms: FlightTerms | None = None,
+        *,
+        run_direction: bool = True,
     ) -> FlightCommand:
         """Commands for the measured state (q, v) (free-flyer coordinates) at time ``t`` [s].
 
         ``terms``: the model's terms at (q, v) when the caller has them already
         (:meth:`~dynarm_cli.model.floating.FlightModel.compute`), else computed here.
+        ``run_direction``: solve the direction stage this cycle (the default); ``False`` keeps
+        the gimbal commands and the direction result of the last cycle that solved it (a
+        direction stage slower than the control rate, ``flight.direction_rate_hz``; the first
+        call always solves it).
         """
         m = self.model
         if terms is None:
@@ -179,13 +190,19 @@ class FlightController:
         )
         qj, qdj = m.joints(q), np.asarray(v[6:], dtype=float)
         joint_acc = self._joint_targets(qj, qdj)
-        direction = self.direction_id.solve(
-            terms, FlightTargets(base=base_acc, joints=joint_acc.copy()), t
-        )
-        self._steering.update(
-            terms.nominal_axis_world, terms.roll_axis_world, direction.thrust, self.gimbal_command
-        )
-        self._gimbal_targets(joint_acc, qj, qdj)  # the servo towards the new command
+        direction = self._last_direction
+        if run_direction or direction is None:
+            direction = self.direction_id.solve(
+                terms, FlightTargets(base=base_acc, joints=joint_acc.copy()), t
+            )
+            self._last_direction = direction
+            self._steering.update(
+                terms.nominal_axis_world,
+                terms.roll_axis_world,
+                direction.thrust,
+                self.gimbal_command,
+            )
+            self._gimbal_targets(joint_acc, qj, qdj)  # the servo towards the new command
         applied = self.applied_id.solve(terms, FlightTargets(base=base_acc, joints=joint_acc), t)
         return FlightCommand(
             tau=applied.tau,

@@ -89,6 +89,26 @@ class FlightSetup:
         return self.base_target.pos_world
 
 
+def direction_cycles(s: Scenario) -> int:
+    """Control cycles per run of the whole-body controller's direction stage
+    (``flight.direction_rate_hz``; unset: 1, every cycle).
+
+    Raises :class:`ScenarioError` naming the key unless 0 < direction_rate_hz <= rate_hz with
+    rate_hz an integer multiple of it.
+    """
+    rate = s.flight.direction_rate_hz
+    if rate is None:
+        return 1
+    ratio = s.rate_hz / rate
+    every = round(ratio)
+    if rate <= 0.0 or rate > s.rate_hz * (1.0 + 1e-12) or abs(ratio - every) > 1e-9 * ratio:
+        raise ScenarioError(
+            f"{s.source}: flight.direction_rate_hz: {rate:g} Hz (allowed: > 0, <= rate_hz = "
+            f"{s.rate_hz:g} Hz, with rate_hz an integer multiple of it)"
+        )
+    return int(every)
+
+
 def flight_setup(s: Scenario, kind: str) -> FlightSetup:
     """Build and check everything a flight run needs (``kind``: ``plan`` or ``sim``).
 
@@ -109,6 +129,7 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
             f"{s.source}: flight.base_ki: {f.base_ki:g} (allowed: 0 <= base_ki < base_kp · "
             f"base_kd = {f.base_kp * f.base_kd:g}, the stability bound of the base PID)"
         )
+    direction_every = direction_cycles(s)
     traj = build_trajectory(s)
     base_pos = np.array(s.flight.base_position, dtype=float)
     planner = JointPlanner(robot, planner_settings(s, robot), initial_posture(s, robot))
@@ -136,6 +157,11 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
             "flight.form": form,
             "flight.base_position": repr(list(s.flight.base_position)),
             **({"flight.base_ki": f"{f.base_ki:g}"} if kind == "sim" and f.base_ki > 0 else {}),
+            **(
+                {"flight.direction_rate_hz": f"{f.direction_rate_hz:g}"}
+                if kind == "sim" and direction_every > 1
+                else {}
+            ),
         }
     )
     realism = dict(meta.sim_realism)

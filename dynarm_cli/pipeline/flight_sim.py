@@ -48,7 +48,12 @@ from dynarm_cli.pipeline.flight_loop_kernels import (
     state_is_finite,
 )
 from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
-from dynarm_cli.pipeline.flight_setup import FlightSetup, JointReferencePlan, flight_setup
+from dynarm_cli.pipeline.flight_setup import (
+    FlightSetup,
+    JointReferencePlan,
+    direction_cycles,
+    flight_setup,
+)
 from dynarm_cli.pipeline.plan import Progress, StepSink
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference
@@ -179,6 +184,7 @@ def run_flight_simulation(
 
     prepare_flight_simulation(s)
     setup = flight_setup(s, "sim")
+    direction_every = direction_cycles(s)  # flight.direction_rate_hz
     fm, robot = setup.model, setup.robot
     times = setup.times
     pos_t, vel_t, acc_t = setup.trajectory.sample_many(times)
@@ -260,7 +266,7 @@ def run_flight_simulation(
         terms_true = fm.compute(q_true, v_true) if noisy else terms
         if baseline is None:
             ctrl.set_joint_reference(q_ref, qd_ref, qdd_ref)
-            cmd = ctrl.step(q, v, t, terms)
+            cmd = ctrl.step(q, v, t, terms, run_direction=k % direction_every == 0)
             tau, lam = cmd.tau, cmd.thrust
             result = cmd.applied
             status, residual, solve_time = result.status, result.residual, result.solve_time

@@ -273,6 +273,14 @@ class FlightConfig(Frozen):
         default=100.0,
         description="weight of the end-effector task in the flight ID, number >= 0",
     )
+    direction_rate_hz: PositiveReal | None = Field(
+        default=None,
+        description=(
+            "rate of the whole-body controller's direction stage (thrust vectors → gimbal "
+            "commands) in simulate, number > 0, <= rate_hz, rate_hz a multiple of it; "
+            "unset = every control cycle [Hz]"
+        ),
+    )
 
 
 class Limits(Frozen):
