@@ -110,6 +110,8 @@ class DartFlyer:
         if mass_scale != 1.0 or inertia_scale != 1.0:
             scale_inertia(skel, mass_scale, inertia_scale)
         self._zero3 = np.zeros(3)
+        self._f, self._m = np.zeros(3), np.zeros(3)  # apply's wrench buffers (z set per rotor)
+        self._forces = np.zeros(self.nv)  # generalised forces in DART order
         self._servo_dofs: list[dart.dynamics.DegreeOfFreedom] | None = None
         self._servo_gains: tuple[FloatArray, FloatArray] | None = None
 
@@ -155,18 +157,18 @@ class DartFlyer:
         return q, v
 
     def _joint_forces(self, tau: FloatArray) -> None:
-        forces = np.zeros(self.nv)
+        forces = self._forces  # preallocated; the base entries stay 0
         forces[self._joint_dof] = tau
         self.skeleton.setForces(forces)
 
     def apply(self, tau: FloatArray, thrust: FloatArray) -> None:
         """Joint torques (n,) [N·m] and thrusts (Nr,) [N] along each rotor's actual +z."""
         self._joint_forces(tau)
-        f, m = np.zeros(3), np.zeros(3)
-        for i, body in enumerate(self._rotor_bodies):
-            lam = float(thrust[i])
-            f[2], m[2] = lam, self._sigma[i] * lam
-            body.setExtForce(f, self._zero3, True, True)
+        f, m, zero = self._f, self._m, self._zero3
+        for body, sigma, lam in zip(self._rotor_bodies, self._sigma, thrust.tolist(), strict=True):
+            f[2] = lam
+            m[2] = sigma * lam
+            body.setExtForce(f, zero, True, True)
             body.setExtTorque(m, True)
 
     def set_joint_servos(self, kp: FloatArray, kd: FloatArray, q_ref: FloatArray) -> None:
