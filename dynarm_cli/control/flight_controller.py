@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_qp import FlightID
 from dynarm_cli.control.flight_steering import GimbalSteering
+from dynarm_cli.control.flight_task_kernels import joint_targets_into
 from dynarm_cli.control.flight_tasks import BaseIntegrator, BaseTarget, PoseGains, base_pid_target
 from dynarm_cli.control.flight_types import (
     ConeForm,
@@ -134,6 +135,12 @@ class FlightController:
         self.gimbal_command = self.joint_reference[self._gimbal].copy()
         self._steering = GimbalSteering(model, s.min_thrust_for_direction)
         self._last_direction: FlightIDResult | None = None
+        self._skeleton_idx = np.asarray(self._skeleton, dtype=np.int64)
+        self._gimbal_idx = np.asarray(self._gimbal, dtype=np.int64)
+        self._no_joints = np.zeros(0, dtype=np.int64)
+        self._joint_gains = np.array(
+            [s.joint_kp, s.joint_kd, s.gimbal_kp, s.gimbal_kd], dtype=float
+        )
 
     def set_joint_reference(
         self, q_ref: FloatArray, qd_ref: FloatArray, qdd_ref: FloatArray
@@ -147,21 +154,23 @@ class FlightController:
 
     def _joint_targets(self, qj: FloatArray, qdj: FloatArray) -> FloatArray:
         """Task accelerations of every joint [rad/s²]: the skeleton PD with feed-forward, and the
-        gimbal servo towards the current :attr:`gimbal_command`."""
-        s = self.settings
-        a = np.empty_like(qj)
-        sk = self._skeleton
-        a[sk] = (
-            self.joint_acceleration_reference[sk]
-            + s.joint_kp * (self.joint_reference[sk] - qj[sk])
-            + s.joint_kd * (self.joint_velocity_reference[sk] - qdj[sk])
-        )
-        self._gimbal_targets(a, qj, qdj)
+        gimbal servo towards the current :attr:`gimbal_command` (one compiled call,
+        :func:`~dynarm_cli.control.flight_task_kernels.joint_targets_into`)."""
+        a = np.empty(qj.shape[0])
+        joint_targets_into(
+            qj, qdj, self.joint_reference, self.joint_velocity_reference,
+            self.joint_acceleration_reference, self._skeleton_idx, self._gimbal_idx,
+            self.gimbal_command, self._joint_gains, a,
+        )  # fmt: skip
         return a
 
     def _gimbal_targets(self, a: FloatArray, qj: FloatArray, qdj: FloatArray) -> None:
-        s, gi = self.settings, self._gimbal
-        a[gi] = s.gimbal_kp * (self.gimbal_command - qj[gi]) - s.gimbal_kd * qdj[gi]
+        """The gimbal rows of :meth:`_joint_targets` again (after a new :attr:`gimbal_command`)."""
+        joint_targets_into(
+            qj, qdj, self.joint_reference, self.joint_velocity_reference,
+            self.joint_acceleration_reference, self._no_joints, self._gimbal_idx,
+            self.gimbal_command, self._joint_gains, a,
+        )  # fmt: skip
 
     def step(
         self,
@@ -188,7 +197,7 @@ class FlightController:
         base_acc = base_pid_target(
             pos, R, v[:6], self.base_target, self.settings.base_gains, self.base_integrator
         )
-        qj, qdj = m.joints(q), np.asarray(v[6:], dtype=float)
+        qj, qdj = np.ascontiguousarray(q[7:], dtype=float), np.ascontiguousarray(v[6:], dtype=float)
         joint_acc = self._joint_targets(qj, qdj)
         direction = self._last_direction
         if run_direction or direction is None:

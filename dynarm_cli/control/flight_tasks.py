@@ -15,10 +15,13 @@ only: a plan is the nominal model, which has no steady error for an integrator t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+
+from dynarm_cli.control.flight_task_kernels import base_pd_into
 
 FloatArray = NDArray[np.float64]
 
@@ -65,6 +68,11 @@ class PoseGains:
     ki_pos: float = 0.0
     ki_rot: float = 0.0
     integral_limit: float = 2.0
+
+    @cached_property
+    def pd_array(self) -> FloatArray:
+        """[kp_pos, kd_pos, kp_rot, kd_rot] (the compiled PD's gains)."""
+        return np.array([self.kp_pos, self.kd_pos, self.kp_rot, self.kd_rot], dtype=float)
 
 
 def base_pose_error(pos_world: FloatArray, rot_world: FloatArray, target: BaseTarget) -> FloatArray:
@@ -119,6 +127,9 @@ class BaseIntegrator:
         return self.ki * self.state
 
 
+_NO_INTEGRAL = np.zeros(6)
+
+
 def base_acceleration_target(
     pos_world: FloatArray,
     rot_world: FloatArray,
@@ -128,7 +139,43 @@ def base_acceleration_target(
     integral_world: FloatArray | None = None,
 ) -> FloatArray:
     """Desired free-flyer acceleration [v̇_B; ω̇_B] (6,) in the base frame from a PD on the pose,
-    plus the integral term when given.
+    plus the integral term when given (arguments: :func:`base_acceleration_target_reference`).
+
+    One compiled call (:func:`~dynarm_cli.control.flight_task_kernels.base_pd_into`); an
+    attitude error within 1e-2 rad of π takes the numpy/Pinocchio reference.
+    """
+    out = np.empty(6)
+    done = base_pd_into(
+        np.asarray(pos_world, dtype=float),
+        np.asarray(rot_world, dtype=float),
+        np.asarray(v_base, dtype=float),
+        np.asarray(target.pos_world, dtype=float),
+        np.asarray(target.rot_world, dtype=float),
+        np.asarray(target.lin_vel_world, dtype=float),
+        np.asarray(target.ang_vel_world, dtype=float),
+        np.asarray(target.lin_acc_world, dtype=float),
+        np.asarray(target.ang_acc_world, dtype=float),
+        gains.pd_array,
+        _NO_INTEGRAL if integral_world is None else np.asarray(integral_world, dtype=float),
+        out,
+    )
+    if done:
+        return out
+    return base_acceleration_target_reference(
+        pos_world, rot_world, v_base, target, gains, integral_world
+    )
+
+
+def base_acceleration_target_reference(
+    pos_world: FloatArray,
+    rot_world: FloatArray,
+    v_base: FloatArray,
+    target: BaseTarget,
+    gains: PoseGains,
+    integral_world: FloatArray | None = None,
+) -> FloatArray:
+    """Desired free-flyer acceleration [v̇_B; ω̇_B] (6,) in the base frame from a PD on the pose,
+    plus the integral term when given (numpy and Pinocchio: the reference of the compiled path).
 
     Args:
         pos_world: current base position [m]; rot_world: current R_WB.
