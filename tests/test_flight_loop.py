@@ -368,3 +368,27 @@ def test_templated_log_refuses_a_record_of_another_size(
             writer.write_step(bad)
         writer.write_step(swing_records[2])
     assert read_log(tmp_path / "sim.mcap").n_steps == 3
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"tau": np.zeros(3)}, r"StepRecord\.tau at t=0\.002 has shape \(3,\), expected \(\d+,\)"),
+        ({"q_meas": None}, r"StepRecord at t=0\.002 sets optional fields .*, the log started"),
+        ({"qd": None}, r"StepRecord\.qd is None"),
+    ],
+    ids=["shape", "optional_dropped", "none"],
+)
+def test_templated_log_checks_every_vector_field(
+    swing_records: list[Any], tmp_path: Path, change: dict[str, Any], message: str
+) -> None:
+    meta = prepare_flight_simulation(_swing())
+    bad = dataclasses.replace(swing_records[2], **change)
+    with FlightLogWriter(tmp_path / "sim.mcap", meta, sim=True, keep_partial=True) as writer:
+        writer.write_step(swing_records[0])
+        writer.write_step(swing_records[1])  # from here on, the template
+        with pytest.raises(ValueError, match=message):
+            writer.write_step(bad)
+        # the same values as a list of floats: the same shape, accepted
+        writer.write_step(dataclasses.replace(swing_records[2], tau=list(swing_records[2].tau)))
+    assert read_log(tmp_path / "sim.mcap").n_steps == 3

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import operator
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import TracebackType
@@ -80,6 +81,8 @@ _COMPRESSION = {
 
 #: ``(stamp bytes, record) -> message bytes`` for one channel.
 _Emit = Callable[[bytes, StepRecord], bytes]
+#: A record's vector fields (:data:`VECTOR_FIELDS` order) as a tuple, in one call.
+_VECTOR_VALUES = operator.attrgetter(*VECTOR_FIELDS)
 
 
 def _json_floats(values: np.ndarray) -> str:
@@ -231,6 +234,7 @@ class McapLogWriter:
         self._last_ns = -1
         self._closed = False
         self._optional: tuple[str, ...] | None = None
+        self._expected_shapes: list[tuple[int, ...] | None] | None = None  # of _check
         self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
         self._emitters: list[tuple[int, _Emit]] = []
         self._file: IO[bytes] | None = None
@@ -377,10 +381,32 @@ class McapLogWriter:
     def _check(self, rec: StepRecord) -> None:
         """Validate a record against the meta; normalise nothing (the record is not modified).
 
+        The vector fields' shapes are fetched in one ``attrgetter`` call and compared with the
+        expected ones as one list (~2 µs); only a record that differs takes the field-by-field
+        check below, which names the field.
+
         Raises:
             ValueError: wrong vector size, non-finite or decreasing time, or a change in which
                 optional fields are set.
         """
+        assert self._optional is not None
+        if self._expected_shapes is None:
+            self._expected_shapes = [
+                None
+                if name in OPTIONAL_FIELDS and name not in self._optional
+                else (self._sizes[size_class],)
+                for name, size_class in VECTOR_FIELDS.items()
+            ]
+        shapes = [
+            v.shape if type(v) is np.ndarray else (None if v is None else np.shape(v))
+            for v in _VECTOR_VALUES(rec)
+        ]
+        if shapes == self._expected_shapes:
+            return
+        self._check_fields(rec)
+
+    def _check_fields(self, rec: StepRecord) -> None:
+        """:meth:`_check` field by field (raises naming the first field that differs)."""
         for name, size_class in VECTOR_FIELDS.items():
             value = getattr(rec, name)
             if value is None:
