@@ -21,6 +21,7 @@ the log). Target: the flight closed loop ≥ 5× real time on this machine.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -78,6 +79,21 @@ def scenarios(hover_s: float) -> dict[str, Scenario]:
         out[f"{name} daqp"] = with_edits(s, {"id.solver": "daqp"}, label="")
     out["swing multirotor"] = with_edits(swing, {"flight.controller": "multirotor"}, label="")
     return out
+
+
+#: The direction stage's rates of the multi-rate rows [Hz] (``flight.direction_rate_hz``).
+DIRECTION_RATES_HZ = (1000.0, 500.0, 250.0, 100.0)
+
+
+def direction_rate_scenarios() -> dict[str, Scenario]:
+    """The swing (shipped solver) with the direction stage at :data:`DIRECTION_RATES_HZ`."""
+    swing = load_scenario(ROOT / "scenarios" / "flight_swing.yaml")
+    if "direction_rate_hz" not in type(swing.flight).model_fields:  # an older tree
+        return {}
+    return {
+        f"swing dir {rate:g} Hz": with_edits(swing, {"flight.direction_rate_hz": rate}, label="")
+        for rate in DIRECTION_RATES_HZ
+    }
 
 
 #: The parts of a flight step timed by :func:`breakdown` (module, dotted name, label).
@@ -151,6 +167,7 @@ def main() -> None:
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     runs = scenarios(args.hover_s)
+    rated = direction_rate_scenarios()
     fixed = load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -165,10 +182,13 @@ def main() -> None:
         bare: dict[str, list[FlightSimOutcome]] = {k: [] for k in runs}
         dart_us: list[float] = []
         fixed_rtf: list[float] = []
+        rated_runs: dict[str, list[FlightSimOutcome]] = {k: [] for k in rated}
         for _ in range(args.repeat):
             for name, s in runs.items():
                 logged[name].append(logged_run(s, folder))
                 bare[name].append(run_flight_simulation(s, _discard))
+            for name, s in rated.items():
+                rated_runs[name].append(logged_run(s, folder))
             dart_us.append(dart_alone_us(runs[hover_name], commands, records[0]))
             fixed_rtf.append(run_simulation(fixed, _discard).real_time_factor)
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -196,6 +216,20 @@ def main() -> None:
             emit(f"flight_loop_rtf_{key}", rtf)
             emit(f"flight_loop_rtf_plan_{key}", rtf_plan)
         print(f"{'DART alone, flyer':22s} {dart_rtf:7.2f} {dart_med:8.1f}")
+        if rated:
+            print(
+                f"\n{'multi-rate direction':22s} {'RTF':>7s} {'µs/step':>8s} {'ee mm':>7s} "
+                f"{'base mm':>8s} {'base °':>7s}  (swing, logged; flight.direction_rate_hz)"
+            )
+        for name, outs in rated_runs.items():
+            rtf = statistics.median(o.real_time_factor for o in outs)
+            o = outs[0]  # the errors are the same in every run
+            print(
+                f"{name:22s} {rtf:7.2f} {1e6 / (rtf * rated[name].rate_hz):8.1f} "
+                f"{o.max_ee_error * 1e3:7.2f} {o.max_base_position_error * 1e3:8.2f} "
+                f"{math.degrees(o.max_base_attitude_error):7.3f}"
+            )
+            emit(f"flight_loop_rtf_{name.replace(' ', '_')}", rtf)
         print(f"{'fixed-base loop, Fig.5':22s} {fixed_med:7.2f} {1e6 / (fixed_med * 1000):8.1f}")
         emit("flight_dart_rtf", dart_rtf)
         emit("flight_fixed_loop_rtf", fixed_med)

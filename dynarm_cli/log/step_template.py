@@ -28,11 +28,13 @@ is left to the caller's ordinary path (:meth:`StepTemplate.append` returns ``Fal
 from __future__ import annotations
 
 import dataclasses
+import operator
 import struct
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from dynarm_cli.log.mcap_fast import OP_MESSAGE, ChunkAppender
@@ -65,6 +67,21 @@ def _mutated(value: Any) -> Any:
     return None
 
 
+@njit(cache=True, nogil=True)
+def scatter_bytes(
+    template: NDArray[np.uint8],
+    dst: NDArray[np.intp],
+    src: NDArray[np.intp],
+    source: NDArray[np.uint8],
+) -> NDArray[np.uint8]:
+    """A copy of ``template`` with ``out[dst[i]] = source[src[i]]`` (numpy's fancy-index
+    scatter of a few thousand bytes, ~4 µs, in one loop)."""
+    out = template.copy()
+    for i in range(dst.shape[0]):
+        out[dst[i]] = source[src[i]]
+    return out
+
+
 class StepTemplate:
     """The static messages of a log step as one template, the dynamic ones by their encoders."""
 
@@ -94,6 +111,13 @@ class StepTemplate:
         self._memos: list[dict[tuple[Any, ...], bytes]] = [{} for _ in dynamic]
         self._order = self._message_order()
         self._source_size = source_size  # bytes of a step's source: values, stamp, header tail
+        # the per-step source is built in place: every field fetched in one call, the values
+        # concatenated into a float64 view of one preallocated buffer
+        self._getter = operator.attrgetter(*[name for name, _ in fields])
+        self._is_array = [is_array for _, is_array in fields]
+        self._source_buf = np.zeros(source_size, dtype=np.uint8)
+        self._values_end = source_size - _STAMP.size - _STEP_FIELDS.size
+        self._source_values = self._source_buf[: self._values_end].view(np.float64)
 
     # -- finding the layout --------------------------------------------------------------------
 
@@ -287,16 +311,26 @@ class StepTemplate:
         """Append the step's messages to the writer's open chunk, as
         :meth:`~dynarm_cli.log.mcap_fast.ChunkAppender.add_messages` would; ``False`` (nothing
         written) when they do not all fit the chunk."""
-        source = self._source(self._fields, rec, stamp, _STEP_FIELDS.pack(seq, t_ns, t_ns))
-        if source.size != self._source_size:
+        got = self._getter(rec)
+        if len(self._is_array) == 1:
+            got = (got,)
+        values = [v if is_array else (v,) for v, is_array in zip(got, self._is_array, strict=True)]
+        source = self._source_buf
+        try:
+            np.concatenate(values, axis=None, out=self._source_values, casting="same_kind")
+        except ValueError:  # another number of values (the message below), or not floats
+            count = sum(np.size(v) for v in values)
+            if count == self._source_values.size:
+                raise
             sizes = {name: np.size(getattr(rec, name)) for name, _ in self._fields}
             raise ValueError(
-                f"StepRecord at t={rec.t}: its float fields hold {(source.size - 28) // 8} values, "
-                f"the log started with {(self._source_size - 28) // 8} (sizes now: {sizes})"
-            )
-        buf = self._template.copy()
-        buf[self._dst] = source[self._src]
-        static = buf.tobytes()
+                f"StepRecord at t={rec.t}: its float fields hold {count} values, "
+                f"the log started with {self._source_values.size} (sizes now: {sizes})"
+            ) from None
+        source[self._values_end :] = np.frombuffer(
+            stamp + _STEP_FIELDS.pack(seq, t_ns, t_ns), dtype=np.uint8
+        )
+        static = scatter_bytes(self._template, self._dst, self._src, source).tobytes()
         records, slots, cuts = self._order
         if not slots:
             return appender.add_records(static, records, t_ns)
