@@ -189,7 +189,8 @@ def run_flight_simulation(
     times = setup.times
     pos_t, vel_t, acc_t = setup.trajectory.sample_many(times)
     base_pos = setup.base_position
-    gi, sk = list(robot.vectoring_idx), np.asarray(robot.skeleton_idx, dtype=np.int64)
+    gi = np.asarray(robot.vectoring_idx, dtype=np.intp)
+    sk = np.asarray(robot.skeleton_idx, dtype=np.int64)
     plan = JointReferencePlan(setup.planner, base_pos, pos_t, vel_t, acc_t, times)
     jr0 = plan.first
     q = fm.configuration(jr0.q_des, base_pos)
