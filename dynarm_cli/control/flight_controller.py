@@ -17,7 +17,9 @@ Each control cycle, at the measured state (q, v):
    base tracking for a few cycles instead of making the step infeasible.
 
 The gimbals therefore never need to be where the ideal vector solution wants them: the applied
-wrench is always one the rotors can produce at their actual orientation.
+wrench is always one the rotors can produce at their actual orientation. For the same reason the
+direction stage may run slower than the applied one (``step(..., run_direction=False)`` keeps the
+last commands; ``flight.direction_rate_hz`` in a simulation, docs/flight.md).
 """
 
 from __future__ import annotations
