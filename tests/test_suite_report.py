@@ -212,3 +212,97 @@ def test_a_failure_while_drawing_ahead_leaves_the_drawing_to_finish(
         assert report.drawn == 0
         result = report.finish()
     assert result.files == (tmp_path / "report.pdf",) and "fig6" in result.figures
+
+
+# --- a flight group (the suite's last group, whose runs dynarm run starts first) ------------
+
+#: The two groups above and a flight plan (Fig. F1, F2), last in report order.
+FLY_NAMES = (*NAMES, "fly")
+FLY_GROUPS = (*GROUPS, "flight")
+
+
+@pytest.fixture(scope="module")
+def fly_logs(
+    logs: dict[str, LogData], tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, LogData]:
+    """``logs`` and a short flight plan (the shipped swing at 100 Hz)."""
+    from dynarm_cli.log import read_log
+    from dynarm_cli.pipeline.runs import plan_to_files
+    from dynarm_cli.scenario import load_scenario, with_edits
+
+    s = with_edits(load_scenario(ROOT / "scenarios" / "flight_swing.yaml"), {"rate_hz": 100.0})
+    plan = plan_to_files(s, tmp_path_factory.mktemp("fly") / "plan").log
+    return {**logs, "fly": read_log(plan)}
+
+
+def _fly_ahead(
+    logs: dict[str, LogData], out: Path, order: tuple[int, ...], spy: list[str]
+) -> tuple[int, list[str]]:
+    """The report of ``FLY_NAMES`` added in ``order``: the figures drawn and the keys of the
+    PDF pages saved (``spy``: every page saved) before ``finish``."""
+    runs = _runs([logs[n] for n in FLY_NAMES])
+    with SuiteReport(out, ("pdf", "html"), len(runs), groups=FLY_GROUPS) as report:
+        for k in order:
+            report.add(k, runs[k])
+        ahead, saved = report.drawn, list(spy)
+        report.finish()
+    return ahead, saved
+
+
+@pytest.mark.parametrize(
+    ("order", "drawn_ahead", "saved_ahead"),
+    [
+        # the flight run first (as dynarm run starts it): its figures and pages first, then
+        # those of the fig5 group (the figure-eight's last run is drawn in finish)
+        (
+            (6, 0, 1, 2, 3, 4, 5),
+            6,
+            ["flight-motion", "flight-actuators", "fig5", "fig6", "fig7", "baselines"],
+        ),
+        # the flight run in the middle: the fig5 group drawn before its pages can be saved
+        (
+            (0, 1, 2, 3, 6, 4, 5),
+            6,
+            ["flight-motion", "flight-actuators", "fig5", "fig6", "fig7", "baselines"],
+        ),
+        # the figure-eight complete before the fig5 group: its numbers are not known yet
+        ((6, 4, 5, 0, 1, 2, 3), 2, ["flight-motion", "flight-actuators"]),
+        # the flight run last: in finish, as before
+        ((0, 1, 2, 3, 4, 5, 6), 7, []),
+    ],
+)
+def test_a_flight_group_is_drawn_and_saved_ahead_whatever_its_place(
+    fly_logs: dict[str, LogData],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    order: tuple[int, ...],
+    drawn_ahead: int,
+    saved_ahead: list[str],
+) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    build_report(_runs([fly_logs[n] for n in FLY_NAMES]), tmp_path / "serial")
+    spy: list[str] = []
+    add_figure = pdf_pages.PdfReport.add_figure
+
+    def saving(self: pdf_pages.PdfReport, drawn: object) -> None:
+        spy.append(drawn.planned.spec.key)  # type: ignore[attr-defined]
+        add_figure(self, drawn)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(pdf_pages.PdfReport, "add_figure", saving)
+    assert _fly_ahead(fly_logs, tmp_path / "ahead", order, spy) == (drawn_ahead, saved_ahead)
+    _same_files(tmp_path / "serial", tmp_path / "ahead")
+
+
+def test_the_flight_pages_saved_first_come_last_in_the_pdf(
+    fly_logs: dict[str, LogData], tmp_path: Path
+) -> None:
+    if PDFTOTEXT is None:
+        pytest.skip("pdftotext (poppler-utils) not installed")
+    _fly_ahead(fly_logs, tmp_path, (6, 0, 1, 2, 3, 4, 5), [])
+    pages = subprocess.run(
+        [PDFTOTEXT, str(tmp_path / "report.pdf"), "-"], capture_output=True, check=True, text=True
+    ).stdout.split("\f")
+    assert "Metrics" in pages[0] and "Table II" in pages[1]
+    assert "Fig. 5" in pages[2] and "Fig. F1" in pages[-3] and "Fig. F2" in pages[-2]
+    assert pages[-1].strip() == ""  # (pdftotext ends with a form feed)
+    assert not any("Fig. F" in p for p in pages[:-3])

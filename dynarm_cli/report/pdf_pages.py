@@ -145,12 +145,26 @@ def _page_list(pdf: PdfPages) -> list[object] | None:
     return kids if isinstance(kids, list) else None
 
 
+def saved_first(kind: str) -> bool:
+    """True for the figure kinds whose PDF pages are saved before the others: the flight
+    figures (``dynarm run`` starts the slow flight runs first,
+    :func:`~dynarm_cli.pipeline.suite.submission_order`, so their pages are ready first)."""
+    return kind.startswith("flight-")
+
+
+def save_order(kinds: Sequence[str]) -> list[int]:
+    """Indices of the figures (of kinds ``kinds``, in report order) in the order their PDF
+    pages are saved: the :func:`saved_first` kinds, then the others, each in report order."""
+    return sorted(range(len(kinds)), key=lambda i: (not saved_first(kinds[i]), i))
+
+
 class PdfReport:
     """The PDF report written page by page into an open file: the figure pages as they are
-    drawn, then the cover and table pages (which need every run), moved to the front.
+    drawn, then the cover and table pages (which need every run), moved to the front, and the
+    figure pages put in report order.
 
-    Pages are saved in this order by every caller (figures in report order, then cover and
-    tables), so the file depends on its pages alone, not on when each was drawn. The PDF's
+    Pages are saved in one order by every caller (figures in :func:`save_order`, then cover
+    and tables), so the file depends on its pages alone, not on when each was drawn. The PDF's
     page tree is reordered before it is written (matplotlib's ``PdfFile.pageList``; when that
     private attribute is missing, :meth:`finish` returns False and the caller writes the file
     again in page order).
@@ -177,17 +191,20 @@ class PdfReport:
         self._pdf.savefig(drawn.figure)
         self.keys.append(drawn.planned.spec.key)
 
-    def finish(self, pages: Sequence[Figure]) -> bool:
-        """Save ``pages`` (cover, tables), put them first and close the file; False (file
-        left unfinished) when the page tree cannot be reordered."""
+    def finish(self, pages: Sequence[Figure], keys: Sequence[str]) -> bool:
+        """Save ``pages`` (cover, tables), put them first, then the figure pages in the order
+        of ``keys`` (report order), and close the file; False (file left unfinished) when the
+        page tree cannot be reordered or ``keys`` are not those of the saved figures."""
         for page in pages:
             self._pdf.savefig(page)
         kids = _page_list(self._pdf)
-        if kids is None or len(kids) != len(self.keys) + len(pages):
+        n = len(self.keys)
+        if kids is None or len(kids) != n + len(pages) or sorted(keys) != sorted(self.keys):
             self._pdf.close()
             return False
-        kids[:] = kids[len(self.keys) :] + kids[: len(self.keys)]
-        self._pdf.infodict()["Keywords"] = " ".join(self.keys)
+        page_of = dict(zip(self.keys, kids[:n], strict=True))
+        kids[:] = kids[n:] + [page_of[k] for k in keys]
+        self._pdf.infodict()["Keywords"] = " ".join(keys)
         self._pdf.close()
         return True
 
@@ -219,11 +236,12 @@ def write_pdf(
     pages: Sequence[Figure],
     figures: Sequence[DrawnFigure],
 ) -> None:
-    """``pages`` (cover, tables) plus one page per figure (with its caption), vector, written
-    atomically (as :class:`PdfReport` writes them)."""
+    """``pages`` (cover, tables) plus one page per figure (with its caption, ``figures`` in
+    report order), vector, written atomically (as :class:`PdfReport` writes them: the figure
+    pages saved in :func:`save_order`)."""
     with atomic_write(path) as tmp:
         report = PdfReport(tmp, title, date)
-        for drawn in figures:
-            report.add_figure(drawn)
-        if not report.finish(pages):
+        for i in save_order([d.planned.kind for d in figures]):
+            report.add_figure(figures[i])
+        if not report.finish(pages, [d.planned.spec.key for d in figures]):
             _write_in_order(tmp, title, date, pages, figures)

@@ -27,15 +27,23 @@ from dynarm_cli.interrupts import interrupt_in_chain, received_signal
 from dynarm_cli.log.atomic import atomic_write, check_replaceable, commit, create_temp, discard
 from dynarm_cli.metrics.log_view import log_view
 from dynarm_cli.report.errors import ReportError
+from dynarm_cli.report.flight_select import is_flight
 from dynarm_cli.report.flight_tables import flight_table
 from dynarm_cli.report.html_page import HtmlSection, write_html
 from dynarm_cli.report.paper_tables import TextTable, table_ii, table_iii
-from dynarm_cli.report.pdf_pages import PdfReport, cover_page, tables_page, write_pdf
+from dynarm_cli.report.pdf_pages import (
+    PdfReport,
+    cover_page,
+    save_order,
+    tables_page,
+    write_pdf,
+)
 from dynarm_cli.report.render import DEFAULT_TITLE, FORMATS, _formats, report_date
 from dynarm_cli.report.select import (
     PlannedFigure,
     ReportResult,
     Skipped,
+    describe_log,
     describe_logs,
     plan_indexed,
     plan_report,
@@ -103,7 +111,12 @@ class SuiteReport:
         self._runs: list[Dataset | None] = [None] * n_runs
         self._views: list[LogData | None] = [None] * n_runs
         self._groups = list(groups) if groups is not None and len(groups) == n_runs else None
-        self._groups_drawn = 0
+        #: The groups whose figures were drawn ahead (all of their runs in, numbers known).
+        self._known: set[Hashable] = set()
+        #: The groups whose PDF pages were saved ahead (they lead the pages' save order).
+        self._ready: set[Hashable] = set()
+        #: Whether each run added is a flight run (its figures' pages are saved first).
+        self._flies = [False] * n_runs
         self._ctx: DrawContext | None = None
         #: Each drawn plan: the figure (None: it cannot be drawn) and the panels it skipped.
         self._drawn: dict[_Signature, tuple[DrawnFigure | None, list[Skipped]]] = {}
@@ -148,6 +161,7 @@ class SuiteReport:
         assert self._ctx is not None
         view = log_view(run, None if run.log is not None else self._robot)
         self._runs[index], self._views[index] = run, view
+        self._flies[index] = is_flight(describe_log(view, index + 1))
         if recorded_format(view):
             self._ctx.recorded[id(view)] = recorded_run(run, self._robot)
         # The last run's figures are drawn by finish(), beside the HTML's renderer (a forked
@@ -163,30 +177,55 @@ class SuiteReport:
     # --------------------------------------------------------------------------------------
 
     def _draw_ahead(self) -> None:
-        """Draw (and save the PDF pages of) the figures of the leading groups all of whose
-        runs are in."""
+        """Draw the figures of the groups all of whose runs are in and whose figures' numbers
+        are known, and save the PDF pages of those that lead the pages' save order
+        (:func:`~dynarm_cli.report.pdf_pages.save_order`: the flight groups, then the others,
+        each in report order)."""
         assert self._groups is not None
         order = list(dict.fromkeys(self._groups))
-        done = 0
-        while done < len(order) and all(
-            v is not None
-            for v, g in zip(self._views, self._groups, strict=True)
-            if g == order[done]
-        ):
-            done += 1
-        if done <= self._groups_drawn:
-            return
-        self._groups_drawn = done
-        leading = set(order[:done])
+        flies: dict[Hashable, bool | None] = dict.fromkeys(order)  # None: no run of it is in
+        complete = set(order)
+        for view, g, k_flies in zip(self._views, self._groups, self._flies, strict=True):
+            if view is None:
+                complete.discard(g)
+            else:
+                flies[g] = bool(flies[g]) or k_flies
+        # A figure's number and key depend on those of the groups before it in its series
+        # (flight figures: Fig. F1, ...; the others: Fig. 5-9, S1, R1, ...).
+        known = {
+            g
+            for n, g in enumerate(order)
+            if g in complete
+            and all(h in complete or flies[h] not in (None, flies[g]) for h in order[:n])
+        }
         indexed = [
             (k, v)
             for k, (v, g) in enumerate(zip(self._views, self._groups, strict=True), start=1)
-            if v is not None and g in leading
+            if v is not None and g in known
         ]
+        # The pages saved: those of the flight groups, then (once every group has a run in,
+        # so that none of them can be a flight group still) the others, up to a group not in.
+        ready: set[Hashable] = set()
+        for g in [g for g in order if flies[g]] + [g for g in order if not flies[g]]:
+            if g not in known or (not flies[g] and None in flies.values()):
+                break
+            ready.add(g)
+        if known <= self._known and ready <= self._ready:
+            return
+        self._known, self._ready = known, ready
         planned, _ = plan_indexed(indexed)
         drawings = [self._draw(p) for p in planned]
-        if "pdf" in self._fmts:
-            self._save_pages(planned, drawings)
+        if "pdf" not in self._fmts:
+            return
+        first = [
+            i for i in save_order([p.kind for p in planned]) if self._group(planned[i]) in ready
+        ]
+        self._save_pages([planned[i] for i in first], [drawings[i] for i in first])
+
+    def _group(self, p: PlannedFigure) -> Hashable:
+        """The group of the runs ``p`` is drawn from."""
+        assert self._groups is not None
+        return self._groups[p.logs[0].index - 1] if p.logs else None
 
     def _draw(self, p: PlannedFigure) -> tuple[DrawnFigure | None, list[Skipped]]:
         """The drawing of ``p`` (drawn once)."""
@@ -306,7 +345,8 @@ class SuiteReport:
         drawn: Sequence[DrawnFigure],
     ) -> None:
         """Complete the PDF whose leading pages are saved, or write it anew."""
-        sigs = [_signature(p) for p in planned]
+        first = save_order([p.kind for p in planned])
+        sigs = [_signature(planned[i]) for i in first]
         n = len(self._saved)
         if self._pdf is None or self._pdf_tmp is None or sigs[:n] != self._saved:
             if self._pdf_tmp is not None:
@@ -315,10 +355,11 @@ class SuiteReport:
             write_pdf(path, self._title, self._date, pages, drawn)
             return
         tmp = self._pdf_tmp
-        for d, _ in drawings[n:]:
+        for i in first[n:]:
+            d = drawings[i][0]
             if d is not None:
                 self._pdf.add_figure(d)
-        if not self._pdf.finish(pages):
+        if not self._pdf.finish(pages, [d.planned.spec.key for d in drawn]):
             self._pdf, self._pdf_tmp = None, None
             discard(tmp)
             write_pdf(path, self._title, self._date, pages, drawn)
