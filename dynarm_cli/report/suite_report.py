@@ -4,8 +4,10 @@ done while the other runs are still in the worker pool.
 :class:`SuiteReport` takes the runs one by one (:meth:`SuiteReport.add`, in any order) and
 writes the report when the last one is in (:meth:`SuiteReport.finish`). Given each run's
 *group* (``groups``: runs of one task share a label, as :mod:`~dynarm_cli.report.select`
-groups their logs), it draws the figures of the leading groups whose runs are all in as soon as
-they are, and saves their PDF pages in report order. Drawing ahead is a guess checked at the
+groups their logs), it draws the figures of each group as soon as its runs are all in and its
+figures' numbers are known (the groups before it in its series are in), and saves their PDF
+pages once they lead the pages' save order (:func:`~dynarm_cli.report.pdf_pages.save_order`:
+the flight figures first, which ``dynarm run`` starts first). Drawing ahead is a guess checked at the
 end: :meth:`SuiteReport.finish` plans the report from every run, as
 :func:`~dynarm_cli.report.render.build_report` would, and reuses a figure drawn ahead only when
 its plan — spec, number, kind and logs — is the final one; anything else is drawn (and the PDF
