@@ -306,3 +306,37 @@ def test_the_flight_pages_saved_first_come_last_in_the_pdf(
     assert "Fig. 5" in pages[2] and "Fig. F1" in pages[-3] and "Fig. F2" in pages[-2]
     assert pages[-1].strip() == ""  # (pdftotext ends with a form feed)
     assert not any("Fig. F" in p for p in pages[:-3])
+
+
+@pytest.mark.parametrize(
+    ("flies", "drawn_first"), [(None, 0), ((False,) * 6 + (True,), 2), ((False,) * 7, 0)]
+)
+def test_what_the_caller_knows_of_the_flight_runs_lets_their_figures_be_drawn_first(
+    fly_logs: dict[str, LogData],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    flies: tuple[bool, ...] | None,
+    drawn_first: int,
+) -> None:
+    """The flight run in first: its figures are drawn at once only when the other groups are
+    known not to fly (without that, a group none of whose runs is in might be a flight group
+    before it; with a wrong guess, the figures are drawn later — never wrongly)."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    build_report(_runs([fly_logs[n] for n in FLY_NAMES]), tmp_path / "serial")
+    runs = _runs([fly_logs[n] for n in FLY_NAMES])
+    out = tmp_path / "ahead"
+    with SuiteReport(out, ("pdf", "html"), len(runs), groups=FLY_GROUPS, flies=flies) as report:
+        report.add(6, runs[6])
+        assert report.drawn == drawn_first
+        for k in range(6):
+            report.add(k, runs[k])
+        report.finish()
+    _same_files(tmp_path / "serial", out)
+
+
+def test_the_suite_knows_its_flight_runs() -> None:
+    from dynarm_cli.pipeline.suite import flight_runs, load_suite
+
+    runs = load_suite(ROOT / "dynarm_cli" / "data" / "paper_suite.yaml")[1]
+    flies = flight_runs(runs)
+    assert sum(flies) == 4 and flies[-4:] == [True] * 4

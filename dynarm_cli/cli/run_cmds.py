@@ -296,12 +296,13 @@ def _run_and_report(
 ) -> None:
     """Run the suite and write its report; the figures of the runs that are done are drawn
     while the others run (:class:`~dynarm_cli.report.suite_report.SuiteReport`)."""
-    from dynarm_cli.pipeline.suite import report_groups
+    from dynarm_cli.pipeline.suite import flight_runs, report_groups
     from dynarm_cli.report.suite_report import SuiteReport
     from dynarm_cli.runs.sources.dynarm import load_log
     from dynarm_cli.sweep.suite_pool import run_suite_parallel
 
-    with SuiteReport(out_dir, formats, len(runs), groups=report_groups(runs)) as report:
+    groups, flies = report_groups(runs), flight_runs(runs)
+    with SuiteReport(out_dir, formats, len(runs), groups=groups, flies=flies) as report:
         report.prepare()  # matplotlib and the figures, while the forkserver warms up
 
         def add(i: int, files: RunFiles) -> None:

@@ -111,6 +111,12 @@ def submission_order(runs: list[PlannedRun]) -> list[int]:
     return sorted(range(len(runs)), key=lambda i: (not _flies(runs[i].scenario), i))
 
 
+def flight_runs(runs: Sequence[PlannedRun]) -> list[bool]:
+    """Whether each run flies (``base: floating``), as the report will see it in its log: its
+    figures are the flight figures, whose PDF pages the report saves first."""
+    return [_flies(run.scenario) for run in runs]
+
+
 def _flies(s: Scenario) -> bool:
     """The run's base is floating: the scenario's ``base``, else its robot file's (read as a
     spec only, no model is built)."""

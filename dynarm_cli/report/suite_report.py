@@ -86,6 +86,10 @@ class SuiteReport:
         extra_sections: HTML content after the figures.
         groups: a label per run (equal labels: one figure group); ``None``: nothing is drawn
             before :meth:`finish`.
+        flies: whether each run is a flight run, as the caller knows it before the run is in
+            (:func:`~dynarm_cli.pipeline.suite.flight_runs`); ``None``: learnt from each log
+            as it is added (a group none of whose runs is in then holds back the figures after
+            it). A wrong guess costs only time (checked in :meth:`finish`).
 
     Use as a context manager: leaving the block by an exception removes the PDF written so far.
 
@@ -103,6 +107,7 @@ class SuiteReport:
         robot: RobotModel | None = None,
         extra_sections: Sequence[HtmlSection] = (),
         groups: Sequence[Hashable] | None = None,
+        flies: Sequence[bool] | None = None,
     ) -> None:
         self._fmts = _formats(formats)
         self._out = Path(out_dir)
@@ -117,8 +122,13 @@ class SuiteReport:
         self._known: set[Hashable] = set()
         #: The groups whose PDF pages were saved ahead (they lead the pages' save order).
         self._ready: set[Hashable] = set()
-        #: Whether each run added is a flight run (its figures' pages are saved first).
-        self._flies = [False] * n_runs
+        #: Whether each run is a flight run (its figures' pages are saved first): from
+        #: ``flies``, else from its log once added (None: not known yet).
+        self._flies: list[bool | None] = (
+            [bool(f) for f in flies]
+            if flies is not None and len(flies) == n_runs
+            else [None] * n_runs
+        )
         self._ctx: DrawContext | None = None
         #: Each drawn plan: the figure (None: it cannot be drawn) and the panels it skipped.
         self._drawn: dict[_Signature, tuple[DrawnFigure | None, list[Skipped]]] = {}
@@ -163,7 +173,8 @@ class SuiteReport:
         assert self._ctx is not None
         view = log_view(run, None if run.log is not None else self._robot)
         self._runs[index], self._views[index] = run, view
-        self._flies[index] = is_flight(describe_log(view, index + 1))
+        if self._flies[index] is None:
+            self._flies[index] = is_flight(describe_log(view, index + 1))
         if recorded_format(view):
             self._ctx.recorded[id(view)] = recorded_run(run, self._robot)
         # The last run's figures are drawn by finish(), beside the HTML's renderer (a forked
@@ -185,12 +196,12 @@ class SuiteReport:
         each in report order)."""
         assert self._groups is not None
         order = list(dict.fromkeys(self._groups))
-        flies: dict[Hashable, bool | None] = dict.fromkeys(order)  # None: no run of it is in
+        flies: dict[Hashable, bool | None] = dict.fromkeys(order)  # None: not known yet
         complete = set(order)
         for view, g, k_flies in zip(self._views, self._groups, self._flies, strict=True):
             if view is None:
                 complete.discard(g)
-            else:
+            if k_flies is not None:
                 flies[g] = bool(flies[g]) or k_flies
         # A figure's number and key depend on those of the groups before it in its series
         # (flight figures: Fig. F1, ...; the others: Fig. 5-9, S1, R1, ...).
@@ -205,8 +216,8 @@ class SuiteReport:
             for k, (v, g) in enumerate(zip(self._views, self._groups, strict=True), start=1)
             if v is not None and g in known
         ]
-        # The pages saved: those of the flight groups, then (once every group has a run in,
-        # so that none of them can be a flight group still) the others, up to a group not in.
+        # The pages saved: those of the flight groups, then (once every group is known, so that
+        # none of them can be a flight group still) the others, up to a group not in.
         ready: set[Hashable] = set()
         for g in [g for g in order if flies[g]] + [g for g in order if not flies[g]]:
             if g not in known or (not flies[g] and None in flies.values()):
