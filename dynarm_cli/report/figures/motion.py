@@ -23,6 +23,7 @@ from dynarm_cli.report.figures.axes import (
     time_series_axes,
 )
 from dynarm_cli.report.figures.context import DrawContext
+from dynarm_cli.report.figures.margins import fixed_grid
 from dynarm_cli.report.figures.style import INCOMPLETE_COLOR, PALETTE
 from dynarm_cli.report.figures.views import (
     AXIS_NAMES,
@@ -153,8 +154,18 @@ def draw_fig5(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     joints = moving_joints(log)
     ncols = 3
     rows = max(1, math.ceil(len(joints) / ncols))
-    gs = parent.add_gridspec(1 + rows, ncols, height_ratios=[2.0] + [1.0] * rows)
-    ax1 = parent.add_subplot(gs[0, :2])
+    # Fixed margins: the twin axes' labels between the columns, the time label under row (1).
+    gs, row = fixed_grid(
+        parent,
+        [2.0] + [1.0] * rows,
+        ncols,
+        (0.55, 0.55, 0.23, 0.42),
+        1.11,
+        [0.63] + [0.31] * (rows - 1),
+    )
+    # Panel (1) leaves 0.1 in of its slot for the colour bar's label next to panel (2).
+    slot = gs[row[0], :2].subgridspec(1, 2, width_ratios=[0.97, 0.03], wspace=0.0)
+    ax1 = parent.add_subplot(slot[0, 0])
     snaps = ctx.robot_snapshots(log)
     if isinstance(snaps, str):
         ctx.skip(f"{planned.spec.key} snapshots", f"log {info.source}: {snaps}")
@@ -167,7 +178,7 @@ def draw_fig5(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     t = log.t[idx]
     axis = main_axis(log.ee_pos_target)
     name = AXIS_NAMES[axis]
-    ax2 = parent.add_subplot(gs[0, 2])
+    ax2 = parent.add_subplot(gs[row[0], 2])
     # The target is a thick pale band under the thin planned line: both stay visible where the
     # plan follows the target exactly.
     twin = pos_vel_axes(
@@ -191,7 +202,7 @@ def draw_fig5(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     )
     first_joint_ax: Axes | None = None
     for k, j in enumerate(joints):
-        ax = parent.add_subplot(gs[1 + k // ncols, k % ncols], sharex=first_joint_ax)
+        ax = parent.add_subplot(gs[row[1 + k // ncols], k % ncols], sharex=first_joint_ax)
         first_joint_ax = first_joint_ax or ax
         # Only the lowest panel of each column labels the (shared) time axis.
         bottom = k + ncols >= len(joints)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from matplotlib.figure import FigureBase
 from matplotlib.lines import Line2D
 
@@ -16,6 +17,7 @@ from dynarm_cli.report.figures.axes import (
     torque_limits,
 )
 from dynarm_cli.report.figures.context import DrawContext
+from dynarm_cli.report.figures.margins import fixed_grid, legend_rows
 from dynarm_cli.report.figures.style import colors, rotor_colors
 from dynarm_cli.report.figures.views import relevant_columns, sample_index, skeleton_index
 from dynarm_cli.report.select import PlannedFigure
@@ -26,15 +28,25 @@ def draw_fig6(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     rows = planned.logs
     # Thrust and Bλ share their column's scale (the cases compare directly); each torque panel
     # has its own, or the small torques of cases C and D would be flat lines at zero.
-    axes = parent.subplots(len(rows), 3, sharex=True, squeeze=False)
-    for r in range(1, len(rows)):
-        axes[r, 0].sharey(axes[0, 0])
-        axes[r, 2].sharey(axes[0, 2])
     first = rows[0].log
     meta = first.meta
+    # Fixed margins: the bold two-line row labels on the left, the legend of the rotors and
+    # joints (one entry each, rows as :func:`figure_legend` wraps them) with its note below.
     sk, dropped = relevant_columns(
         [a for r in rows for a in (r.log.tau, r.log.tau_by_thrust)], skeleton_index(first)
     )
+    bottom = 0.5 + 0.14 * legend_rows(meta.nr + len(sk), 6) + (0.14 if dropped else 0.0)
+    gs, grid_row = fixed_grid(
+        parent, [1.0] * len(rows), 3, (0.61, 0.12, 0.23, bottom), 0.62, [0.22] * (len(rows) - 1)
+    )
+    axes = np.empty((len(rows), 3), dtype=object)
+    for r in range(len(rows)):
+        for c in range(3):
+            share_y = axes[0, c] if r and c != 1 else None
+            ax = parent.add_subplot(gs[grid_row[r], c], sharex=axes[0, 0], sharey=share_y)
+            if r < len(rows) - 1:
+                ax.tick_params(axis="x", labelbottom=False)
+            axes[r, c] = ax
     sk_names = [meta.joint_names[j] for j in sk]
     j_colors = colors(len(sk))
     r_colors = rotor_colors(meta.nr)
