@@ -8,7 +8,7 @@ from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.lines import Line2D
 
 from dynarm_cli.report.figures.axes import figure_legend
-from dynarm_cli.report.figures.margins import fixed_grid, legend_rows
+from dynarm_cli.report.figures.margins import fixed_grid, legend_margin, legend_rows
 
 
 def test_fixed_grid_places_panels_at_the_margins_and_gaps_in_inches() -> None:
@@ -41,3 +41,9 @@ def test_legend_rows_is_the_rows_figure_legend_draws(n: int) -> None:
     figure_legend(fig, handles, ncol=6)
     cols = fig.legends[0]._ncols
     assert legend_rows(n, 6) == -(-n // cols)
+
+
+def test_legend_margin_grows_with_legend_rows_and_note() -> None:
+    one = legend_margin(6, 6, False)
+    assert legend_margin(14, 6, False) == pytest.approx(one + 2 * 0.165)
+    assert legend_margin(6, 6, True) == pytest.approx(one + 0.15)

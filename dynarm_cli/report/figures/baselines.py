@@ -12,6 +12,7 @@ from dynarm_cli.report.figures.axes import (
     torque_limits,
 )
 from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
+from dynarm_cli.report.figures.margins import fixed_grid
 from dynarm_cli.report.figures.style import PALETTE
 from dynarm_cli.report.figures.views import relevant_columns, sample_index, skeleton_index, task_end
 from dynarm_cli.report.select import PlannedFigure
@@ -52,10 +53,12 @@ def draw_baselines(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext)
         [s.log.tau_applied for s in sims if s.log.tau_applied is not None], skeleton_index(first)
     )
     names = [first.meta.joint_names[j] for j in sk]
-    gs = parent.add_gridspec(2, 2, height_ratios=[1.0, 1.15])
-    ax_e = parent.add_subplot(gs[0, :])
-    ax_b = parent.add_subplot(gs[1, 0])
-    ax_l = parent.add_subplot(gs[1, 1], sharex=ax_e)
+    # Fixed margins; the bottom one holds the joint names, rotated 30° under panel (b).
+    bottom = max(0.51, 0.24 + 0.0225 * max((len(n) for n in names), default=0))
+    gs, row = fixed_grid(parent, [1.0, 1.15], 2, (0.57, 0.12, 0.23, bottom), 0.49, [0.64])
+    ax_e = parent.add_subplot(gs[row[0], :])
+    ax_b = parent.add_subplot(gs[row[1], 0])
+    ax_l = parent.add_subplot(gs[row[1], 1], sharex=ax_e)
     width = 0.8 / len(sims)
     x = np.arange(len(sk))
     t_end = 0.0

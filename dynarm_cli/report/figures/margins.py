@@ -74,3 +74,10 @@ def legend_rows(n: int, ncol: int) -> int:
     if n <= ncol + 1:
         return 1
     return math.ceil(n / math.ceil(n / math.ceil(n / ncol)))
+
+
+def legend_margin(n: int, ncol: int, note: bool, above: float = 0.5) -> float:
+    """Bottom margin [in] of a figure with :func:`~dynarm_cli.report.figures.axes.figure_legend`
+    of ``n`` entries (``ncol`` a row, a title line when ``note``) under ``above`` inches of the
+    lowest panels' tick and axis labels."""
+    return above + 0.165 * legend_rows(n, ncol) + (0.15 if note else 0.0)

@@ -32,6 +32,7 @@ from dynarm_cli.report.figures.axes import (
     torque_limits,
 )
 from dynarm_cli.report.figures.context import CannotDrawError, DrawContext
+from dynarm_cli.report.figures.margins import fixed_grid, legend_margin
 from dynarm_cli.report.figures.style import INCOMPLETE_COLOR, PALETTE, colors, rotor_colors
 from dynarm_cli.report.figures.views import (
     AXIS_NAMES,
@@ -108,7 +109,20 @@ def draw_fig7(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     t = log.t[idx]
     axis = main_axis(log.ee_pos_target)
     name = AXIS_NAMES[axis]
-    (ax_p, ax_e), (ax_q, ax_qd) = parent.subplots(2, 2, sharex=True)
+    q = log.q_true if log.q_true is not None else log.q
+    qd = log.qd_true if log.qd_true is not None else log.qd
+    sk, dropped = relevant_columns([q - log.q_des], skeleton_index(log))
+    # Fixed margins: the twin axes' labels between the columns, the joints' legend below.
+    gs, row = fixed_grid(
+        parent, [1.0, 1.0], 2, (0.55, 0.12, 0.23, legend_margin(len(sk), 3, bool(dropped))),
+        1.07, [0.31],
+    )  # fmt: skip
+    ax_p = parent.add_subplot(gs[row[0], 0])
+    ax_e = parent.add_subplot(gs[row[0], 1], sharex=ax_p)
+    ax_q = parent.add_subplot(gs[row[1], 0], sharex=ax_p)
+    ax_qd = parent.add_subplot(gs[row[1], 1], sharex=ax_p)
+    for ax in (ax_p, ax_e):
+        ax.tick_params(axis="x", labelbottom=False)
     twin = pos_vel_axes(
         ax_p,
         t,
@@ -137,9 +151,6 @@ def draw_fig7(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
         ax_e, "error [mm]", log, xlabel=False, title="(b) end-effector error p − p_target",
         t_end=end,
     )  # fmt: skip
-    q = log.q_true if log.q_true is not None else log.q
-    qd = log.qd_true if log.qd_true is not None else log.qd
-    sk, dropped = relevant_columns([q - log.q_des], skeleton_index(log))
     handles = joint_error_panels(ax_q, ax_qd, log, idx, q, qd, sk, colors(len(sk)))
     time_series_axes(ax_q, "q − q_des [mrad]", log, title="(c) joint angle error", t_end=end)
     time_series_axes(ax_qd, "q̇ − q̇_des [rad/s]", log, title="(d) joint velocity error", t_end=end)
@@ -275,7 +286,9 @@ def draw_fig9(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     sk, dropped = relevant_columns([log.tau_applied, qd], skeleton_index(log))
     names = [log.meta.joint_names[j] for j in sk]
     j_colors = colors(len(sk))
-    (ax_p, ax_tau), (ax_v, ax_l) = parent.subplots(2, 2)
+    bottom = legend_margin(len(sk) + log.meta.nr, 5, bool(dropped))
+    gs, row = fixed_grid(parent, [1.0, 1.0], 2, (0.54, 0.1, 0.23, bottom), 0.62, [0.64])
+    (ax_p, ax_tau), (ax_v, ax_l) = [[parent.add_subplot(gs[r, c]) for c in (0, 1)] for r in row]
     plane = task_plane(info)
     a, b = plane
     err = 1e3 * float(np.max(np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1)))

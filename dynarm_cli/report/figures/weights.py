@@ -17,7 +17,7 @@ from dynarm_cli.report.figures.axes import (
     torque_limits,
 )
 from dynarm_cli.report.figures.context import DrawContext
-from dynarm_cli.report.figures.margins import fixed_grid, legend_rows
+from dynarm_cli.report.figures.margins import fixed_grid, legend_margin
 from dynarm_cli.report.figures.style import colors, rotor_colors
 from dynarm_cli.report.figures.views import relevant_columns, sample_index, skeleton_index
 from dynarm_cli.report.select import PlannedFigure
@@ -35,7 +35,7 @@ def draw_fig6(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     sk, dropped = relevant_columns(
         [a for r in rows for a in (r.log.tau, r.log.tau_by_thrust)], skeleton_index(first)
     )
-    bottom = 0.5 + 0.14 * legend_rows(meta.nr + len(sk), 6) + (0.14 if dropped else 0.0)
+    bottom = legend_margin(meta.nr + len(sk), 6, bool(dropped))
     gs, grid_row = fixed_grid(
         parent, [1.0] * len(rows), 3, (0.61, 0.12, 0.23, bottom), 0.62, [0.22] * (len(rows) - 1)
     )
