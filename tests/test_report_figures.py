@@ -431,3 +431,36 @@ def test_html_page_does_not_overflow(
         # the metrics and provenance tables were wider than a 1280 px window
         assert all(scroll <= client for scroll, client in m["tables"]), m
     assert not math.isnan(float(m["page"]))
+
+
+def test_fig6_keeps_its_column_titles(logs: dict[str, LogData]) -> None:
+    fig = _draw([logs[c] for c in "ABCD"], "fig6")
+    titles = [a.get_title() for a in fig.axes if a.get_title()]
+    # pinning the panel titles at fixed margins once blanked these centre titles
+    assert titles == ["thrust λ", "joint torque τ", "moment by thrust Bλ"]
+
+
+@pytest.mark.parametrize(
+    ("key", "names"),
+    [
+        ("fig5", ["C"]),
+        ("fig6", ["A", "B", "C", "D"]),
+        ("fig7", ["sC"]),
+        ("fig9", ["s8"]),
+        ("baselines", ["sC", "sC_sep", "sC_qs"]),
+    ],
+)
+def test_fixed_margin_figures_keep_their_labels_on_the_canvas(
+    logs: dict[str, LogData], key: str, names: list[str]
+) -> None:
+    fig = _draw([logs[n] for n in names], key)
+    renderer = _renderer(fig)
+    canvas = fig.bbox
+    for ax in fig.axes:
+        box = ax.get_tightbbox(renderer)
+        assert box is not None
+        assert box.x0 >= canvas.x0 - 1 and box.x1 <= canvas.x1 + 1, ax.get_title(loc="left")
+        assert box.y0 >= canvas.y0 - 1 and box.y1 <= canvas.y1 + 1, ax.get_title(loc="left")
+    for legend in fig.legends:
+        box = legend.get_window_extent(renderer)
+        assert box.y0 >= canvas.y0 - 1

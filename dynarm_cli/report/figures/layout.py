@@ -31,7 +31,7 @@ FIG_WIDTH = 7.2
 #: Decimals of the frozen axes positions (figure fractions).
 LAYOUT_DIGITS = 7
 #: Most tick intervals per axis (fewer, larger tick labels lay out and draw faster).
-TICK_BINS = 6
+TICK_BINS = 5
 
 
 #: Drawing function and size ``(width, height)`` [in] of each figure kind.
@@ -138,12 +138,17 @@ def _freeze_layout(fig: Figure) -> None:
     """
     from matplotlib.ticker import MaxNLocator
 
+    engine = fig.get_layout_engine()
     for ax in fig.get_axes():
         for axis in (ax.xaxis, ax.yaxis):
             locator = axis.get_major_locator()
             if type(locator).__name__ == "AutoLocator" and isinstance(locator, MaxNLocator):
                 locator.set_params(nbins=TICK_BINS)
-    engine = fig.get_layout_engine()
+        if ax.name != "3d" and not ax.get_title(loc="center"):
+            # No report panel has tick labels on top: its titles are pinned at the top edge
+            # (where matplotlib puts them then) instead of placed above measured tick labels
+            # at every save (an explicit ``y`` of the empty centre title pins all three).
+            ax.set_title("", loc="center", y=1.0)
     if engine is not None:
         engine.execute(fig)
         fig.set_layout_engine(None)

@@ -287,7 +287,7 @@ def draw_fig9(parent: FigureBase, planned: PlannedFigure, ctx: DrawContext) -> N
     names = [log.meta.joint_names[j] for j in sk]
     j_colors = colors(len(sk))
     bottom = legend_margin(len(sk) + log.meta.nr, 5, bool(dropped))
-    gs, row = fixed_grid(parent, [1.0, 1.0], 2, (0.54, 0.1, 0.23, bottom), 0.62, [0.64])
+    gs, row = fixed_grid(parent, [1.0, 1.0], 2, (0.6, 0.1, 0.23, bottom), 0.62, [0.64])
     (ax_p, ax_tau), (ax_v, ax_l) = [[parent.add_subplot(gs[r, c]) for c in (0, 1)] for r in row]
     plane = task_plane(info)
     a, b = plane
