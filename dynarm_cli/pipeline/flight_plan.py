@@ -75,14 +75,20 @@ def gimbal_commands(
 
 
 def run_flight_plan(
-    s: Scenario, sink: StepSink, progress: Progress | None = None
+    s: Scenario,
+    sink: StepSink,
+    progress: Progress | None = None,
+    *,
+    setup: FlightSetup | None = None,
 ) -> FlightPlanOutcome:
     """Plan the flight scenario and push one record (and its flight extras) per step to ``sink``.
 
     Raises :class:`~dynarm_cli.errors.FlightInfeasibleError` with the time of a step no
-    (q̈, τ, f) within the limits meets.
+    (q̈, τ, f) within the limits meets. ``setup``: the run's fresh ``flight_setup(s, "plan")``
+    when the caller built it already (for the log's metadata), else it is built here.
     """
-    setup = flight_setup(s, "plan")
+    if setup is None:
+        setup = flight_setup(s, "plan")
     fm, robot = setup.model, setup.robot
     ident = FlightID(
         fm, setup.weights, setup.limits, "vector", setup.form, setup.solver, hard_tasks=()

@@ -36,11 +36,14 @@ def flight_to_files(
     s: Scenario, out_dir: Path, kind: str, progress: Progress | None = None
 ) -> RunFiles:
     """Plan (``kind="plan"``) or simulate (``"sim"``) the flight scenario ``s`` into ``out_dir``."""
-    from dynarm_cli.pipeline.flight_plan import prepare_flight_plan, run_flight_plan
-    from dynarm_cli.pipeline.flight_sim import prepare_flight_simulation, run_flight_simulation
+    from dynarm_cli.pipeline.flight_plan import run_flight_plan
+    from dynarm_cli.pipeline.flight_setup import flight_setup
+    from dynarm_cli.pipeline.flight_sim import flight_sim_setup, run_flight_simulation
     from dynarm_cli.pipeline.runs import PLAN_LOG, SIM_LOG, SUMMARY, RunFiles, remove_superseded
 
-    meta = prepare_flight_plan(s) if kind == "plan" else prepare_flight_simulation(s)
+    # built once: its metadata heads the log, and the run uses it (not built again)
+    setup = flight_setup(s, "plan") if kind == "plan" else flight_sim_setup(s)
+    meta = setup.meta
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / (PLAN_LOG if kind == "plan" else SIM_LOG)
     last: list[FlightStepRecord] = []
@@ -52,9 +55,9 @@ def flight_to_files(
 
     with FlightLogWriter(log_path, meta, sim=kind == "sim", keep_partial=True) as writer:
         if kind == "plan":
-            outcome: object = run_flight_plan(s, sink, progress)
+            outcome: object = run_flight_plan(s, sink, progress, setup=setup)
         else:
-            outcome = run_flight_simulation(s, sink, progress)
+            outcome = run_flight_simulation(s, sink, progress, setup=setup)
         remove_superseded(out_dir, log_path)
         (out_dir / FLIGHT_JSON).unlink(missing_ok=True)
     numbers = {k: v for k, v in asdict(outcome).items() if k != "meta"}  # type: ignore[call-overload]
@@ -65,8 +68,9 @@ def flight_to_files(
     if kind == "sim":
         rtf = numbers["sim_time"] / numbers["wall_time"] if numbers["wall_time"] > 0 else None
         timing = RunTiming(numbers["wall_time"], rtf)
-    summary = replace(summarize(load_log(log_path), timing), flight_metrics=flight_metrics(numbers))
+    dataset = load_log(log_path)
+    summary = replace(summarize(dataset, timing), flight_metrics=flight_metrics(numbers))
     write_summary(summary, out_dir / SUMMARY)
     with atomic_write(out_dir / FLIGHT_JSON) as tmp:
         tmp.write_text(json.dumps(numbers, indent=2) + "\n", encoding="utf-8")
-    return RunFiles(log_path, out_dir / SUMMARY, summary)
+    return RunFiles(log_path, out_dir / SUMMARY, summary, dataset)

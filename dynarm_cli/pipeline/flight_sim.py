@@ -95,6 +95,12 @@ class FlightSimOutcome:
 
 def prepare_flight_simulation(s: Scenario) -> LogMeta:
     """Build and check everything a flight simulation needs; its log metadata."""
+    return flight_sim_setup(s).meta
+
+
+def flight_sim_setup(s: Scenario) -> FlightSetup:
+    """Check the simulation keys of ``s`` and build its :class:`FlightSetup` (once per run:
+    :func:`run_flight_simulation` takes it)."""
     if s.sim.controller != "integrated":
         raise ScenarioError(
             f"{s.source}: sim.controller: {s.sim.controller!r} is a fixed-base controller "
@@ -106,7 +112,7 @@ def prepare_flight_simulation(s: Scenario) -> LogMeta:
             f"{s.source}: sim.step_hz: {s.sim.step_hz:g} Hz (allowed with base: floating: "
             f"rate_hz, {s.rate_hz:g} Hz — one DART step per control cycle)"
         )
-    return flight_setup(s, "sim").meta
+    return flight_setup(s, "sim")
 
 
 class MultirotorBaseline:
@@ -173,17 +179,20 @@ def run_flight_simulation(
     progress: Progress | None = None,
     *,
     plan_ahead: bool = True,
+    setup: FlightSetup | None = None,
 ) -> FlightSimOutcome:
     """Simulate the flight scenario in DART; one :class:`FlightStepRecord` per cycle.
 
     ``plan_ahead``: the joint references are planned ahead of the cycles in blocks
     (:class:`~dynarm_cli.pipeline.flight_setup.JointReferencePlan`; the default); ``False`` steps
-    the planner inside every cycle instead (the reference path: the same log).
+    the planner inside every cycle instead (the reference path: the same log). ``setup``: the
+    run's fresh :func:`flight_sim_setup` of ``s`` when the caller built it already (for the log's
+    metadata), else it is built here.
     """
     from dynarm_cli.sim.dart_flyer import DartFlyer
 
-    prepare_flight_simulation(s)
-    setup = flight_setup(s, "sim")
+    if setup is None:
+        setup = flight_sim_setup(s)
     direction_every = direction_cycles(s)  # flight.direction_rate_hz
     fm, robot = setup.model, setup.robot
     times = setup.times
