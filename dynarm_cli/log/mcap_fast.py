@@ -74,18 +74,7 @@ class ChunkAppender:
         size = 31 * len(messages) + sum([len(data) for _, data in messages])
         if messages and offset + size <= self._chunk_size:
             # The step fits the open chunk: add_message's bookkeeping once, one write.
-            if stats.message_count == 0:
-                stats.message_start_time = time_ns
-            else:
-                stats.message_start_time = min(time_ns, stats.message_start_time)
-            stats.message_end_time = max(time_ns, stats.message_end_time)
-            stats.message_count += len(messages)
-            if builder.num_messages == 0:
-                builder.message_start_time = time_ns
-            else:
-                builder.message_start_time = min(builder.message_start_time, time_ns)
-            builder.message_end_time = max(builder.message_end_time, time_ns)
-            builder.num_messages += len(messages)
+            _count_messages(stats, builder, time_ns, len(messages))
             indices = builder.message_indices
             parts = []
             for channel_id, data in messages:
@@ -140,18 +129,7 @@ class ChunkAppender:
         offset = buf.tell()
         if not records or offset + len(data) > self._chunk_size:
             return False
-        if stats.message_count == 0:
-            stats.message_start_time = time_ns
-        else:
-            stats.message_start_time = min(time_ns, stats.message_start_time)
-        stats.message_end_time = max(time_ns, stats.message_end_time)
-        stats.message_count += len(records)
-        if builder.num_messages == 0:
-            builder.message_start_time = time_ns
-        else:
-            builder.message_start_time = min(builder.message_start_time, time_ns)
-        builder.message_end_time = max(builder.message_end_time, time_ns)
-        builder.num_messages += len(records)
+        _count_messages(stats, builder, time_ns, len(records))
         counts, indices = stats.channel_message_counts, builder.message_indices
         for channel_id, length in records:
             counts[channel_id] += 1
@@ -243,3 +221,20 @@ def iter_chunk_messages(
                 raise ValueError(f"chunk at byte {start}: a record runs past the chunk's end")
     finally:
         view.release()
+
+
+def _count_messages(stats: Any, builder: Any, time_ns: int, count: int) -> None:
+    """``Writer.add_message``'s statistics and chunk bookkeeping for ``count`` messages at
+    ``time_ns`` [ns], done once (the file's statistics and the open chunk's time range)."""
+    if stats.message_count == 0:
+        stats.message_start_time = time_ns
+    else:
+        stats.message_start_time = min(time_ns, stats.message_start_time)
+    stats.message_end_time = max(time_ns, stats.message_end_time)
+    stats.message_count += count
+    if builder.num_messages == 0:
+        builder.message_start_time = time_ns
+    else:
+        builder.message_start_time = min(builder.message_start_time, time_ns)
+    builder.message_end_time = max(builder.message_end_time, time_ns)
+    builder.num_messages += count
