@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from dynarm_cli.errors import RobotModelError
 from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.sim.dart_sim import load_skeleton, make_world, rotor_bodies, scale_inertia
+from dynarm_cli.sim.flyer_kernels import fill_commands, free_flyer_state
 
 FloatArray = NDArray[np.float64]
 
@@ -110,8 +111,18 @@ class DartFlyer:
         if mass_scale != 1.0 or inertia_scale != 1.0:
             scale_inertia(skel, mass_scale, inertia_scale)
         self._zero3 = np.zeros(3)
-        self._f, self._m = np.zeros(3), np.zeros(3)  # apply's wrench buffers (z set per rotor)
+        self._R = np.empty((3, 3))  # state()'s scratch: R_WB
         self._forces = np.zeros(self.nv)  # generalised forces in DART order
+        # apply's rotor wrenches in the rotor body frames, one row per rotor (only z is set)
+        nr = len(self._rotor_bodies)
+        self._sigma_per_rotor = np.array(self._sigma, dtype=float).reshape(nr)
+        self._force_local = np.zeros((nr, 3))
+        self._torque_local = np.zeros((nr, 3))
+        #: per rotor: (its setExtForce, its setExtTorque, its force row, its torque row), bound once
+        self._rotor_setters = [
+            (body.setExtForce, body.setExtTorque, self._force_local[i], self._torque_local[i])
+            for i, body in enumerate(self._rotor_bodies)
+        ]
         self._servo_dofs: list[dart.dynamics.DegreeOfFreedom] | None = None
         self._servo_gains: tuple[FloatArray, FloatArray] | None = None
 
@@ -141,19 +152,13 @@ class DartFlyer:
         self.skeleton.setVelocities(vel)
 
     def state(self) -> tuple[FloatArray, FloatArray]:
-        """(q (7 + n), v (6 + n)) in Pinocchio free-flyer coordinates (:func:`dart_to_pinocchio_base`
-        written out: R_WB = exp(r), the quaternion of r with w ≥ 0, v_B = R_WBᵀ ṗ_W, ω_B = R_WBᵀ ω_W)."""
-        pos = self.skeleton.getPositions()
-        vel = self.skeleton.getVelocities()
-        R = pin.exp3(pos[:3])
-        q = np.empty(7 + self.n)
-        v = np.empty(self.nv)
-        q[:3] = pos[3:6]
-        q[3:7] = quaternion_of_rotation_vector(pos[0], pos[1], pos[2])
-        q[7:] = pos[self._joint_dof]
-        v[:3] = R.T @ vel[3:6]
-        v[3:6] = R.T @ vel[:3]
-        v[6:] = vel[self._joint_dof]
+        """(q (7 + n), v (6 + n)), fresh arrays, in Pinocchio free-flyer coordinates
+        (:func:`dart_to_pinocchio_base` written out and compiled,
+        :func:`~dynarm_cli.sim.flyer_kernels.free_flyer_state`: R_WB = exp(r), the quaternion of r
+        with w ≥ 0, v_B = R_WBᵀ ṗ_W, ω_B = R_WBᵀ ω_W)."""
+        skel = self.skeleton
+        q, v = np.empty(7 + self.n), np.empty(self.nv)
+        free_flyer_state(skel.getPositions(), skel.getVelocities(), self._joint_dof, self._R, q, v)
         return q, v
 
     def _joint_forces(self, tau: FloatArray) -> None:
@@ -162,14 +167,17 @@ class DartFlyer:
         self.skeleton.setForces(forces)
 
     def apply(self, tau: FloatArray, thrust: FloatArray) -> None:
-        """Joint torques (n,) [N·m] and thrusts (Nr,) [N] along each rotor's actual +z."""
-        self._joint_forces(tau)
-        f, m, zero = self._f, self._m, self._zero3
-        for body, sigma, lam in zip(self._rotor_bodies, self._sigma, thrust.tolist(), strict=True):
-            f[2] = lam
-            m[2] = sigma * lam
-            body.setExtForce(f, zero, True, True)
-            body.setExtTorque(m, True)
+        """Joint torques (n,) [N·m] and thrusts (Nr,) [N] along each rotor's actual +z, with the
+        counter-torque σ_i λ_i [N·m] about it (body-frame wrenches on DART's rotor bodies)."""
+        fill_commands(
+            tau, thrust, self._joint_dof, self._sigma_per_rotor,
+            self._forces, self._force_local, self._torque_local,
+        )  # fmt: skip
+        self.skeleton.setForces(self._forces)
+        zero = self._zero3
+        for set_force, set_torque, f, m in self._rotor_setters:
+            set_force(f, zero, True, True)
+            set_torque(m, True)
 
     def set_joint_servos(self, kp: FloatArray, kd: FloatArray, q_ref: FloatArray) -> None:
         """Position servos in the joints: DART's joint spring (stiffness ``kp`` [N·m/rad], rest
