@@ -90,7 +90,8 @@ def test_state_kernel_equals_the_former_formula(angle: float) -> None:
     for _ in range(50):
         pos, vel = random_dart_state(rng, angle, nv)
         q, v = np.full(nv + 1, np.nan), np.full(nv, np.nan)
-        free_flyer_state(pos, vel, joint_dof, R, q, v)
+        free_flyer_state(pos, vel, joint_dof, q, v)
+        rotation_of_rotation_vector(pos[0], pos[1], pos[2], R)
         q_ref, v_ref = old_state(pos, vel, joint_dof)
         np.testing.assert_array_equal(q, q_ref)  # copies and the same quaternion formula
         np.testing.assert_array_equal(R, pin.exp3(pos[:3]))
@@ -188,3 +189,30 @@ def test_apply_rejects_a_thrust_per_rotor_mismatch(dynarm3: RobotModel) -> None:
     nr = len(flyer._rotor_bodies)
     with pytest.raises(ValueError, match="one thrust per rotor"):
         flyer.apply(np.zeros(flyer.n), np.zeros(nr + 1))
+
+
+def test_joint_servos_reach_dart_and_gains_change_only_when_asked(dynarm3: RobotModel) -> None:
+    flyer = DartFlyer(dynarm3, 1000.0)
+    dofs = [flyer.skeleton.getDof(int(i)) for i in flyer._joint_dof]
+    rng = np.random.default_rng(5)
+    kp, kd = rng.uniform(1.0, 50.0, flyer.n), rng.uniform(0.1, 2.0, flyer.n)
+
+    def read() -> tuple[list[float], ...]:
+        return tuple(
+            [getattr(d, name)() for d in dofs]
+            for name in ("getSpringStiffness", "getDampingCoefficient", "getRestPosition")
+        )
+
+    for step in range(3):
+        q_ref = rng.normal(size=flyer.n)
+        if step == 2:
+            kp = kp * 2.0  # a gain change reaches DART
+        flyer.set_joint_servos(kp, kd, q_ref)
+        assert read() == (kp.tolist(), kd.tolist(), q_ref.tolist())
+    dofs[0].setSpringStiffness(123.0)  # unchanged gains are not set again
+    flyer.set_joint_servos(kp, kd, q_ref)
+    assert dofs[0].getSpringStiffness() == 123.0
+    flyer.set_joint_servos(list(kp), kd.tolist(), q_ref)  # equal array-likes: not set again
+    assert dofs[0].getSpringStiffness() == 123.0
+    with pytest.raises(ValueError, match=r"zip\(\) argument 2 is shorter"):
+        flyer.set_joint_servos(kp, kd, q_ref[:-1])

@@ -111,7 +111,6 @@ class DartFlyer:
         if mass_scale != 1.0 or inertia_scale != 1.0:
             scale_inertia(skel, mass_scale, inertia_scale)
         self._zero3 = np.zeros(3)
-        self._R = np.empty((3, 3))  # state()'s scratch: R_WB
         self._forces = np.zeros(self.nv)  # generalised forces in DART order
         # apply's rotor wrenches in the rotor body frames, one row per rotor (only z is set)
         nr = len(self._rotor_bodies)
@@ -124,7 +123,7 @@ class DartFlyer:
             for i, body in enumerate(self._rotor_bodies)
         ]
         self._servo_dofs: list[dart.dynamics.DegreeOfFreedom] | None = None
-        self._servo_gains: tuple[FloatArray, FloatArray] | None = None
+        self._servo_gains: tuple[list[float], list[float]] | None = None
 
     @property
     def time(self) -> float:
@@ -158,7 +157,7 @@ class DartFlyer:
         with w ≥ 0, v_B = R_WBᵀ ṗ_W, ω_B = R_WBᵀ ω_W)."""
         skel = self.skeleton
         q, v = np.empty(7 + self.n), np.empty(self.nv)
-        free_flyer_state(skel.getPositions(), skel.getVelocities(), self._joint_dof, self._R, q, v)
+        free_flyer_state(skel.getPositions(), skel.getVelocities(), self._joint_dof, q, v)
         return q, v
 
     def _joint_forces(self, tau: FloatArray) -> None:
@@ -185,18 +184,17 @@ class DartFlyer:
         a servo's own high-rate PD, stable whatever the inertia it drives. Zero gains remove it.
         The gains are set again only when they change (a cycle usually moves the rest angles only).
         """
-        if self._servo_dofs is None:
-            self._servo_dofs = [self.skeleton.getDof(int(i)) for i in self._joint_dof]
-        gains = (np.array(kp, dtype=float), np.array(kd, dtype=float))
-        same = self._servo_gains is not None and all(
-            np.array_equal(a, b) for a, b in zip(gains, self._servo_gains, strict=True)
-        )
-        for k, dof in enumerate(self._servo_dofs):
-            if not same:
-                dof.setSpringStiffness(float(gains[0][k]))
-                dof.setDampingCoefficient(float(gains[1][k]))
-            dof.setRestPosition(float(q_ref[k]))
-        self._servo_gains = gains
+        dofs = self._servo_dofs
+        if dofs is None:
+            dofs = self._servo_dofs = [self.skeleton.getDof(int(i)) for i in self._joint_dof]
+        gains = (np.asarray(kp, dtype=float).tolist(), np.asarray(kd, dtype=float).tolist())
+        if gains != self._servo_gains:  # element by element ==, as np.array_equal
+            for dof, kp_k, kd_k in zip(dofs, gains[0], gains[1], strict=True):
+                dof.setSpringStiffness(kp_k)
+                dof.setDampingCoefficient(kd_k)
+            self._servo_gains = gains
+        for dof, q_k in zip(dofs, np.asarray(q_ref, dtype=float).tolist(), strict=True):
+            dof.setRestPosition(q_k)
 
     def apply_vectors(self, tau: FloatArray, thrust_world: FloatArray) -> None:
         """Joint torques (n,) [N·m] and world-frame thrust vectors (Nr, 3) [N] at the rotor

@@ -58,8 +58,8 @@ def fused_multiply_add(a: float, b: float, c: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def rotation_of_rotation_vector(rx: float, ry: float, rz: float, R: FloatArray) -> None:
-    """R (3×3) ← exp([rx, ry, rz]) [rad], bit for bit as Pinocchio's ``exp3``."""
+def _exp3_entries(rx: float, ry: float, rz: float) -> tuple[float, ...]:
+    """The nine entries of exp([rx, ry, rz]) (row by row), bit for bit as Pinocchio's ``exp3``."""
     t2 = ((rx * rx + ry * ry) + rz * rz) + EPS * EPS
     t = math.sqrt(t2)
     if t > TAYLOR3_RAD:
@@ -71,43 +71,48 @@ def rotation_of_rotation_vector(rx: float, ry: float, rz: float, R: FloatArray) 
         a_vx = 1.0 - t2 / 6.0
         ct = 1.0 - t2 / 2.0
     ax, ay, az = a_vxvx * rx, a_vxvx * ry, a_vxvx * rz
-    R[0, 0] = ax * rx + ct
-    R[0, 1] = ax * ry - a_vx * rz
-    R[0, 2] = ax * rz + a_vx * ry
-    R[1, 0] = ay * rx + a_vx * rz
-    R[1, 1] = ay * ry + ct
-    R[1, 2] = ay * rz - a_vx * rx
-    R[2, 0] = az * rx - a_vx * ry
-    R[2, 1] = az * ry + a_vx * rx
-    R[2, 2] = az * rz + ct
+    return (
+        ax * rx + ct, ax * ry - a_vx * rz, ax * rz + a_vx * ry,
+        ay * rx + a_vx * rz, ay * ry + ct, ay * rz - a_vx * rx,
+        az * rx - a_vx * ry, az * ry + a_vx * rx, az * rz + ct,
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def rotation_of_rotation_vector(rx: float, ry: float, rz: float, R: FloatArray) -> None:
+    """R (3×3) ← exp([rx, ry, rz]) [rad], bit for bit as Pinocchio's ``exp3``."""
+    e = _exp3_entries(rx, ry, rz)
+    R[0, 0], R[0, 1], R[0, 2] = e[0], e[1], e[2]
+    R[1, 0], R[1, 1], R[1, 2] = e[3], e[4], e[5]
+    R[2, 0], R[2, 1], R[2, 2] = e[6], e[7], e[8]
 
 
 @njit(cache=True, nogil=True)
 def free_flyer_state(
-    pos: FloatArray,
-    vel: FloatArray,
-    joint_dof: IntArray,
-    R: FloatArray,
-    q: FloatArray,
-    v: FloatArray,
+    pos: FloatArray, vel: FloatArray, joint_dof: IntArray, q: FloatArray, v: FloatArray
 ) -> None:
     """q (7 + n), v (6 + n) ← the free-flyer state of DART's positions and velocities (6 + n each,
-    FreeJoint first; ``joint_dof[k]`` is the DART index of Pinocchio joint k); R (3×3) ← R_WB.
+    FreeJoint first; ``joint_dof[k]`` is the DART index of Pinocchio joint k).
 
     The caller allocates q and v (numpy's allocation is cheaper than boxing arrays made here).
     """
     n = joint_dof.shape[0]
     rx, ry, rz = pos[0], pos[1], pos[2]
-    rotation_of_rotation_vector(rx, ry, rz, R)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _exp3_entries(rx, ry, rz)
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)
     half = 0.5 * angle
     # sin(θ/2)/θ, by its series near 0 (as quaternion_of_rotation_vector)
     s = math.sin(half) / angle if angle > 1e-4 else 0.5 - angle * angle / 48.0
     q[0], q[1], q[2] = pos[3], pos[4], pos[5]
     q[3], q[4], q[5], q[6] = s * rx, s * ry, s * rz, math.cos(half)
-    for i in range(3):  # v_B = Rᵀ ṗ_W, ω_B = Rᵀ ω_W
-        v[i] = _fma(R[2, i], vel[5], _fma(R[1, i], vel[4], R[0, i] * vel[3]))
-        v[3 + i] = _fma(R[2, i], vel[2], _fma(R[1, i], vel[1], R[0, i] * vel[0]))
+    # v_B = Rᵀ ṗ_W, ω_B = Rᵀ ω_W; entry i = fma(R₂ᵢ, w₂, fma(R₁ᵢ, w₁, R₀ᵢ w₀))
+    wx, wy, wz, px, py, pz = vel[0], vel[1], vel[2], vel[3], vel[4], vel[5]
+    v[0] = _fma(r20, pz, _fma(r10, py, r00 * px))
+    v[1] = _fma(r21, pz, _fma(r11, py, r01 * px))
+    v[2] = _fma(r22, pz, _fma(r12, py, r02 * px))
+    v[3] = _fma(r20, wz, _fma(r10, wy, r00 * wx))
+    v[4] = _fma(r21, wz, _fma(r11, wy, r01 * wx))
+    v[5] = _fma(r22, wz, _fma(r12, wy, r02 * wx))
     for k in range(n):
         d = joint_dof[k]
         q[7 + k] = pos[d]
