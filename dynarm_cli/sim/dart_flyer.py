@@ -21,6 +21,13 @@ Rotor wrenches: a world-frame thrust vector f_i [N] acts at the origin of the ro
 counter-torque σ_i f_i [N·m] (``apply_vectors``); :meth:`DartFlyer.apply` puts thrust λ_i along
 the body's actual +z, as :class:`~dynarm_cli.sim.dart_sim.DartArm` does. ``World.step()`` clears
 them: apply before every step.
+
+Per step, in the flight loop: :meth:`DartFlyer.state` is two dartpy reads and one compiled call
+(:mod:`dynarm_cli.sim.flyer_kernels`: the numbers of the numpy/Pinocchio formula it replaced, bit
+for bit where numpy's BLAS fuses multiply-adds, ≤ 1e-15 relative elsewhere);
+:meth:`DartFlyer.apply` is one compiled fill of its buffers, then dartpy's ``setForces`` and, per
+rotor, ``setExtForce`` and ``setExtTorque`` (bound once): the rotor wrenches stay DART-side body
+forces, independent of Pinocchio.
 """
 
 from __future__ import annotations
