@@ -21,7 +21,6 @@ from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
-from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 from numpy.typing import NDArray
@@ -41,8 +40,8 @@ def _fma_typer(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
         return None
     sig = types.float64(types.float64, types.float64, types.float64)
 
-    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> Any:
-        return builder.fma(*args)
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.fma(*args)  # llvmlite's IRBuilder (numba's dependency)
 
     return sig, codegen
 
