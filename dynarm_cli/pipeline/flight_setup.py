@@ -38,6 +38,7 @@ from dynarm_cli.pipeline.build import (
 from dynarm_cli.pipeline.flight_realism import base_noise_realism
 from dynarm_cli.pipeline.limits import check_run_size
 from dynarm_cli.planning.joint_planner import JointPlanner, JointReference
+from dynarm_cli.planning.references import OpenLoopReferences
 from dynarm_cli.scenario import Scenario
 from dynarm_cli.trajectory import EEReference, Trajectory
 
@@ -198,15 +199,18 @@ class JointReferencePlan:
 
     The references of cycle k are those of :meth:`JointPlanner.step` (open loop) on the target
     ``pos_world[k] − base_position`` at ``times[k]``, in cycle order, after the references at
-    t = 0 that the run starts from (:attr:`first`): the same calls, in the same order, as a
-    planner stepped inside the loop, so the same numbers. ``block_size`` cycles are planned at
-    once (memory stays bounded on long runs); :attr:`plan_time` [s] is the time spent planning.
+    t = 0 that the run starts from (:attr:`first`). ``block_size`` cycles are planned at once
+    (memory stays bounded on long runs), in one compiled call where the planner's options allow
+    (:class:`~dynarm_cli.planning.references.OpenLoopReferences`: the planner's numbers to
+    round-off, the planner itself for the cycles the kernel stops at); :attr:`plan_time` [s] is
+    the time spent planning.
 
     Args:
         planner: the run's planner (stepped by this plan only).
         base_position: the held base position, world frame [m] (3,).
         pos_world, vel_world, acc_world: end-effector targets (N, 3) [m, m/s, m/s²], world frame.
         times: control instants (N,) [s].
+        compiled: False steps the planner in every cycle (the reference path).
     """
 
     def __init__(
@@ -218,15 +222,21 @@ class JointReferencePlan:
         acc_world: FloatArray,
         times: FloatArray,
         block_size: int = 500,
+        compiled: bool = True,
     ) -> None:
         self.planner = planner
-        self._pos = np.asarray(pos_world, dtype=float) - base_position
-        self._vel, self._acc, self._times = vel_world, acc_world, times
+        self.references = OpenLoopReferences(planner)
+        if not compiled:
+            self.references.chain = None
+        self._pos = np.ascontiguousarray(np.asarray(pos_world, dtype=float) - base_position)
+        self._vel = np.ascontiguousarray(vel_world, dtype=float)
+        self._acc = np.ascontiguousarray(acc_world, dtype=float)
+        self._times = np.ascontiguousarray(times, dtype=float)
         self._block_size = block_size
         self.plan_time = 0.0
         #: the references at t = 0 (the initial posture and the controller's first target)
         self.first: JointReference = planner.step(
-            EEReference(self._pos[0], vel_world[0], acc_world[0]), 0.0
+            EEReference(self._pos[0], self._vel[0], self._acc[0]), 0.0
         )
         nq = planner.robot.nq
         self._start, self._stop = 0, 0
@@ -235,12 +245,10 @@ class JointReferencePlan:
     def _plan_block(self, k: int) -> None:
         t0 = time.perf_counter()
         stop = min(k + self._block_size, len(self._times))
-        refs = np.empty((stop - k, 3, self.planner.robot.nq))  # fresh: records keep the rows
-        step = self.planner.step
-        for j in range(k, stop):
-            jr = step(EEReference(self._pos[j], self._vel[j], self._acc[j]), float(self._times[j]))
-            refs[j - k, 0], refs[j - k, 1], refs[j - k, 2] = jr.q_des, jr.qd_des, jr.qdd_ff
-        self._refs, self._start, self._stop = refs, k, stop
+        self._refs = self.references.block(
+            self._pos[k:stop], self._vel[k:stop], self._acc[k:stop], self._times[k:stop]
+        )
+        self._start, self._stop = k, stop
         self.plan_time += time.perf_counter() - t0
 
     def at(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -103,6 +103,29 @@ class JointPlanner:
         self._qd_plan = np.zeros(robot.nq)  # J(q_des)⁺ v of the current cycle (closed loop)
         self._t_prev = 0.0
 
+    @property
+    def held_vectoring_angles(self) -> FloatArray:
+        """The gimbal angles of ``vectoring: hold`` [rad] (the seed's; ``robot.vectoring_idx``
+        order), a copy."""
+        return self._q_hold.copy()
+
+    @property
+    def warm_start(self) -> tuple[FloatArray, FloatArray | None, float]:
+        """(q [rad], q̇ [rad/s], t [s]) the next cycle's IK predictor starts from: the previous
+        cycle's q_des, its rates (None before the first cycle) and time (copies)."""
+        qd = None if self._qd_prev is None else self._qd_prev.copy()
+        return self._q_prev.copy(), qd, self._t_prev
+
+    def resume(self, q_prev: FloatArray, qd_prev: FloatArray, t_prev: float) -> None:
+        """Continue after cycles planned elsewhere (the compiled open-loop plan,
+        :mod:`dynarm_cli.planning.references`): the next cycle's IK predictor starts from q_prev
+        [rad] advanced along qd_prev [rad/s] from t_prev [s], as after a :meth:`step` that gave
+        them (copied)."""
+        self._q_prev = np.array(q_prev, dtype=float)
+        self._qd_prev = np.array(qd_prev, dtype=float)
+        self._t_prev = float(t_prev)
+        self._first = False
+
     def step(
         self,
         ref: EEReference,

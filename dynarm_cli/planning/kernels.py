@@ -195,7 +195,7 @@ def pinv_acceleration(
 
 @njit(cache=True, nogil=True)
 def _angles(
-    rotations_parent_world: Sequence[FloatArray],
+    rotations_parent_world: Sequence[FloatArray] | FloatArray,
     angular_parent_local: Sequence[FloatArray] | FloatArray,
     slots: IntArray,
     q_out: FloatArray,
@@ -329,7 +329,7 @@ def vertical_thrust_angles_from_jacobians(
     dJ: FloatArray,
     qd: FloatArray,
     qdd: FloatArray,
-    rotations_parent_world: tuple[FloatArray, ...],
+    rotations_parent_world: tuple[FloatArray, ...] | FloatArray,
     support: FloatArray,
     slots: IntArray,
     q_out: FloatArray,
@@ -338,7 +338,8 @@ def vertical_thrust_angles_from_jacobians(
 ) -> None:
     """:func:`vertical_thrust_angles` with the parent links' motion from the world Jacobians.
 
-    ``support[g]`` (Nq,) is 1 at the joints that move gimbal g's parent link; ``J``, ``dJ`` as in
+    ``rotations_parent_world``: a tuple of (3, 3) or a (G, 3, 3) array. ``support[g]`` (Nq,) is 1
+    at the joints that move gimbal g's parent link; ``J``, ``dJ`` as in
     :func:`ee_drift_world`. The local angular velocity and acceleration are ᴸRᵀ ω and ᴸRᵀ ω̇
     (d/dt(Rᵀω) = Rᵀω̇ since Ṙᵀω = −Rᵀ[ω]×ω = 0).
     """

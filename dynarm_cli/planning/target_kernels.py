@@ -42,6 +42,72 @@ STATE_T_PREV, STATE_HAS_RATES, STATE_FIRST = range(3)
 
 
 @njit(cache=True, nogil=True)
+def solve_ik_chain(
+    parents: IntArray,
+    placements_parent: FloatArray,
+    axes_local: FloatArray,
+    ee_joint: int,
+    ee_offset: FloatArray,
+    ee_mask: FloatArray,
+    sk: IntArray,
+    q_lower_sk: FloatArray,
+    q_upper_sk: FloatArray,
+    damping: float,
+    max_step: float,
+    tolerance_sq: float,
+    n_iter: int,
+    target_world: FloatArray,
+    q: FloatArray,
+    oMi_out: FloatArray,
+    J_out: FloatArray,
+    J_ee_out: FloatArray,
+) -> tuple[bool, int, float, FloatArray]:
+    """The plain damped least-squares Newton steps of
+    :meth:`~dynarm_cli.planning.ik.PositionIK.solve` from ``q`` [rad] (updated in place) towards
+    ``target_world`` [m], at most ``n_iter`` steps, with the chain's forward kinematics.
+
+    Returns (converged, iterations, ‖e‖² [m²], the end-effector placement (4, 4) at q). On
+    convergence ``oMi_out`` (Nj, 4, 4), ``J_out`` (6, Nq) (Pinocchio's ``data.J``) and ``J_ee_out``
+    (3, Nq) (the end-effector point's world-aligned Jacobian, zero off ``ee_mask``) are those of
+    the returned q. Not converged: a step left the joint limits or met a singular J Jᵀ + δI (the
+    IK's bounded step, scipy's ``lsq_linear``, is the caller's), or the cap was reached.
+    """
+    nq = q.shape[0]
+    err2 = 0.0
+    M_ee = np.empty((4, 4))
+    for it in range(n_iter + 1):
+        chain_placements(parents, placements_parent, axes_local, q, oMi_out)
+        chain_jacobian(oMi_out, axes_local, J_out)
+        M_ee = frame_in_world(oMi_out[ee_joint], ee_offset)
+        p0, p1, p2 = M_ee[0, 3], M_ee[1, 3], M_ee[2, 3]
+        for k in range(nq):  # the end-effector point's Jacobian, world-aligned (3, Nq)
+            if ee_mask[k] == 0.0:
+                J_ee_out[0, k] = J_ee_out[1, k] = J_ee_out[2, k] = 0.0
+                continue
+            a0, a1, a2 = J_out[3, k], J_out[4, k], J_out[5, k]
+            J_ee_out[0, k] = J_out[0, k] + a1 * p2 - a2 * p1
+            J_ee_out[1, k] = J_out[1, k] + a2 * p0 - a0 * p2
+            J_ee_out[2, k] = J_out[2, k] + a0 * p1 - a1 * p0
+        code, err2 = dls_step(
+            J_ee_out,
+            target_world,
+            M_ee[:3, 3],
+            q,
+            sk,
+            q_lower_sk,
+            q_upper_sk,
+            damping,
+            max_step,
+            tolerance_sq,
+        )
+        if code in (CONVERGED, CONVERGED_AT_LIMIT):
+            return True, it, err2, M_ee
+        if it == n_iter or code != STEPPED:
+            break
+    return False, 0, err2, M_ee
+
+
+@njit(cache=True, nogil=True)
 def plan_targets(
     parents: IntArray,
     placements_parent: FloatArray,
@@ -100,32 +166,26 @@ def plan_targets(
         has_rates = state[STATE_HAS_RATES] != 0.0
         for k in range(nq):
             q[k] = state_q[k] + state_qd[k] * dt if has_rates else state_q[k]
-        target = pos_world[j]
-        converged = False
-        iterations = 0
-        err2 = 0.0
-        for it in range(n_iter + 1):
-            chain_placements(parents, placements_parent, axes_local, q, oMi)
-            chain_jacobian(oMi, axes_local, J)
-            M_ee = frame_in_world(oMi[ee_joint], ee_offset)
-            p0, p1, p2 = M_ee[0, 3], M_ee[1, 3], M_ee[2, 3]
-            for k in range(nq):  # the end-effector point's Jacobian, world-aligned (3, Nq)
-                if ee_mask[k] == 0.0:
-                    J_ee[0, k] = J_ee[1, k] = J_ee[2, k] = 0.0
-                    continue
-                a0, a1, a2 = J[3, k], J[4, k], J[5, k]
-                J_ee[0, k] = J[0, k] + a1 * p2 - a2 * p1
-                J_ee[1, k] = J[1, k] + a2 * p0 - a0 * p2
-                J_ee[2, k] = J[2, k] + a0 * p1 - a1 * p0
-            code, err2 = dls_step(
-                J_ee, target, M_ee[:3, 3], q, sk, q_lower_sk, q_upper_sk, damping, max_step, tol2
-            )
-            if code in (CONVERGED, CONVERGED_AT_LIMIT):
-                converged = True
-                iterations = it
-                break
-            if it == n_iter or code != STEPPED:
-                break
+        converged, iterations, err2, _ = solve_ik_chain(
+            parents,
+            placements_parent,
+            axes_local,
+            ee_joint,
+            ee_offset,
+            ee_mask,
+            sk,
+            q_lower_sk,
+            q_upper_sk,
+            damping,
+            max_step,
+            tol2,
+            n_iter,
+            pos_world[j],
+            q,
+            oMi,
+            J,
+            J_ee,
+        )
         if not converged:
             return j
         for k in range(nq):

@@ -1,0 +1,181 @@
+"""Compiled (numba) open-loop joint references of a block of cycles: the flight plan ahead.
+
+:func:`plan_open_loop_references` runs, for each cycle of a block in order, what
+:meth:`~dynarm_cli.planning.joint_planner.JointPlanner.step` does without a measured state
+(``acceleration: pinv``, eq. (8) from the world Jacobians or held gimbals), with the forward
+kinematics of :mod:`dynarm_cli.model.chain` instead of ~8 Python-level Pinocchio and kernel calls
+per cycle:
+
+1. the predictor q_prev + q̇_prev dt (q̇_prev: the previous cycle's q̇_des, gimbal rates included)
+   and the damped least-squares Newton steps of the IK
+   (:func:`~dynarm_cli.planning.target_kernels.solve_ik_chain`, the same
+   :func:`~dynarm_cli.planning.kernels.dls_step`);
+2. q̇_des = J⁺ v at q_des (:func:`~dynarm_cli.planning.kernels.pinv_velocity`);
+3. q̈_ff = J⁺ (a − J̇q̇), J̇q̇ from the world Jacobian and its derivative at (q_des, q̇_des)
+   (:func:`~dynarm_cli.planning.kernels.ee_drift_world`, what Pinocchio's
+   ``computeJointJacobiansTimeVariation`` gives the planner);
+4. the gimbals: eq. (8) from the same J, J̇ and the parent links' rotations at q_des
+   (:func:`~dynarm_cli.planning.kernels.vertical_thrust_angles_from_jacobians`), or held.
+
+The arithmetic is the planner's, kernel for kernel; only the forward kinematics differ (the chain's
+scalar products instead of Pinocchio's Eigen ones: the same placements and Jacobians to round-off,
+tests: 1e-12). It stops at the first cycle it cannot finish alone — the IK's bounded step (a step
+that leaves the joint limits or a singular J Jᵀ + δI), no convergence within the iteration cap, or
+singular rates (least squares) — and returns its index: the caller steps the planner itself for
+that cycle and calls it again from the next one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from dynarm_cli.model.chain import chain_jacobian_derivative
+from dynarm_cli.planning.kernels import (
+    ee_drift_world,
+    pinv_acceleration,
+    pinv_velocity,
+    vertical_thrust_angles_from_jacobians,
+)
+from dynarm_cli.planning.target_kernels import (
+    SET_DAMPING,
+    SET_MAX_ITERATIONS,
+    SET_MAX_STEP,
+    SET_TOLERANCE_SQ,
+    solve_ik_chain,
+)
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Rows of the ``references_out`` array of :func:`plan_open_loop_references`.
+REF_Q_DES, REF_QD_DES, REF_QDD_FF = 0, 1, 2
+#: Gimbal modes of :func:`plan_open_loop_references`.
+GIMBALS_VERTICAL, GIMBALS_HOLD = 0, 1
+
+
+@njit(cache=True, nogil=True)
+def plan_open_loop_references(
+    parents: IntArray,
+    placements_parent: FloatArray,
+    axes_local: FloatArray,
+    ee_joint: int,
+    ee_offset: FloatArray,
+    ee_mask: FloatArray,
+    sk: IntArray,
+    q_lower_sk: FloatArray,
+    q_upper_sk: FloatArray,
+    vi: IntArray,
+    gimbal_parent_joints: IntArray,
+    gimbal_support: FloatArray,
+    gimbal_slots: IntArray,
+    gimbal_mode: int,
+    q_hold: FloatArray,
+    settings: FloatArray,
+    pos_world: FloatArray,
+    vel_world: FloatArray,
+    acc_world: FloatArray,
+    times: FloatArray,
+    first_cycle: int,
+    start: int,
+    stop: int,
+    state_q: FloatArray,
+    state_qd: FloatArray,
+    state_t: FloatArray,
+    references_out: FloatArray,
+) -> int:
+    """Plan cycles ``start``, ``start + 1``, … ``stop − 1``; the index of the first cycle not
+    planned (``stop`` when all were).
+
+    Chain and end effector as in :func:`~dynarm_cli.planning.target_kernels.plan_targets`
+    (``sk`` the skeleton joints with limits ``q_lower_sk``, ``q_upper_sk`` [rad]); ``vi`` (V,) the
+    thrust-vectoring joints; ``gimbal_parent_joints`` (G,) the joint ids of the gimbals' parent
+    links, ``gimbal_support`` (G, Nq) the joints moving them, ``gimbal_slots`` (G, 2) each
+    gimbal's roll and pitch slot (−1: none) in ``vi`` (:attr:`VerticalThrustRule.slots`);
+    ``gimbal_mode`` GIMBALS_VERTICAL (eq. (8)) or GIMBALS_HOLD (``q_hold`` (V,) [rad], at rest).
+    ``settings`` = [δ [m²], max step [rad], tolerance² [m²], iteration cap, (unused)]. Targets
+    ``pos_world``, ``vel_world``, ``acc_world`` (N, 3) [m, m/s, m/s²] at ``times`` (N,) [s].
+
+    ``state_q``, ``state_qd`` (Nq,) (the previous cycle's q_des [rad], q̇_des [rad/s]) and
+    ``state_t`` (1,) (its time [s]) carry the warm start from cycle to cycle (updated in place).
+    Writes ``references_out[j − first_cycle]`` (3, Nq): rows q_des [rad], q̇_des [rad/s],
+    q̈_ff [rad/s²] (REF_*).
+    """
+    nq = state_q.shape[0]
+    nj = parents.shape[0]
+    ns = sk.shape[0]
+    n_gimbals = gimbal_parent_joints.shape[0]
+    n_v = vi.shape[0]
+    damping, max_step = settings[SET_DAMPING], settings[SET_MAX_STEP]
+    tol2 = settings[SET_TOLERANCE_SQ]
+    n_iter = int(settings[SET_MAX_ITERATIONS])
+    oMi = np.empty((nj, 4, 4))
+    J = np.empty((6, nq))
+    dJ = np.empty((6, nq))
+    J_ee = np.zeros((3, nq))
+    pinv, y, ee_vel = np.empty((ns, 3)), np.empty(3), np.empty(3)
+    rotations = np.empty((n_gimbals, 3, 3))
+    q_v, qd_v, qdd_v = np.empty(n_v), np.empty(n_v), np.empty(n_v)
+    q = np.empty(nq)
+    for j in range(start, stop):
+        t = times[j]
+        dt = t - state_t[0]
+        for k in range(nq):  # the predictor (JointPlanner: predict_configuration)
+            q[k] = state_q[k] + state_qd[k] * dt
+        converged, _, _, M_ee = solve_ik_chain(
+            parents,
+            placements_parent,
+            axes_local,
+            ee_joint,
+            ee_offset,
+            ee_mask,
+            sk,
+            q_lower_sk,
+            q_upper_sk,
+            damping,
+            max_step,
+            tol2,
+            n_iter,
+            pos_world[j],
+            q,
+            oMi,
+            J,
+            J_ee,
+        )
+        if not converged:
+            return j
+        out = references_out[j - first_cycle]
+        qd_des, qdd_ff = out[REF_QD_DES], out[REF_QDD_FF]
+        for k in range(nq):
+            qd_des[k] = 0.0
+            qdd_ff[k] = 0.0
+        if not pinv_velocity(J_ee, sk, damping, vel_world[j], qd_des, pinv, y, ee_vel):
+            return j
+        chain_jacobian_derivative(parents, J, qd_des, dJ)
+        drift = ee_drift_world(J, dJ, qd_des, ee_mask, M_ee[:3, 3])
+        pinv_acceleration(J_ee, sk, pinv, y, acc_world[j], drift, J_ee, False, qdd_ff)
+        if n_v > 0:
+            if gimbal_mode == GIMBALS_VERTICAL:
+                for g in range(n_gimbals):
+                    M = oMi[gimbal_parent_joints[g]]
+                    for r in range(3):
+                        for c in range(3):
+                            rotations[g, r, c] = M[r, c]
+                vertical_thrust_angles_from_jacobians(
+                    J, dJ, qd_des, qdd_ff, rotations, gimbal_support, gimbal_slots, q_v, qd_v, qdd_v
+                )
+            else:
+                for c in range(n_v):
+                    q_v[c], qd_v[c], qdd_v[c] = q_hold[c], 0.0, 0.0
+            for c in range(n_v):
+                q[vi[c]] = q_v[c]
+                qd_des[vi[c]] = qd_v[c]
+                qdd_ff[vi[c]] = qdd_v[c]
+        q_des = out[REF_Q_DES]
+        for k in range(nq):
+            q_des[k] = q[k]
+            state_q[k] = q[k]
+            state_qd[k] = qd_des[k]
+        state_t[0] = t
+    return stop
