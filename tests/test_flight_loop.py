@@ -76,15 +76,11 @@ def test_plan_ahead_log_equals_the_online_planner(edits: dict[str, Any]) -> None
     assert len(ahead) == len(online) == 351
     moved = np.ptp([r.q_des for r in ahead], axis=0).max()
     assert moved > 0.01  # the references do change during the run
-    # The references planned ahead (compiled, tests/test_flight_references.py) differ from the
-    # planner's by round-off (q̈_ff ~1e-15); the whole-body ID's q̈ of the weakly weighted
-    # directions moves by up to ~1e-8 rad/s² (measured 8.8e-9), everything else below 1e-9.
     for a, b in zip(ahead, online, strict=True):
         assert a.t == b.t and a.status == b.status and a.active_limits == b.active_limits
         for name, value in vars(a).items():
             if isinstance(value, np.ndarray):
-                atol = 5e-8 if name == "qdd" else 1e-9
-                np.testing.assert_allclose(value, getattr(b, name), rtol=0, atol=atol, err_msg=name)
+                np.testing.assert_allclose(value, getattr(b, name), rtol=0, atol=1e-9, err_msg=name)
 
 
 def test_plan_ahead_time_is_reported_apart() -> None:

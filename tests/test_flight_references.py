@@ -3,8 +3,10 @@ planner stepped cycle by cycle (``JointPlanner.step``, open loop): on the shippe
 on a seeded random target path, across block boundaries, with held gimbals, and through a cycle the
 kernel hands back to the planner (the IK's bounded step at the joint limits).
 
-Tolerance 1e-12, not bit for bit: the kernel's forward kinematics (:mod:`dynarm_cli.model.chain`)
-sum Pinocchio's placements and J̇ in another order (differences ~1e-15 in q̈_ff).
+Bit for bit on the shipped flights (so their logs are unchanged); 1e-12 elsewhere: the kernel's
+end-effector Jacobian (the chain's J + ω × p) rounds differently from Pinocchio's
+``computeFrameJacobian`` in general postures (~1e-16; exact at the shipped ones, whose link pitches
+are 0 while the end effector moves), and the IK and q̇_des follow (measured ≤ 1e-15).
 """
 
 from __future__ import annotations
@@ -12,12 +14,17 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from dynarm_cli.errors import UnreachableTargetError
+from dynarm_cli.model.chain import forward_kinematics, revolute_chain
+from dynarm_cli.model.dynamics import as_6xn
+from dynarm_cli.model.robot import RobotModel
 from dynarm_cli.pipeline.flight_setup import FlightSetup, JointReferencePlan, flight_setup
 from dynarm_cli.planning.ik import PositionIK
 from dynarm_cli.planning.joint_planner import JointPlanner
+from dynarm_cli.planning.reference_kernels import jacobian_derivative_pinocchio_order
 from dynarm_cli.planning.references import OpenLoopReferences, open_loop_references_supported
 from dynarm_cli.scenario import load_scenario
 from dynarm_cli.scenario.edit import with_edits
@@ -68,10 +75,10 @@ def _compare(
     return planned, stepped, plan
 
 
-def _assert_same(planned: np.ndarray, stepped: np.ndarray) -> None:
+def _assert_same(planned: np.ndarray, stepped: np.ndarray, atol: float = 1e-12) -> None:
     for row, label in enumerate(("q_des", "qd_des", "qdd_ff")):
         np.testing.assert_allclose(
-            planned[:, row], stepped[:, row], rtol=0.0, atol=1e-12, err_msg=label
+            planned[:, row], stepped[:, row], rtol=0.0, atol=atol, err_msg=label
         )
 
 
@@ -80,7 +87,7 @@ def test_the_compiled_plan_is_the_stepped_planner_on_the_shipped_flights(name: s
     setup = _setup(name)
     pos, vel, acc = setup.trajectory.sample_many(setup.times)
     planned, stepped, plan = _compare(name, pos, vel, acc, setup.times)
-    _assert_same(planned, stepped)
+    _assert_same(planned, stepped, atol=0.0)  # bit for bit (module docstring)
     assert plan.references.chain is not None and plan.references.python_cycles == 0
     if name == "flight_swing":  # the references move
         sk = setup.robot.skeleton_idx
@@ -191,3 +198,29 @@ def test_a_planner_that_never_stepped_plans_its_first_cycle_itself() -> None:
     after = setup.planner.step(EEReference(p[0] - setup.base_position, v[0], a[0]), t)
     expected = reference.step(EEReference(p[0] - setup.base_position, v[0], a[0]), t)
     np.testing.assert_allclose(after.q_des, expected.q_des, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["dragon4", "dynarm3", "dynarm4x2"])
+def test_the_jacobian_derivative_is_pinocchios(name: str) -> None:
+    """The kernel's J̇ against Pinocchio's ``computeJointJacobiansTimeVariation`` at seeded random
+    states inside the joint limits: 1e-12 on every robot, bit for bit on dragon4 (the flights)."""
+    robot = RobotModel.from_file(ROOT / "robots" / name / "robot.yaml")
+    model, data = robot.model, robot.model.createData()
+    chain = revolute_chain(model)
+    assert chain is not None
+    rng = np.random.default_rng(7)
+    exact = 0
+    for _ in range(200):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        qd = rng.normal(scale=2.0, size=robot.nq)
+        pin.computeJointJacobiansTimeVariation(model, data, q, qd)
+        oMi, J, _ = forward_kinematics(chain, q, qd)
+        dJ = np.empty((6, robot.nq))
+        jacobian_derivative_pinocchio_order(
+            chain.parents, chain.placements_parent, chain.axes_local, q, qd, oMi, J, dJ
+        )
+        reference = as_6xn(data.dJ)
+        np.testing.assert_allclose(dJ, reference, rtol=0.0, atol=1e-12)
+        exact += int(np.array_equal(dJ, reference))
+    if name == "dragon4":
+        assert exact == 200

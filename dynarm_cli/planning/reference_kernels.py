@@ -27,11 +27,12 @@ that cycle and calls it again from the next one.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from dynarm_cli.model.chain import chain_jacobian_derivative
 from dynarm_cli.planning.kernels import (
     ee_drift_world,
     pinv_acceleration,
@@ -53,6 +54,80 @@ IntArray = NDArray[np.intp]
 REF_Q_DES, REF_QD_DES, REF_QDD_FF = 0, 1, 2
 #: Gimbal modes of :func:`plan_open_loop_references`.
 GIMBALS_VERTICAL, GIMBALS_HOLD = 0, 1
+
+
+@njit(cache=True, nogil=True)
+def jacobian_derivative_pinocchio_order(
+    parents: IntArray,
+    placements_parent: FloatArray,
+    axes_local: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    oMi: FloatArray,
+    J: FloatArray,
+    dJ_out: FloatArray,
+) -> None:
+    """Pinocchio's ``data.dJ`` (6, Nq) at ``q`` [rad], ``qd`` [rad/s], in the order of operations
+    of its ``computeJointJacobiansTimeVariation``, so bit for bit on this build (tests).
+
+    ``oMi`` (Nj, 4, 4) and ``J`` (6, Nq) are the chain's placements and world Jacobian at q
+    (:func:`~dynarm_cli.model.chain.chain_placements`, :func:`~dynarm_cli.model.chain.chain_jacobian`:
+    Pinocchio's to the bit within the joint limits). Per joint i, as Pinocchio: the body velocity
+    in the joint frame vᵢ = Sᵢ q̇ᵢ + ⁱXₚ v_parent (``liMi.actInv``: Rᵀ (v − p × ω), Rᵀ ω, with
+    liMi = placement · R(axis, qᵢ)), its world motion ovᵢ = ᵒXᵢ vᵢ (R v + p × R ω, R ω) and the
+    column ovᵢ × Jᵢ. Eigen sums a 3×3 product's rows 0-1 left to right (one packet) and row 2 as
+    a₀ + (a₁ + a₂) (halves); :func:`~dynarm_cli.model.chain.chain_jacobian_derivative` (the
+    closed loop's) sums the same terms in world frame, equal to ~1e-15.
+    """
+    nj = parents.shape[0]
+    v_local = np.zeros((nj, 6))  # (v, ω) of each body in its joint frame
+    P = placements_parent
+    for j in range(1, nj):
+        k = j - 1
+        u0, u1, u2 = axes_local[j, 0], axes_local[j, 1], axes_local[j, 2]
+        v = v_local[j]
+        w = parents[j]
+        if w > 0:
+            # liMi rotation A = placement rotation · R(axis, q), as chain_placements computes it
+            c, s = math.cos(q[k]), math.sin(q[k])
+            t = 1.0 - c
+            r00, r01, r02 = c + t * u0 * u0, t * u0 * u1 - s * u2, t * u0 * u2 + s * u1
+            r10, r11, r12 = t * u1 * u0 + s * u2, c + t * u1 * u1, t * u1 * u2 - s * u0
+            r20, r21, r22 = t * u2 * u0 - s * u1, t * u2 * u1 + s * u0, c + t * u2 * u2
+            A = np.empty((3, 3))
+            for r in range(3):
+                A[r, 0] = P[j, r, 0] * r00 + P[j, r, 1] * r10 + P[j, r, 2] * r20
+                A[r, 1] = P[j, r, 0] * r01 + P[j, r, 1] * r11 + P[j, r, 2] * r21
+                A[r, 2] = P[j, r, 0] * r02 + P[j, r, 1] * r12 + P[j, r, 2] * r22
+            p0, p1, p2 = P[j, 0, 3], P[j, 1, 3], P[j, 2, 3]
+            pv = v_local[w]
+            x0 = pv[0] - (p1 * pv[5] - p2 * pv[4])
+            x1 = pv[1] - (p2 * pv[3] - p0 * pv[5])
+            x2 = pv[2] - (p0 * pv[4] - p1 * pv[3])
+            for i in range(3):  # Aᵀ x: a column of A, one packet and the last term
+                v[i] = (A[0, i] * x0 + A[1, i] * x1) + A[2, i] * x2
+                v[3 + i] = (A[0, i] * pv[3] + A[1, i] * pv[4]) + A[2, i] * pv[5]
+        v[3] += u0 * qd[k]
+        v[4] += u1 * qd[k]
+        v[5] += u2 * qd[k]
+        M = oMi[j]
+        w0 = (M[0, 0] * v[3] + M[0, 1] * v[4]) + M[0, 2] * v[5]
+        w1 = (M[1, 0] * v[3] + M[1, 1] * v[4]) + M[1, 2] * v[5]
+        w2 = M[2, 0] * v[3] + (M[2, 1] * v[4] + M[2, 2] * v[5])
+        l0 = (M[0, 0] * v[0] + M[0, 1] * v[1]) + M[0, 2] * v[2]
+        l1 = (M[1, 0] * v[0] + M[1, 1] * v[1]) + M[1, 2] * v[2]
+        l2 = M[2, 0] * v[0] + (M[2, 1] * v[1] + M[2, 2] * v[2])
+        o0, o1, o2 = M[0, 3], M[1, 3], M[2, 3]
+        l0 += o1 * w2 - o2 * w1
+        l1 += o2 * w0 - o0 * w2
+        l2 += o0 * w1 - o1 * w0
+        j0, j1, j2, a0, a1, a2 = J[0, k], J[1, k], J[2, k], J[3, k], J[4, k], J[5, k]
+        dJ_out[0, k] = (l1 * a2 - l2 * a1) + (w1 * j2 - w2 * j1)
+        dJ_out[1, k] = (l2 * a0 - l0 * a2) + (w2 * j0 - w0 * j2)
+        dJ_out[2, k] = (l0 * a1 - l1 * a0) + (w0 * j1 - w1 * j0)
+        dJ_out[3, k] = w1 * a2 - w2 * a1
+        dJ_out[4, k] = w2 * a0 - w0 * a2
+        dJ_out[5, k] = w0 * a1 - w1 * a0
 
 
 @njit(cache=True, nogil=True)
@@ -152,7 +227,9 @@ def plan_open_loop_references(
             qdd_ff[k] = 0.0
         if not pinv_velocity(J_ee, sk, damping, vel_world[j], qd_des, pinv, y, ee_vel):
             return j
-        chain_jacobian_derivative(parents, J, qd_des, dJ)
+        jacobian_derivative_pinocchio_order(
+            parents, placements_parent, axes_local, q, qd_des, oMi, J, dJ
+        )
         drift = ee_drift_world(J, dJ, qd_des, ee_mask, M_ee[:3, 3])
         pinv_acceleration(J_ee, sk, pinv, y, acc_world[j], drift, J_ee, False, qdd_ff)
         if n_v > 0:
