@@ -217,8 +217,9 @@ def test_the_jacobian_derivative_is_pinocchios(name: str) -> None:
         oMi, J, _ = forward_kinematics(chain, q, qd)
         dJ = np.empty((6, robot.nq))
         jacobian_derivative_pinocchio_order(
-            chain.parents, chain.placements_parent, chain.axes_local, q, qd, oMi, J, dJ
-        )
+            chain.parents, chain.placements_parent, chain.axes_local, q, qd, oMi, J, dJ,
+            np.empty((len(chain.parents), 6)),
+        )  # fmt: skip
         reference = as_6xn(data.dJ)
         np.testing.assert_allclose(dJ, reference, rtol=0.0, atol=1e-12)
         exact += int(np.array_equal(dJ, reference))

@@ -269,21 +269,28 @@ def eq7_acceleration(
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _parent_motion(
-    J: FloatArray, dJ: FloatArray, qd: FloatArray, qdd: FloatArray, support: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """World angular velocity [rad/s] and acceleration [rad/s²] of a link from Pinocchio's world
-    Jacobian ``J`` and its derivative ``dJ`` (rows [v; ω]), masked by the link's supporting joints."""
-    w = np.zeros(3)
-    wd = np.zeros(3)
+    J: FloatArray,
+    dJ: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    support: FloatArray,
+    w: FloatArray,
+    wd: FloatArray,
+) -> None:
+    """World angular velocity [rad/s] and acceleration [rad/s²] of a link into ``w``, ``wd`` (3,)
+    from Pinocchio's world Jacobian ``J`` and its derivative ``dJ`` (rows [v; ω]), masked by the
+    link's supporting joints."""
+    for i in range(3):
+        w[i] = 0.0
+        wd[i] = 0.0
     for k in range(qd.shape[0]):
         if support[k] == 0.0:
             continue
         for i in range(3):
             w[i] += J[3 + i, k] * qd[k]
             wd[i] += J[3 + i, k] * qdd[k] + dJ[3 + i, k] * qd[k]
-    return w, wd
 
 
 @njit(cache=True, nogil=True)
@@ -345,9 +352,10 @@ def vertical_thrust_angles_from_jacobians(
     """
     n = slots.shape[0]
     motions = np.empty((2 * n, 3))  # rows 2g, 2g + 1: ω, ω̇ of gimbal g's parent, local frame
+    w_world, wd_world = np.empty(3), np.empty(3)
     for g in range(n):
         R = rotations_parent_world[g]
-        w_world, wd_world = _parent_motion(J, dJ, qd, qdd, support[g])
+        _parent_motion(J, dJ, qd, qdd, support[g], w_world, wd_world)
         for i in range(3):
             motions[2 * g, i] = R[0, i] * w_world[0] + R[1, i] * w_world[1] + R[2, i] * w_world[2]
             motions[2 * g + 1, i] = (

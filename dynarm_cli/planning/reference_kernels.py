@@ -66,13 +66,15 @@ def jacobian_derivative_pinocchio_order(
     oMi: FloatArray,
     J: FloatArray,
     dJ_out: FloatArray,
+    v_local_out: FloatArray,
 ) -> None:
     """Pinocchio's ``data.dJ`` (6, Nq) at ``q`` [rad], ``qd`` [rad/s], in the order of operations
     of its ``computeJointJacobiansTimeVariation``, so bit for bit on this build (tests).
 
     ``oMi`` (Nj, 4, 4) and ``J`` (6, Nq) are the chain's placements and world Jacobian at q
     (:func:`~dynarm_cli.model.chain.chain_placements`, :func:`~dynarm_cli.model.chain.chain_jacobian`:
-    Pinocchio's to the bit within the joint limits). Per joint i, as Pinocchio: the body velocity
+    Pinocchio's to the bit within the joint limits); ``v_local_out`` (Nj, 6) receives the bodies'
+    velocities (v, ω) in their joint frames (Pinocchio's ``data.v``). Per joint i, as Pinocchio: the body velocity
     in the joint frame vᵢ = Sᵢ q̇ᵢ + ⁱXₚ v_parent (``liMi.actInv``: Rᵀ (v − p × ω), Rᵀ ω, with
     liMi = placement · R(axis, qᵢ)), its world motion ovᵢ = ᵒXᵢ vᵢ (R v + p × R ω, R ω) and the
     column ovᵢ × Jᵢ. Eigen sums a 3×3 product's rows 0-1 left to right (one packet) and row 2 as
@@ -80,7 +82,7 @@ def jacobian_derivative_pinocchio_order(
     closed loop's) sums the same terms in world frame, equal to ~1e-15.
     """
     nj = parents.shape[0]
-    v_local = np.zeros((nj, 6))  # (v, ω) of each body in its joint frame
+    v_local = v_local_out
     P = placements_parent
     for j in range(1, nj):
         k = j - 1
@@ -94,19 +96,26 @@ def jacobian_derivative_pinocchio_order(
             r00, r01, r02 = c + t * u0 * u0, t * u0 * u1 - s * u2, t * u0 * u2 + s * u1
             r10, r11, r12 = t * u1 * u0 + s * u2, c + t * u1 * u1, t * u1 * u2 - s * u0
             r20, r21, r22 = t * u2 * u0 - s * u1, t * u2 * u1 + s * u0, c + t * u2 * u2
-            A = np.empty((3, 3))
-            for r in range(3):
-                A[r, 0] = P[j, r, 0] * r00 + P[j, r, 1] * r10 + P[j, r, 2] * r20
-                A[r, 1] = P[j, r, 0] * r01 + P[j, r, 1] * r11 + P[j, r, 2] * r21
-                A[r, 2] = P[j, r, 0] * r02 + P[j, r, 1] * r12 + P[j, r, 2] * r22
-            p0, p1, p2 = P[j, 0, 3], P[j, 1, 3], P[j, 2, 3]
             pv = v_local[w]
+            p0, p1, p2 = P[j, 0, 3], P[j, 1, 3], P[j, 2, 3]
             x0 = pv[0] - (p1 * pv[5] - p2 * pv[4])
             x1 = pv[1] - (p2 * pv[3] - p0 * pv[5])
             x2 = pv[2] - (p0 * pv[4] - p1 * pv[3])
-            for i in range(3):  # Aᵀ x: a column of A, one packet and the last term
-                v[i] = (A[0, i] * x0 + A[1, i] * x1) + A[2, i] * x2
-                v[3 + i] = (A[0, i] * pv[3] + A[1, i] * pv[4]) + A[2, i] * pv[5]
+            for i in range(3):  # Aᵀ x: column i of A, one packet and the last term
+                if i == 0:
+                    b0, b1, b2 = r00, r10, r20
+                elif i == 1:
+                    b0, b1, b2 = r01, r11, r21
+                else:
+                    b0, b1, b2 = r02, r12, r22
+                a0 = P[j, 0, 0] * b0 + P[j, 0, 1] * b1 + P[j, 0, 2] * b2  # A[0, i]
+                a1 = P[j, 1, 0] * b0 + P[j, 1, 1] * b1 + P[j, 1, 2] * b2  # A[1, i]
+                a2 = P[j, 2, 0] * b0 + P[j, 2, 1] * b1 + P[j, 2, 2] * b2  # A[2, i]
+                v[i] = (a0 * x0 + a1 * x1) + a2 * x2
+                v[3 + i] = (a0 * pv[3] + a1 * pv[4]) + a2 * pv[5]
+        else:
+            for i in range(6):
+                v[i] = 0.0
         v[3] += u0 * qd[k]
         v[4] += u1 * qd[k]
         v[5] += u2 * qd[k]
@@ -188,6 +197,7 @@ def plan_open_loop_references(
     oMi = np.empty((nj, 4, 4))
     J = np.empty((6, nq))
     dJ = np.empty((6, nq))
+    v_local = np.zeros((nj, 6))
     J_ee = np.zeros((3, nq))
     pinv, y, ee_vel = np.empty((ns, 3)), np.empty(3), np.empty(3)
     rotations = np.empty((n_gimbals, 3, 3))
@@ -228,7 +238,7 @@ def plan_open_loop_references(
         if not pinv_velocity(J_ee, sk, damping, vel_world[j], qd_des, pinv, y, ee_vel):
             return j
         jacobian_derivative_pinocchio_order(
-            parents, placements_parent, axes_local, q, qd_des, oMi, J, dJ
+            parents, placements_parent, axes_local, q, qd_des, oMi, J, dJ, v_local
         )
         drift = ee_drift_world(J, dJ, qd_des, ee_mask, M_ee[:3, 3])
         pinv_acceleration(J_ee, sk, pinv, y, acc_world[j], drift, J_ee, False, qdd_ff)
