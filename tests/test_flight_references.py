@@ -225,3 +225,16 @@ def test_the_jacobian_derivative_is_pinocchios(name: str) -> None:
         exact += int(np.array_equal(dJ, reference))
     if name == "dragon4":
         assert exact == 200
+
+
+def test_compiled_false_is_the_per_cycle_planner() -> None:
+    setup = _setup("flight_swing")
+    times = setup.times[:40]
+    pos, vel, acc = setup.trajectory.sample_many(times)
+    plan = JointReferencePlan(
+        setup.planner, setup.base_position, pos, vel, acc, times, compiled=False
+    )
+    planned = _planned(plan, len(times))
+    stepped = _stepped(_setup("flight_swing").planner, setup.base_position, pos, vel, acc, times)
+    np.testing.assert_array_equal(planned, stepped)
+    assert plan.references.chain is None and plan.references.python_cycles == 40

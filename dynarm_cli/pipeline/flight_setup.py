@@ -9,8 +9,9 @@ decides q̈ (base rows included), τ and the thrust vectors so that the base sta
 follow.
 
 Those references do not depend on the measured state (the planner runs open loop on the target),
-so a simulation plans them ahead of the cycles, block by block (:class:`JointReferencePlan`), as
-the fixed-base closed loop plans its IK targets (issue 14, :mod:`dynarm_cli.planning.targets`).
+so a simulation plans them ahead of the cycles, block by block (:class:`JointReferencePlan`), each
+block in one compiled call (:mod:`dynarm_cli.planning.references`), as the fixed-base closed loop
+plans its IK targets (issue 14, :mod:`dynarm_cli.planning.targets`).
 """
 
 from __future__ import annotations
@@ -225,9 +226,7 @@ class JointReferencePlan:
         compiled: bool = True,
     ) -> None:
         self.planner = planner
-        self.references = OpenLoopReferences(planner)
-        if not compiled:
-            self.references.chain = None
+        self.references = OpenLoopReferences(planner, compiled)
         self._pos = np.ascontiguousarray(np.asarray(pos_world, dtype=float) - base_position)
         self._vel = np.ascontiguousarray(vel_world, dtype=float)
         self._acc = np.ascontiguousarray(acc_world, dtype=float)

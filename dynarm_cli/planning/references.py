@@ -51,15 +51,16 @@ class OpenLoopReferences:
     """The open-loop references of ``planner``'s next cycles, a block at a time, in cycle order.
 
     ``planner`` is stepped by this object only (its warm start is carried between blocks, so
-    after a block it continues where the block stopped).
+    after a block it continues where the block stopped). ``compiled=False`` steps the planner in
+    every cycle (the reference path).
     """
 
-    def __init__(self, planner: JointPlanner) -> None:
+    def __init__(self, planner: JointPlanner, compiled: bool = True) -> None:
         self.planner = planner
         robot, settings = planner.robot, planner.settings
-        self.chain: RevoluteChain | None = (
-            revolute_chain(robot.model) if open_loop_references_supported(robot, settings) else None
-        )
+        supported = compiled and open_loop_references_supported(robot, settings)
+        #: The chain of the compiled plan; None: every cycle through the planner.
+        self.chain: RevoluteChain | None = revolute_chain(robot.model) if supported else None
         #: Cycles planned through :meth:`JointPlanner.step` (the first, fallbacks; diagnostics).
         self.python_cycles = 0
         model = robot.model

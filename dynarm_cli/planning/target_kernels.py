@@ -9,7 +9,8 @@ geometry at q_des (the world joint axes and the gimbals' parent-link rotations),
 kinematics of :mod:`dynarm_cli.model.chain` instead of ~6 Python-level Pinocchio and kernel calls
 per cycle.
 
-It stops at the first cycle it cannot finish alone — a step that leaves the joint limits or meets
+The Newton loop is :func:`solve_ik_chain`, shared with the flight's open-loop plan ahead
+(:mod:`dynarm_cli.planning.reference_kernels`). It stops at the first cycle it cannot finish alone — a step that leaves the joint limits or meets
 a singular J Jᵀ + δI (the IK's bounded step is scipy's ``lsq_linear``), no convergence within the
 iteration cap (the IK's error), or singular planned rates (least squares) — and returns its index:
 the caller plans that cycle through the Pinocchio path and calls it again from the next one.
