@@ -61,13 +61,13 @@ def main() -> None:
             old_cpu.append(c_old)
             new_cpu.append(c_new)
             worst = max(worst, float(np.abs(r_old - r_new).max()))
-            exact = exact and bool(np.array_equal(r_old, r_new))
+            exact = exact and bool(np.array_equal(r_old.view(np.uint64), r_new.view(np.uint64)))
         o, c = statistics.median(old), statistics.median(new)
         print(
             f"{name:13s} plan_time: per-cycle planner {o:6.2f} µs/cycle (min {min(old):6.2f}), "
             f"compiled {c:5.2f} (min {min(new):5.2f}), {o / c:4.1f}×; CPU incl. at(): "
             f"{statistics.median(old_cpu):6.2f} vs {statistics.median(new_cpu):5.2f} µs/cycle; "
-            f"max |Δ| {worst:.3g}{' (bit for bit)' if exact else ''}"
+            f"max |Δ| {worst:.3g}{' (bit for bit)' if exact else ' (zeros may differ in sign)'}"
         )
     sys.stdout.flush()
 

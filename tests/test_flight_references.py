@@ -3,7 +3,9 @@ planner stepped cycle by cycle (``JointPlanner.step``, open loop): on the shippe
 on a seeded random target path, across block boundaries, with held gimbals, and through a cycle the
 kernel hands back to the planner (the IK's bounded step at the joint limits).
 
-Bit for bit on the shipped flights (so their logs are unchanged); 1e-12 elsewhere: the kernel's
+Exact on the shipped flights (equal values, so their logged numbers are unchanged; the hover's
+bit for bit, the swing's pitch-joint q̇_des of 0 are −0.0 where the planner gives +0.0, the
+chain's Jacobian carrying other zero signs than Pinocchio's); 1e-12 elsewhere: the kernel's
 end-effector Jacobian (the chain's J + ω × p) rounds differently from Pinocchio's
 ``computeFrameJacobian`` in general postures (~1e-16; exact at the shipped ones, whose link pitches
 are 0 while the end effector moves), and the IK and q̇_des follow (measured ≤ 1e-15).
@@ -87,7 +89,9 @@ def test_the_compiled_plan_is_the_stepped_planner_on_the_shipped_flights(name: s
     setup = _setup(name)
     pos, vel, acc = setup.trajectory.sample_many(setup.times)
     planned, stepped, plan = _compare(name, pos, vel, acc, setup.times)
-    _assert_same(planned, stepped, atol=0.0)  # bit for bit (module docstring)
+    _assert_same(planned, stepped, atol=0.0)  # equal values (module docstring)
+    if name == "flight_hover":  # to the bit, zeros' signs included
+        np.testing.assert_array_equal(planned.view(np.uint64), stepped.view(np.uint64))
     assert plan.references.chain is not None and plan.references.python_cycles == 0
     if name == "flight_swing":  # the references move
         sk = setup.robot.skeleton_idx
