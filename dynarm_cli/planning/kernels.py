@@ -195,7 +195,7 @@ def pinv_acceleration(
 
 @njit(cache=True, nogil=True)
 def _angles(
-    rotations_parent_world: Sequence[FloatArray],
+    rotations_parent_world: Sequence[FloatArray] | FloatArray,
     angular_parent_local: Sequence[FloatArray] | FloatArray,
     slots: IntArray,
     q_out: FloatArray,
@@ -269,21 +269,28 @@ def eq7_acceleration(
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _parent_motion(
-    J: FloatArray, dJ: FloatArray, qd: FloatArray, qdd: FloatArray, support: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """World angular velocity [rad/s] and acceleration [rad/s²] of a link from Pinocchio's world
-    Jacobian ``J`` and its derivative ``dJ`` (rows [v; ω]), masked by the link's supporting joints."""
-    w = np.zeros(3)
-    wd = np.zeros(3)
+    J: FloatArray,
+    dJ: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    support: FloatArray,
+    w: FloatArray,
+    wd: FloatArray,
+) -> None:
+    """World angular velocity [rad/s] and acceleration [rad/s²] of a link into ``w``, ``wd`` (3,)
+    from Pinocchio's world Jacobian ``J`` and its derivative ``dJ`` (rows [v; ω]), masked by the
+    link's supporting joints."""
+    for i in range(3):
+        w[i] = 0.0
+        wd[i] = 0.0
     for k in range(qd.shape[0]):
         if support[k] == 0.0:
             continue
         for i in range(3):
             w[i] += J[3 + i, k] * qd[k]
             wd[i] += J[3 + i, k] * qdd[k] + dJ[3 + i, k] * qd[k]
-    return w, wd
 
 
 @njit(cache=True, nogil=True)
@@ -329,7 +336,7 @@ def vertical_thrust_angles_from_jacobians(
     dJ: FloatArray,
     qd: FloatArray,
     qdd: FloatArray,
-    rotations_parent_world: tuple[FloatArray, ...],
+    rotations_parent_world: tuple[FloatArray, ...] | FloatArray,
     support: FloatArray,
     slots: IntArray,
     q_out: FloatArray,
@@ -338,15 +345,17 @@ def vertical_thrust_angles_from_jacobians(
 ) -> None:
     """:func:`vertical_thrust_angles` with the parent links' motion from the world Jacobians.
 
-    ``support[g]`` (Nq,) is 1 at the joints that move gimbal g's parent link; ``J``, ``dJ`` as in
+    ``rotations_parent_world``: a tuple of (3, 3) or a (G, 3, 3) array. ``support[g]`` (Nq,) is 1
+    at the joints that move gimbal g's parent link; ``J``, ``dJ`` as in
     :func:`ee_drift_world`. The local angular velocity and acceleration are ᴸRᵀ ω and ᴸRᵀ ω̇
     (d/dt(Rᵀω) = Rᵀω̇ since Ṙᵀω = −Rᵀ[ω]×ω = 0).
     """
     n = slots.shape[0]
     motions = np.empty((2 * n, 3))  # rows 2g, 2g + 1: ω, ω̇ of gimbal g's parent, local frame
+    w_world, wd_world = np.empty(3), np.empty(3)
     for g in range(n):
         R = rotations_parent_world[g]
-        w_world, wd_world = _parent_motion(J, dJ, qd, qdd, support[g])
+        _parent_motion(J, dJ, qd, qdd, support[g], w_world, wd_world)
         for i in range(3):
             motions[2 * g, i] = R[0, i] * w_world[0] + R[1, i] * w_world[1] + R[2, i] * w_world[2]
             motions[2 * g + 1, i] = (
