@@ -28,6 +28,7 @@ import numpy as np
 
 from dynarm_cli.interrupts import deferred_signals
 from dynarm_cli.log import cdr
+from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore
 from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
 from dynarm_cli.log.records import StepRecord
 from dynarm_cli.log.step_template import StepTemplate
@@ -123,20 +124,33 @@ def _stamped_f64_encoder(frame_id: str, count: int) -> Callable[[bytes, bytes], 
     return encode
 
 
+#: zstd level of a flight log unless one is given (docs/log-format.md, "Compression"): zstd's
+#: fast level -1 compresses a flight chunk ~3x faster than level 3 to within ~2 % of its size.
+FLIGHT_ZSTD_LEVEL = -1
+
+
 class FlightLogWriter(McapLogWriter):
-    """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`)."""
+    """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`);
+    zstd at :data:`FLIGHT_ZSTD_LEVEL` unless another compression or level is given."""
 
     #: Write steps from a byte template (:class:`~dynarm_cli.log.step_template.StepTemplate`);
     #: ``False``: every step through the channel encoders (the reference path, the same file).
     use_template = True
 
     def __init__(self, path: Path, meta: Any, *, sim: bool, **kwargs: Any) -> None:
+        if kwargs.get("compression", "zstd") == "zstd" and kwargs.get("compression_level") is None:
+            kwargs["compression_level"] = FLIGHT_ZSTD_LEVEL
         self._flight = flight_channels(meta.rotor_names, sim)
         self._template: StepTemplate | None = None
+        self._store: ChunkStore | None = None
         super().__init__(path, meta, **kwargs)
 
-    def _start(self, chunk_size: int, compression: str) -> None:
-        super()._start(chunk_size, compression)
+    def _start(self, chunk_size: int, compression: str, level: int | None) -> None:
+        super()._start(chunk_size, compression, level)
+        if isinstance(self._writer, ChunkedWriter) and ChunkStore.supports(self._writer):
+            # the open chunk in numpy: every step's messages go there (the same file)
+            self._store = ChunkStore(self._writer)
+            self._appender = self._store
         schemas = {
             t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
             for t in (POSE_STAMPED, TWIST_STAMPED)
@@ -192,7 +206,12 @@ class FlightLogWriter(McapLogWriter):
         if template is None or self._closed:
             super().write_step(rec)
             # (a log drawing the robot has steps of different sizes: not templated)
-            if self._steps == 1 and self.use_template and self._appender and self._scene is None:
+            if (
+                self._steps == 1
+                and self.use_template
+                and self._store is not None
+                and self._scene is None
+            ):
                 self._template = StepTemplate.build(self._emitters, rec)
             return
         t = float(rec.t)
@@ -203,15 +222,16 @@ class FlightLogWriter(McapLogWriter):
             super().write_step(rec)  # its error message
             return
         with deferred_signals():
-            self._check(rec)
+            assert self._store is not None
             stamp = cdr.stamp_bytes(t_ns)
-            assert self._appender is not None
             try:
-                done = template.append(self._appender, rec, stamp, t_ns, self._steps)
+                done = template.put(self._store, rec, stamp, t_ns, self._steps)
             except BaseException:
                 self._broken = True
                 raise
-            if not done:  # the step does not fit the open chunk: the ordinary path
+            if not done:  # not the first step's arrays: checked, then the ordinary path
+                self._check(rec)
+                template.check_sizes(rec)
                 super().write_step(rec)
                 return
             self._steps += 1

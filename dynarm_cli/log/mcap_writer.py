@@ -25,8 +25,6 @@ from types import TracebackType
 from typing import IO
 
 import numpy as np
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 
 from dynarm_cli.interrupts import Interrupted, add_note, deferred_signals
 from dynarm_cli.log import cdr
@@ -57,6 +55,7 @@ from dynarm_cli.log.channels import (
     VECTOR3_STAMPED,
     Channel,
 )
+from dynarm_cli.log.chunk_store import COMPRESSIONS, ZSTD_LEVELS, ChunkStore, open_writer
 from dynarm_cli.log.integrity import scenario_sha256
 from dynarm_cli.log.mcap_fast import ChunkAppender
 from dynarm_cli.log.msgdefs import ros2_msgdef
@@ -73,11 +72,6 @@ from dynarm_cli.log.scene_writer import SceneWriter
 
 _LIBRARY = "dynarm-log"
 _JOINT_STATE_ARRAYS = ("position", "velocity", "effort")
-_COMPRESSION = {
-    "zstd": CompressionType.ZSTD,
-    "lz4": CompressionType.LZ4,
-    "none": CompressionType.NONE,
-}
 
 #: ``(stamp bytes, record) -> message bytes`` for one channel.
 _Emit = Callable[[bytes, StepRecord], bytes]
@@ -139,6 +133,21 @@ def meta_to_metadata(
     return data
 
 
+def check_compression(compression: str, level: int | None) -> None:
+    """Raise ``ValueError`` for an unknown chunk compression, or a level it does not take."""
+    if compression not in COMPRESSIONS:
+        raise ValueError(f"compression {compression!r}: must be one of {', '.join(COMPRESSIONS)}")
+    if level is None:
+        return
+    if compression != "zstd":
+        raise ValueError(f"compression level {level}: only zstd takes a level, not {compression}")
+    if type(level) is not int or level not in ZSTD_LEVELS:
+        raise ValueError(
+            f"compression level {level!r}: zstd takes an integer "
+            f"{ZSTD_LEVELS.start}..{ZSTD_LEVELS.stop - 1}"
+        )
+
+
 def status_level(status: str, flagged: bool) -> int:
     """``DiagnosticStatus.level`` of a step: 2 error status, 1 flagged, 0 otherwise."""
     if status in ERROR_STATUSES:
@@ -193,6 +202,8 @@ class McapLogWriter:
         meta: run description; fixes the joint and rotor order of every step.
         keep_partial: on an exception, keep the steps written so far as a closed partial log.
         compression: MCAP chunk compression, ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
+        compression_level: zstd's level (:data:`~dynarm_cli.log.chunk_store.ZSTD_LEVELS`;
+            ``None``: 3, the ``mcap`` library's); only with ``"zstd"``.
         chunk_size: MCAP chunk size [bytes].
         scene: the robot's URDF and frame tree: when given, the log also carries
             ``/robot_description``, ``/tf_static``, ``/tf``, ``/dynarm/thrust_markers`` and
@@ -202,7 +213,7 @@ class McapLogWriter:
             ``0`` writes the static channels only.
 
     Raises:
-        ValueError: unknown compression, or a negative or non-finite ``tf_rate_hz``.
+        ValueError: unknown compression or level, or a negative or non-finite ``tf_rate_hz``.
     """
 
     def __init__(
@@ -212,12 +223,12 @@ class McapLogWriter:
         *,
         keep_partial: bool = False,
         compression: str = "zstd",
+        compression_level: int | None = None,
         chunk_size: int = 1024 * 1024,
         scene: RobotScene | None = None,
         tf_rate_hz: float = DEFAULT_TF_RATE_HZ,
     ) -> None:
-        if compression not in _COMPRESSION:
-            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}")
+        check_compression(compression, compression_level)
         if not (math.isfinite(tf_rate_hz) and tf_rate_hz >= 0.0):
             raise ValueError(f"tf_rate_hz must be a finite number >= 0 [Hz], got {tf_rate_hz!r}")
         self.scene = scene
@@ -238,18 +249,18 @@ class McapLogWriter:
         self._sizes = {"joints": meta.nq, "rotors": meta.nr, "xyz": 3}
         self._emitters: list[tuple[int, _Emit]] = []
         self._file: IO[bytes] | None = None
-        self._appender: ChunkAppender | None = None
+        self._appender: ChunkAppender | ChunkStore | None = None
         check_replaceable(self.path)
         self._tmp = create_temp(self.path)
         try:
-            self._start(chunk_size, compression)
+            self._start(chunk_size, compression, compression_level)
         except BaseException as exc:
             self._discard(exc)
             raise
 
     # -- setup ---------------------------------------------------------------------------------
 
-    def _start(self, chunk_size: int, compression: str) -> None:
+    def _start(self, chunk_size: int, compression: str, level: int | None) -> None:
         """Open the temporary file and write the header, schemas, attachment and channels."""
         meta = self.meta
         msgdefs = {t: ros2_msgdef(t).encode("utf-8") for t in MESSAGE_TYPES}  # may load rosbags
@@ -257,10 +268,11 @@ class McapLogWriter:
             SceneWriter.prepare(self.scene)
         with deferred_signals():
             self._file = open(self._tmp, "wb")  # noqa: SIM115 - closed in _finalise/_discard
-            self._writer = McapWriter(
+            self._writer = open_writer(
                 self._file,
+                compression=compression,
+                level=level,
                 chunk_size=chunk_size,
-                compression=_COMPRESSION[compression],
                 enable_crcs=True,
                 # CRC of the whole data section (header, chunks, metadata, attachments), checked
                 # by every read (log/integrity.py)

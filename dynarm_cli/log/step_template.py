@@ -34,10 +34,10 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from dynarm_cli.log.mcap_fast import OP_MESSAGE, ChunkAppender
+from dynarm_cli.log.chunk_store import ChunkStore, put_step
+from dynarm_cli.log.mcap_fast import OP_MESSAGE
 
 Emit = Callable[[bytes, Any], bytes]
 _HEADER = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log time, publish time
@@ -67,19 +67,23 @@ def _mutated(value: Any) -> Any:
     return None
 
 
-@njit(cache=True, nogil=True)
-def scatter_bytes(
-    template: NDArray[np.uint8],
-    dst: NDArray[np.intp],
-    src: NDArray[np.intp],
-    source: NDArray[np.uint8],
-) -> NDArray[np.uint8]:
-    """A copy of ``template`` with ``out[dst[i]] = source[src[i]]`` (numpy's fancy-index
-    scatter of a few thousand bytes, ~4 µs, in one loop)."""
-    out = template.copy()
-    for i in range(dst.shape[0]):
-        out[dst[i]] = source[src[i]]
-    return out
+_SHAPE = operator.attrgetter("shape")
+_DTYPE = operator.attrgetter("dtype")
+_NO_BYTES = np.zeros(0, dtype=np.uint8)
+
+
+def _no_scalars(_rec: Any) -> tuple[()]:
+    return ()
+
+
+def _getter(names: list[str]) -> Callable[[Any], tuple[Any, ...]]:
+    """``rec -> tuple of its fields`` (a tuple for one or no name too)."""
+    if not names:
+        return _no_scalars
+    get = operator.attrgetter(*names)
+    if len(names) == 1:
+        return lambda rec: (get(rec),)
+    return get
 
 
 class StepTemplate:
@@ -111,13 +115,70 @@ class StepTemplate:
         self._memos: list[dict[tuple[Any, ...], bytes]] = [{} for _ in dynamic]
         self._order = self._message_order()
         self._source_size = source_size  # bytes of a step's source: values, stamp, header tail
-        # the per-step source is built in place: every field fetched in one call, the values
-        # concatenated into a float64 view of one preallocated buffer
-        self._getter = operator.attrgetter(*[name for name, _ in fields])
-        self._is_array = [is_array for _, is_array in fields]
-        self._source_buf = np.zeros(source_size, dtype=np.uint8)
-        self._values_end = source_size - _STAMP.size - _STEP_FIELDS.size
-        self._source_values = self._source_buf[: self._values_end].view(np.float64)
+        # the per-step source: the float64 arrays' bytes (one join), the float fields, the
+        # stamp and the header tail; the arrays are checked by shape and dtype (two maps)
+        names = [name for name, is_array in fields if is_array]
+        scalar_names = [name for name, is_array in fields if not is_array]
+        self._arrays = _getter(names)
+        self._scalars = _getter(scalar_names)
+        self._tail = struct.Struct(f"<{len(scalar_names)}d")
+        self._shapes: list[tuple[int, ...]] = []
+        self._dtypes = [np.dtype(np.float64)] * len(names)
+        self._keys_of = _getter(keys)
+        self._memo_all = bool(dynamic) and all(memo)
+        self._memo_records: dict[tuple[Any, ...], tuple[NDArray[np.uint8], Any]] = {}
+        self._plan = np.zeros((0, 4), dtype=np.int64)
+        self._runs = np.zeros((0, 4), dtype=np.int64)
+        self._dynamic_rows = np.zeros(0, dtype=np.intp)
+        self._plan_ends: Any = None
+        self._absent: Callable[[Any], tuple[Any, ...]] = _no_scalars
+        self._nones: tuple[None, ...] = ()
+
+    def _store_layout(self, shapes: dict[str, tuple[int, ...]]) -> None:
+        """The plan and runs of :func:`~dynarm_cli.log.chunk_store.put_step` (``shapes``: the
+        first step's array shapes)."""
+        fields = self._fields
+        self._shapes = [shapes[name] for name, is_array in fields if is_array]
+        sizes = [int(np.prod(shapes[name])) if is_array else 1 for name, is_array in fields]
+        old_start = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        order = [k for k, (_, a) in enumerate(fields) if a] + [
+            k for k, (_, a) in enumerate(fields) if not a
+        ]
+        new_start = np.zeros(len(fields), dtype=np.int64)
+        at = 0
+        for k in order:
+            new_start[k] = at
+            at += sizes[k]
+        n_values = 8 * at
+        value_of = np.zeros(at, dtype=np.int64)  # old value index -> new value index
+        for k, size in enumerate(sizes):
+            value_of[old_start[k] : old_start[k] + size] = new_start[k] + np.arange(size)
+        src = self._src.astype(np.int64)
+        is_value = src < n_values
+        src[is_value] = 8 * value_of[src[is_value] // 8] + src[is_value] % 8
+        records, slots, _ = self._order
+        rows_of_static = [j for j in range(len(records)) if j not in set(slots)]
+        starts = np.asarray(self._static_offsets, dtype=np.int64)
+        static = np.searchsorted(starts, self._dst, side="right") - 1
+        row = np.asarray(rows_of_static, dtype=np.int64)[static]
+        offset = self._dst - starts[static]
+        by = np.lexsort((offset, row))
+        row, offset, src = row[by], offset[by], src[by]
+        new_run = np.ones(row.size, dtype=bool)
+        new_run[1:] = (
+            (row[1:] != row[:-1]) | (offset[1:] != offset[:-1] + 1) | (src[1:] != src[:-1] + 1)
+        )
+        heads = np.flatnonzero(new_run)
+        lengths = np.diff(np.append(heads, row.size))
+        self._runs = np.stack([row[heads], offset[heads], src[heads], lengths], axis=1)
+        ends = np.append(starts, self._template.size)
+        plan = np.zeros((len(records), 4), dtype=np.int64)
+        for s_index, j in enumerate(rows_of_static):
+            plan[j] = (0, ends[s_index], ends[s_index + 1], records[j][0])
+        for j in slots:
+            plan[j] = (1, 0, 0, records[j][0])
+        self._plan = plan
+        self._dynamic_rows = np.asarray(slots, dtype=np.intp)
 
     # -- finding the layout --------------------------------------------------------------------
 
@@ -209,10 +270,14 @@ class StepTemplate:
         ]
         template = np.frombuffer(b"".join(template_parts), dtype=np.uint8).copy()
         source_size = n_values + 8 + _STEP_FIELDS.size
-        return cls(
+        out = cls(
             fields, template, np.concatenate(dst), np.concatenate(src), static_ids,
             static_offsets, dynamic, keys, memo, source_size,
         )  # fmt: skip
+        out._store_layout({name: getattr(rec, name).shape for name, a in fields if a})
+        absent = [f.name for f in dataclasses.fields(rec) if getattr(rec, f.name) is None]
+        out._absent, out._nones = _getter(absent), (None,) * len(absent)
+        return out
 
     @staticmethod
     def _layout(
@@ -300,6 +365,18 @@ class StepTemplate:
                 static += 1
         return records, slots, cuts
 
+    def check_sizes(self, rec: Any) -> None:
+        """Raise ``ValueError`` when ``rec``'s float fields hold another number of values than
+        the first step's (their messages would not be the channels' any more)."""
+        count = sum(np.size(getattr(rec, name)) for name, _ in self._fields)
+        expected = self._source_size - _STAMP.size - _STEP_FIELDS.size
+        if 8 * count != expected:
+            sizes = {name: np.size(getattr(rec, name)) for name, _ in self._fields}
+            raise ValueError(
+                f"StepRecord at t={rec.t}: its float fields hold {count} values, "
+                f"the log started with {expected // 8} (sizes now: {sizes})"
+            )
+
     @property
     def dynamic_channels(self) -> list[int]:
         """Channel ids encoded by their own encoders every step."""
@@ -307,40 +384,68 @@ class StepTemplate:
 
     # -- per step ------------------------------------------------------------------------------
 
-    def append(self, appender: ChunkAppender, rec: Any, stamp: bytes, t_ns: int, seq: int) -> bool:
-        """Append the step's messages to the writer's open chunk, as
-        :meth:`~dynarm_cli.log.mcap_fast.ChunkAppender.add_messages` would; ``False`` (nothing
-        written) when they do not all fit the chunk."""
-        got = self._getter(rec)
-        if len(self._is_array) == 1:
-            got = (got,)
-        values = [v if is_array else (v,) for v, is_array in zip(got, self._is_array, strict=True)]
-        source = self._source_buf
+    def put(self, store: ChunkStore, rec: Any, stamp: bytes, t_ns: int, seq: int) -> bool:
+        """Write the step's messages into ``store``'s open chunk, as ``Writer.add_message`` would
+        one after another; ``False`` (nothing written) when a float field is not the float64
+        array of the first step's shape (the caller takes its ordinary path)."""
+        arrays = self._arrays(rec)
         try:
-            np.concatenate(values, axis=None, out=self._source_values, casting="same_kind")
-        except ValueError:  # another number of values (the message below), or not floats
-            count = sum(np.size(v) for v in values)
-            if count == self._source_values.size:
-                raise
-            sizes = {name: np.size(getattr(rec, name)) for name, _ in self._fields}
-            raise ValueError(
-                f"StepRecord at t={rec.t}: its float fields hold {count} values, "
-                f"the log started with {self._source_values.size} (sizes now: {sizes})"
-            ) from None
-        source[self._values_end :] = np.frombuffer(
-            stamp + _STEP_FIELDS.pack(seq, t_ns, t_ns), dtype=np.uint8
-        )
-        static = scatter_bytes(self._template, self._dst, self._src, source).tobytes()
-        records, slots, cuts = self._order
-        if not slots:
-            return appender.add_records(static, records, t_ns)
-        records = records.copy()
-        parts, start = [], 0
-        key: tuple[Any, ...] | None = tuple([getattr(rec, name) for name in self._keys])
+            if (
+                list(map(_SHAPE, arrays)) != self._shapes
+                or list(map(_DTYPE, arrays)) != self._dtypes
+            ):
+                return False
+            source = b"".join(
+                [
+                    *arrays,
+                    self._tail.pack(*self._scalars(rec)),
+                    stamp,
+                    _STEP_FIELDS.pack(seq, t_ns, t_ns),
+                ]
+            )
+        except (AttributeError, TypeError, BufferError, struct.error):
+            return False  # not an array (a list of floats), not contiguous, not a number
+        if self._absent(rec) != self._nones:  # an optional field set that the log has not
+            return False
+        dynamic, size = self._dynamic_records(rec, stamp)
+        store.reserve(size, self._plan.shape[0])
+        fill = put_step(
+            store.buf, store.fill, self._template, self._plan, self._runs,
+            np.frombuffer(source, dtype=np.uint8), dynamic, store.table, store.count, t_ns,
+        )  # fmt: skip
+        store.committed(fill, store.count + self._plan.shape[0])
+        return True
+
+    def _dynamic_records(self, rec: Any, stamp: bytes) -> tuple[NDArray[np.uint8], int]:
+        """The dynamic messages' records of the step (their step fields 0) one after another,
+        and the step's size [bytes]; ``self._plan``'s dynamic rows are set to them."""
+        if not self._dynamic:
+            return _NO_BYTES, self._template.size
+        key: tuple[Any, ...] | None = self._keys_of(rec)
         try:
             hash(key)
         except TypeError:  # an unhashable field value (a list): no memo this step
             key = None
+        if key is not None and self._memo_all:
+            found = self._memo_records.get(key)
+            if found is None:
+                if len(self._memo_records) >= MEMO_SIZE:
+                    self._memo_records.clear()
+                found = self._memo_records[key] = self._encode_dynamic(rec, stamp, key)
+        else:
+            found = self._encode_dynamic(rec, stamp, key)
+        records, ends = found
+        if ends is not self._plan_ends:
+            self._plan[self._dynamic_rows, 1] = ends[:-1]
+            self._plan[self._dynamic_rows, 2] = ends[1:]
+            self._plan_ends = ends
+        return records, self._template.size + int(ends[-1])
+
+    def _encode_dynamic(
+        self, rec: Any, stamp: bytes, key: tuple[Any, ...] | None
+    ) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:
+        """(the dynamic records, their bounds) of ``rec`` (memoised per channel where it may)."""
+        records: list[bytes] = []
         for k, (_, channel_id, emit) in enumerate(self._dynamic):
             if key is not None and self._memo[k]:
                 memos = self._memos[k]
@@ -351,10 +456,6 @@ class StepTemplate:
                     data = memos[key] = emit(stamp, rec)
             else:
                 data = emit(stamp, rec)
-            record = _HEADER.pack(OP_MESSAGE, 22 + len(data), channel_id, seq, t_ns, t_ns) + data
-            records[slots[k]] = (channel_id, len(record))
-            parts.append(static[start : cuts[k]])
-            parts.append(record)
-            start = cuts[k]
-        parts.append(static[start:])
-        return appender.add_records(b"".join(parts), records, t_ns)
+            records.append(_HEADER.pack(OP_MESSAGE, 22 + len(data), channel_id, 0, 0, 0) + data)
+        ends = np.concatenate([[0], np.cumsum([len(r) for r in records])]).astype(np.int64)
+        return np.frombuffer(b"".join(records), dtype=np.uint8), ends

@@ -53,7 +53,14 @@ def flight_to_files(
         if isinstance(rec, FlightStepRecord):
             last[:] = [rec]
 
-    with FlightLogWriter(log_path, meta, sim=kind == "sim", keep_partial=True) as writer:
+    with FlightLogWriter(
+        log_path,
+        meta,
+        sim=kind == "sim",
+        keep_partial=True,
+        compression=s.log.compression,
+        compression_level=s.log.compression_level,
+    ) as writer:
         if kind == "plan":
             outcome: object = run_flight_plan(s, sink, progress, setup=setup)
         else:

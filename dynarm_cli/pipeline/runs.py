@@ -84,9 +84,16 @@ def log_scene(s: Scenario) -> RobotScene:
 
 
 def _writer(s: Scenario, log_path: Path, meta: LogMeta) -> McapLogWriter:
-    """The run's log writer, drawing the robot at the scenario's ``log.tf_rate_hz``."""
+    """The run's log writer, drawing the robot at the scenario's ``log.tf_rate_hz``, compressed
+    as ``log.compression`` / ``log.compression_level`` say."""
     return McapLogWriter(
-        log_path, meta, keep_partial=True, scene=log_scene(s), tf_rate_hz=s.log.tf_rate_hz
+        log_path,
+        meta,
+        keep_partial=True,
+        scene=log_scene(s),
+        tf_rate_hz=s.log.tf_rate_hz,
+        compression=s.log.compression,
+        compression_level=s.log.compression_level,
     )
 
 

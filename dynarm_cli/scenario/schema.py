@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, StrictBool, StrictInt, StrictStr, field_validator
+from pydantic import Field, StrictBool, StrictInt, StrictStr, ValidationInfo, field_validator
 
 from dynarm_cli.scenario.expect import Bound, check_expect_key
 from dynarm_cli.scenario.tasks import Task
@@ -306,6 +306,27 @@ class LogConfig(Frozen):
         le=MAX_RATE_HZ,
         description="rate of /tf and the thrust markers, 0 = static channels only [Hz]",
     )
+    compression: Literal["zstd", "lz4", "none"] = Field(
+        default="zstd", description="MCAP chunk compression: zstd, lz4 or none"
+    )
+    compression_level: StrictInt | None = Field(
+        default=None,
+        ge=-7,
+        le=22,
+        description=(
+            "zstd level, integer -7..22 (negative: zstd's fast levels); unset = 3 for a "
+            "fixed-base log, -1 for a flight log"
+        ),
+    )
+
+    @field_validator("compression_level")
+    @classmethod
+    def _level_is_zstd(cls, level: int | None, info: ValidationInfo) -> int | None:
+        """Only zstd takes a level."""
+        compression = info.data.get("compression")
+        if level is not None and compression != "zstd":
+            raise ValueError(f"applies to log.compression: zstd only, not {compression}")
+        return level
 
 
 # --------------------------------------------------------------------------------------------
@@ -336,7 +357,10 @@ class ScenarioSpec(Frozen):
     sim: SimConfig = Field(default_factory=SimConfig, description="mapping")
     limits: Limits = Field(default_factory=Limits, description="mapping with key max_memory_mib")
     flight: FlightConfig = Field(default_factory=FlightConfig, description="mapping")
-    log: LogConfig = Field(default_factory=LogConfig, description="mapping with key tf_rate_hz")
+    log: LogConfig = Field(
+        default_factory=LogConfig,
+        description="mapping with keys tf_rate_hz, compression, compression_level",
+    )
     expect: dict[str, Bound] = Field(
         default_factory=dict,
         description='mapping summary metric -> {min, max} (docs/sweeps.md, "Gates in CI")',

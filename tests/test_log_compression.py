@@ -1,0 +1,196 @@
+"""log/chunk_store.py and ``log.compression``: the flight log's open chunk in numpy writes the
+``mcap`` library's bytes, and every compression reads back through every reader."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import Writer as McapWriter
+
+from dynarm_cli.log import McapLogWriter, read_log
+from dynarm_cli.log import chunk_store, mcap_fast
+from dynarm_cli.log import mcap_writer as writer_module
+from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore, group_messages
+from dynarm_cli.log.flight_channels import (
+    FLIGHT_ZSTD_LEVEL,
+    FlightLogWriter,
+    FlightStepRecord,
+    read_flight_series,
+)
+from dynarm_cli.log.flight_read import read_flight_arrays
+from dynarm_cli.log.records import LogMeta
+from dynarm_cli.log.verify import verify_log
+from tests.test_log import assert_log_equals, make_meta, make_records
+
+FLIGHT_FIELDS = ("base_pose", "base_pose_target", "base_twist", "base_twist_target")
+
+
+def flight_records(meta: LogMeta, n: int, seed: int) -> list[FlightStepRecord]:
+    """``n`` seeded flight steps (statuses and limits vary: the dynamic channel)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for rec in make_records(meta, n, seed, sim=True):
+        base = {f.name: getattr(rec, f.name) for f in dataclasses.fields(rec)}
+        out.append(
+            FlightStepRecord(
+                **base,
+                base_pose=rng.normal(size=7),
+                base_pose_target=rng.normal(size=7),
+                base_twist=rng.normal(size=6),
+                base_twist_target=rng.normal(size=6),
+                thrust_vec=rng.normal(size=(meta.nr, 3)),
+                base_pose_meas=rng.normal(size=7),
+                base_twist_meas=rng.normal(size=6),
+            )
+        )
+    return out
+
+
+def write_flight(path: Path, meta: LogMeta, recs: list[Any], **kw: Any) -> FlightLogWriter:
+    with FlightLogWriter(path, meta, sim=True, **kw) as log:
+        for rec in recs:
+            log.write_step(rec)
+    return log
+
+
+@pytest.fixture
+def library_writer(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every log through ``mcap.writer.Writer.add_message`` and the library's chunk finish."""
+
+    def plain(stream: Any, *, compression: str, level: int | None, **kw: Any) -> Any:
+        assert level in (None, 3)
+        return McapWriter(stream, compression=chunk_store._TYPES[compression], **kw)
+
+    monkeypatch.setattr(writer_module, "open_writer", plain)
+    monkeypatch.setattr(mcap_fast.ChunkAppender, "supports", staticmethod(lambda w: False))
+
+
+@pytest.fixture(scope="module")
+def flight() -> tuple[LogMeta, list[FlightStepRecord]]:
+    meta = make_meta(6, 4, kind="sim")
+    return meta, flight_records(meta, 60, seed=7)
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+@pytest.mark.parametrize("chunk_size", [1024 * 1024, 20_000, 3000, 1])
+def test_flight_store_writes_the_librarys_bytes(
+    flight: tuple[LogMeta, list[FlightStepRecord]],
+    tmp_path: Path,
+    request: pytest.FixtureRequest,
+    compression: str,
+    chunk_size: int,
+) -> None:
+    """Byte for byte ``Writer.add_message``'s file, steps crossing chunks included."""
+    meta, recs = flight
+    kw: dict[str, Any] = {"compression": compression, "chunk_size": chunk_size}
+    if compression == "zstd":
+        kw["compression_level"] = 3  # the library's level
+    fast = write_flight(tmp_path / "fast.mcap", meta, recs, **kw)
+    assert fast._store is not None and fast._template is not None
+    request.getfixturevalue("library_writer")
+    slow = write_flight(tmp_path / "slow.mcap", meta, recs, **kw)
+    assert slow._store is None and slow._appender is None  # really the library's path
+    assert (tmp_path / "fast.mcap").read_bytes() == (tmp_path / "slow.mcap").read_bytes()
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_fixed_base_log_keeps_the_librarys_bytes(
+    tmp_path: Path, request: pytest.FixtureRequest, compression: str
+) -> None:
+    """A fixed-base log (the library's chunk builder, compressed by ChunkedWriter) is unchanged."""
+    meta = make_meta(4, 2, kind="sim")
+    records = make_records(meta, 50, seed=3, sim=True)
+    paths = []
+    for name in ("ours", "library"):
+        if name == "library":
+            request.getfixturevalue("library_writer")
+        path = tmp_path / f"{name}.mcap"
+        with McapLogWriter(path, meta, compression=compression, chunk_size=4000) as log:
+            for rec in records:
+                log.write_step(rec)
+        paths.append(path)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("compression", "level"),
+    [("zstd", None), ("zstd", 1), ("zstd", -1), ("zstd", -7), ("zstd", 19), ("lz4", None),
+     ("none", None)],
+)  # fmt: skip
+def test_every_compression_reads_back_through_every_reader(
+    flight: tuple[LogMeta, list[FlightStepRecord]],
+    tmp_path: Path,
+    compression: str,
+    level: int | None,
+) -> None:
+    meta, recs = flight
+    path = tmp_path / "sim.mcap"
+    write_flight(path, meta, recs, compression=compression, compression_level=level)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None
+        names = {ci.compression for ci in summary.chunk_indexes}
+        assert names == {"" if compression == "none" else compression}
+        count = sum(1 for _ in reader.iter_messages())  # the mcap library's own reader
+    assert count == len(recs) * len(summary.channels)
+    log = read_log(path)  # mcap_fast's chunk reader
+    assert_log_equals(log, meta, recs)
+    assert verify_log(path).ok  # chunk CRCs, counts, data-section and summary CRCs
+    for series in (
+        read_flight_arrays(path, meta.rotor_names),
+        read_flight_series(path, meta.rotor_names),
+    ):
+        for name in FLIGHT_FIELDS:
+            np.testing.assert_array_equal(series[name], np.array([getattr(r, name) for r in recs]))
+        np.testing.assert_array_equal(series["thrust_vec"], np.array([r.thrust_vec for r in recs]))
+
+
+def test_flight_log_default_is_zstd_at_the_flight_level(
+    flight: tuple[LogMeta, list[FlightStepRecord]], tmp_path: Path
+) -> None:
+    meta, recs = flight
+    write_flight(tmp_path / "a.mcap", meta, recs)
+    write_flight(tmp_path / "b.mcap", meta, recs, compression_level=FLIGHT_ZSTD_LEVEL)
+    write_flight(tmp_path / "c.mcap", meta, recs, compression_level=3)
+    a, b, c = ((tmp_path / f"{n}.mcap").read_bytes() for n in "abc")
+    assert a == b and a != c
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"compression": "gzip"}, r"compression 'gzip': must be one of zstd, lz4, none"),
+        ({"compression": "lz4", "compression_level": 1}, r"only zstd takes a level, not lz4"),
+        ({"compression_level": 23}, r"zstd takes an integer -7\.\.22"),
+        ({"compression_level": 1.5}, r"zstd takes an integer -7\.\.22"),
+    ],
+)
+def test_writer_refuses_an_unknown_compression(
+    tmp_path: Path, kw: dict[str, Any], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        McapLogWriter(tmp_path / "x.mcap", make_meta(3, 2), **kw)
+    assert not list(tmp_path.iterdir())  # nothing left behind
+
+
+def test_group_messages_matches_the_librarys_indices() -> None:
+    rows = np.array([[5, 10, 0, 40], [2, 10, 40, 80], [5, 11, 80, 120], [9, 11, 120, 130],
+                     [2, 12, 130, 170]], dtype=np.int64)  # fmt: skip
+    order, counts, entries = group_messages(rows)
+    assert order.tolist() == [5, 2, 9] and counts.tolist() == [2, 2, 1]
+    assert entries.tolist() == [[10, 0], [11, 80], [10, 40], [12, 130], [11, 120]]
+
+
+def test_store_refuses_a_library_writer(tmp_path: Path) -> None:
+    with open(tmp_path / "x.mcap", "wb") as f:
+        assert not ChunkStore.supports(McapWriter(f))
+        assert ChunkStore.supports(ChunkedWriter(f, compression="zstd", level=None))
+        assert not ChunkStore.supports(
+            ChunkedWriter(f, compression="zstd", level=None, use_chunking=False)
+        )
