@@ -12,8 +12,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer as McapWriter
 
-from dynarm_cli.log import McapLogWriter, read_log
-from dynarm_cli.log import chunk_store, mcap_fast
+from dynarm_cli.log import McapLogWriter, chunk_store, mcap_fast, read_log
 from dynarm_cli.log import mcap_writer as writer_module
 from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore, group_messages
 from dynarm_cli.log.flight_channels import (
@@ -194,3 +193,118 @@ def test_store_refuses_a_library_writer(tmp_path: Path) -> None:
         assert not ChunkStore.supports(
             ChunkedWriter(f, compression="zstd", level=None, use_chunking=False)
         )
+
+
+# -- through the commands: a short flight simulated with each log.compression ----------------
+
+COMPRESSION_KEYS = {
+    "zstd": "log:\n  compression: zstd\n  compression_level: 3\n",
+    "lz4": "log:\n  compression: lz4\n",
+    "none": "log:\n  compression: none\n",
+}
+
+
+@pytest.fixture(scope="module")
+def flight_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """``sim.mcap`` of a 0.2 s hover, one per compression."""
+    from dynarm_cli.cli.main import main
+    from tests.conftest import ROOT
+
+    text = (ROOT / "scenarios" / "flight_hover.yaml").read_text(encoding="utf-8")
+    assert "hold_after: 9.9" in text
+    text = text.replace("hold_after: 9.9", "hold_after: 0.1")
+    out: dict[str, Path] = {}
+    for name, keys in COMPRESSION_KEYS.items():
+        folder = tmp_path_factory.mktemp(name)
+        scenario = folder / "hover.yaml"
+        scenario.write_text(text + keys, encoding="utf-8")
+        assert main(["simulate", str(scenario), "-o", str(folder / "sim")]) == 0
+        out[name] = folder / "sim" / "sim.mcap"
+    return out
+
+
+def test_every_command_reads_every_compression(
+    flight_runs: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dynarm_cli.cli.main import main
+
+    csv: dict[str, str] = {}
+    for name, log in flight_runs.items():
+        with open(log, "rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary is not None
+        assert {ci.compression for ci in summary.chunk_indexes} == {"" if name == "none" else name}
+        assert main(["info", str(log), "--verify"]) == 0
+        out = tmp_path / name
+        assert main(["export", str(log), "-o", str(out / "s.csv")]) == 0
+        csv[name] = (out / "s.csv").read_text(encoding="utf-8")
+        assert main(["export", str(log), "--format", "rosbag2", "-o", str(out / "bag")]) == 0
+        assert main(["analyze", str(log), "-o", str(out / "analysis"), "--no-report"]) == 0
+        assert main(["report", str(log), "-o", str(out / "report"), "--format", "html"]) == 0
+        assert (out / "report" / "report.html").exists()
+    capsys.readouterr()
+    assert csv["lz4"] == csv["zstd"] == csv["none"]  # the same run, the same values
+    logs = {name: read_log(path) for name, path in flight_runs.items()}
+    for name in ("lz4", "none"):
+        for field in ("t", "q", "tau", "thrust"):
+            np.testing.assert_array_equal(getattr(logs[name], field), getattr(logs["zstd"], field))
+
+
+def test_truncated_log_of_every_compression_is_refused_in_one_line(
+    flight_runs: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A log cut short (no summary, no end magic) is refused and `info --verify` says why,
+    whatever its compression; one with a flipped chunk byte fails its checks."""
+    from dynarm_cli.cli.main import main
+    from dynarm_cli.errors import LogFormatError
+
+    for name, log in flight_runs.items():
+        data = log.read_bytes()
+        cut = tmp_path / f"{name}_cut.mcap"
+        cut.write_bytes(data[: len(data) // 2])
+        with pytest.raises(LogFormatError):
+            read_log(cut)
+        assert main(["info", str(cut), "--verify"]) != 0
+        assert "is truncated or was not closed" in capsys.readouterr().out
+        with open(log, "rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary is not None
+        chunk = summary.chunk_indexes[0]
+        flipped = bytearray(data)
+        flipped[chunk.chunk_start_offset + chunk.chunk_length - 40] ^= 0x10
+        bad = tmp_path / f"{name}_flipped.mcap"
+        bad.write_bytes(bytes(flipped))
+        assert not verify_log(bad).ok
+        with pytest.raises(LogFormatError):
+            read_log(bad)
+
+
+def test_scenario_compression_keys(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from dynarm_cli.cli.main import main
+    from dynarm_cli.errors import ScenarioError
+    from dynarm_cli.scenario import load_scenario
+    from tests.conftest import ROOT
+
+    src = (ROOT / "scenarios" / "fig5_case_C.yaml").read_text(encoding="utf-8")
+    for keys, pattern in (
+        ("log:\n  compression: gzip\n", r"log\.compression.*zstd.*lz4.*none"),
+        (
+            "log:\n  compression: lz4\n  compression_level: 1\n",
+            r"log\.compression_level.*zstd only",
+        ),
+        ("log:\n  compression_level: 30\n", r"log\.compression_level.*22"),
+    ):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(src + keys, encoding="utf-8")
+        with pytest.raises(ScenarioError, match=pattern):
+            load_scenario(bad)
+        assert main(["plan", str(bad), "-o", str(tmp_path / "out")]) != 0
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "log.compression" in err[0]
+        assert not (tmp_path / "out").exists()
+    good = tmp_path / "good.yaml"
+    good.write_text(src + "log:\n  compression: zstd\n  compression_level: -3\n", encoding="utf-8")
+    s = load_scenario(good)
+    assert (s.log.compression, s.log.compression_level) == ("zstd", -3)
+    default = load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml").log
+    assert (default.compression, default.compression_level) == ("zstd", None)

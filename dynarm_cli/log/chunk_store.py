@@ -123,25 +123,47 @@ class ChunkedWriter(McapWriter):
         )  # fmt: skip
 
     def _Writer__finalize_chunk(self) -> None:  # noqa: N802 - overrides the library's method
-        """The library's chunk finish, compressing with :attr:`_compress`; the messages come
-        from :attr:`store` when it is set."""
+        """The library's chunk finish, compressing with :attr:`_compress`; with a
+        :attr:`store`, every message it holds (the writer's ``finish``)."""
         lib: Any = self  # the library's private members
         builder = lib._Writer__chunk_builder
         if not builder:
             return
+        if self.store is not None:
+            self.finish_chunks(final=True)
+            return
+        if builder.num_messages == 0:
+            return
+        start_time, end_time = builder.message_start_time, builder.message_end_time
+        self._write_chunk(builder.end(), start_time, end_time, None)
+        builder.reset()
+
+    def finish_chunks(self, *, final: bool) -> None:
+        """Write the :attr:`store`'s chunks that end past the chunk size, cut where
+        ``Writer.add_message`` cuts (``final``: then the rest as the last chunk)."""
         store = self.store
-        index_blob = b""
-        index_offsets: list[tuple[int, int]] = []
-        if store is not None:
-            taken = store.take_chunk()
-            if taken is None:
-                return
-            chunk_data, start_time, end_time, index_blob, index_offsets = taken
-        else:
-            if builder.num_messages == 0:
-                return
-            start_time, end_time = builder.message_start_time, builder.message_end_time
-            chunk_data = builder.end()
+        assert store is not None
+        while True:
+            cut = store.cut()
+            if cut is None:
+                if not final or store.count == 0:
+                    return
+                cut = store.count
+            data, start_time, end_time, index = store.take_chunk(cut)
+            self._write_chunk(data, start_time, end_time, index)
+            store.chunk_written()
+
+    def _write_chunk(
+        self,
+        chunk_data: Any,
+        start_time: int,
+        end_time: int,
+        index: tuple[bytes, list[tuple[int, int]]] | None,
+    ) -> None:
+        """The rest of the library's chunk finish: the chunk record, its message indices (the
+        store's ``index`` records and their offsets; ``None``: the chunk builder's), the chunk
+        index and the statistics' chunk count."""
+        lib: Any = self
         lib._Writer__statistics.chunk_count += 1
         compressed = self._compress(chunk_data)
         chunk = Chunk(
@@ -171,21 +193,18 @@ class ChunkedWriter(McapWriter):
         lib._Writer__flush()
         index_start = stream.tell()
         if lib._Writer__index_types & IndexType.MESSAGE:
-            if store is not None:
-                for channel_id, at in index_offsets:
+            if index is not None:
+                blob, offsets = index
+                for channel_id, at in offsets:
                     chunk_index.message_index_offsets[channel_id] = index_start + at
-                records.write(index_blob)
+                records.write(blob)
             else:
-                for channel_id, index in builder.message_indices.items():
+                for channel_id, message_index in lib._Writer__chunk_builder.message_indices.items():
                     chunk_index.message_index_offsets[channel_id] = index_start + records.count
-                    index.write(records)
+                    message_index.write(records)
         chunk_index.message_index_length = records.count
         lib._Writer__flush()
         lib._Writer__chunk_indices.append(chunk_index)
-        if store is None:
-            builder.reset()
-        else:
-            store.chunk_written()
 
 
 def _copy_bytes_intrinsic(
@@ -213,24 +232,26 @@ _copy_bytes: Any = intrinsic(_copy_bytes_intrinsic)
 @njit(cache=True, nogil=True)
 def put_step(
     buf: NDArray[np.uint8],
-    fill: int,
+    state: NDArray[np.int64],
     template: NDArray[np.uint8],
     plan: NDArray[np.int64],
     runs: NDArray[np.int64],
     source: NDArray[np.uint8],
     dynamic: NDArray[np.uint8],
     table: NDArray[np.int64],
-    count: int,
     time_ns: int,
-) -> int:
-    """Write one step's message records at ``buf[fill:]`` and their rows at ``table[count:]``;
-    the new fill.
+) -> None:
+    """Write one step's message records at ``buf[fill:]`` and their rows at ``table[count:]``,
+    then count the step: ``state`` = (fill, count, steps, last time [ns]) of a
+    :class:`ChunkStore`, updated here at the end, so that the step is in the store whole or not
+    at all (a signal's Python handler runs between bytecodes, never inside this call).
 
     ``plan`` rows (one per record, in order): (0, start, end, channel) for ``template[start:
     end]``, (1, start, end, channel) for ``dynamic[start:end]`` (its header's step fields are
     set from the source); ``runs`` rows (record, offset in it, source offset, length), by record:
     the bytes of the step's ``source`` (values, stamp, step fields) each record takes.
     """
+    fill, count = state[0], state[1]
     if fill + (template.shape[0] + dynamic.shape[0]) > buf.shape[0]:
         raise ValueError("put_step: the step does not fit the buffer")
     tail = source.shape[0] - _TAIL_SIZE
@@ -252,7 +273,10 @@ def put_step(
         table[count, 3] = fill + n
         count += 1
         fill += n
-    return fill
+    state[0] = fill
+    state[1] = count
+    state[2] += 1
+    state[3] = time_ns
 
 
 class ChunkStore:
@@ -271,11 +295,20 @@ class ChunkStore:
         self.chunk_size = int(lib._Writer__chunk_size)
         self.buf = np.zeros(self.chunk_size + step_bytes, dtype=np.uint8)
         self.table = np.zeros((1024, 4), dtype=np.int64)
-        self.fill = 0  # bytes of the open chunk
-        self.count = 0  # its messages
-        self._cut: int | None = None  # messages of the chunk being finished (None: all)
+        #: bytes and messages of the open chunk, steps written, last step's time [ns] (-1: none)
+        self.state = np.array([0, 0, 0, -1], dtype=np.int64)
         self._rest = (0, 0)  # (bytes, messages) of the chunk taken
         writer.store = self
+
+    @property
+    def fill(self) -> int:
+        """Bytes of the open chunk."""
+        return int(self.state[0])
+
+    @property
+    def count(self) -> int:
+        """Messages of the open chunk."""
+        return int(self.state[1])
 
     @staticmethod
     def supports(writer: Any) -> bool:
@@ -312,7 +345,7 @@ class ChunkStore:
             grown[: self.fill] = self.buf[: self.fill]
             self.buf = grown
         self.buf[self.fill : self.fill + len(data)] = np.frombuffer(data, dtype=np.uint8)
-        self.fill += len(data)
+        self.state[0] += len(data)
 
     def add_messages(self, messages: list[tuple[int, bytes]], time_ns: int, sequence: int) -> None:
         """Append ``(channel id, data)`` messages logged and published at ``time_ns`` [ns], as
@@ -330,32 +363,31 @@ class ChunkStore:
             count += 1
             fill = end
         self.buf[self.fill : fill] = np.frombuffer(b"".join(parts), dtype=np.uint8)
-        self.committed(fill, count)
+        self.state[0], self.state[1] = fill, count
+        if fill > self.chunk_size:
+            self.finish_full_chunks()
 
-    def committed(self, fill: int, count: int) -> None:
-        """Take the bytes and rows written up to ``fill`` and ``count``; finish every chunk
-        that now ends past the chunk size (where the library would)."""
-        first = self.count
-        self.fill, self.count = fill, count
-        while fill > self.chunk_size:
-            ends = self.table[first:count, _END]
-            k = first + int(np.argmax(ends > self.chunk_size))
-            self._cut = k + 1
-            self._writer._Writer__finalize_chunk()
-            fill, count = self.fill, self.count
-            first = 0
+    def finish_full_chunks(self) -> None:
+        """Write the chunks that end past the chunk size (the last one stays open)."""
+        self._writer.finish_chunks(final=False)
+
+    def cut(self) -> int | None:
+        """Messages of the chunk to finish: up to the first one ending past the chunk size
+        (``Writer.add_message`` finishes the chunk after it), ``None`` when none does."""
+        if self.fill <= self.chunk_size:
+            return None
+        ends = self.table[: self.count, _END]
+        return int(np.argmax(ends > self.chunk_size)) + 1
 
     # -- finishing -----------------------------------------------------------------------------
 
-    def take_chunk(self) -> tuple[memoryview, int, int, bytes, list[tuple[int, int]]] | None:
-        """The finished chunk's (records, start and end time [ns], message index records, their
-        (channel id, offset)), the statistics counted; the rest stays open. ``None`` without
-        messages."""
+    def take_chunk(
+        self, cut: int
+    ) -> tuple[memoryview, int, int, tuple[bytes, list[tuple[int, int]]]]:
+        """The chunk of the first ``cut`` messages: (records, start and end time [ns], (message
+        index records, their (channel id, offset))), the statistics counted;
+        :meth:`chunk_written` then drops it, the rest stays open."""
         self.reserve(0, 0)
-        cut = self.count if self._cut is None else self._cut
-        self._cut = None
-        if cut == 0:
-            return None
         rows = self.table[:cut]
         end = int(rows[cut - 1, _END])
         data = self.buf.data[:end]  # read before the rest moves down
@@ -372,7 +404,7 @@ class ChunkStore:
             at += 15 + 16 * n
             row += n
         self._rest = (end, cut)
-        return data, start_time, end_time, b"".join(blob), offsets
+        return data, start_time, end_time, (b"".join(blob), offsets)
 
     def chunk_written(self) -> None:
         """Drop the finished chunk (:meth:`take_chunk`) from the buffer and the table."""
@@ -383,7 +415,7 @@ class ChunkStore:
         self.table[:kept] = self.table[cut : self.count]
         self.table[:kept, _OFFSET] -= end
         self.table[:kept, _END] -= end
-        self.fill, self.count = rest, kept
+        self.state[0], self.state[1] = rest, kept
 
     def _count(
         self, order: NDArray[np.int64], counts: NDArray[np.int64], start_time: int, end_time: int

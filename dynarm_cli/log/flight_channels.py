@@ -149,8 +149,10 @@ class FlightLogWriter(McapLogWriter):
         super()._start(chunk_size, compression, level)
         if isinstance(self._writer, ChunkedWriter) and ChunkStore.supports(self._writer):
             # the open chunk in numpy: every step's messages go there (the same file)
-            self._store = ChunkStore(self._writer)
-            self._appender = self._store
+            store = ChunkStore(self._writer)
+            store.state[2], store.state[3] = self._steps, self._last_ns
+            self._store = store
+            self._appender = store
         schemas = {
             t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
             for t in (POSE_STAMPED, TWIST_STAMPED)
@@ -221,21 +223,52 @@ class FlightLogWriter(McapLogWriter):
         if t_ns <= self._last_ns:
             super().write_step(rec)  # its error message
             return
-        with deferred_signals():
-            assert self._store is not None
-            stamp = cdr.stamp_bytes(t_ns)
-            try:
-                done = template.put(self._store, rec, stamp, t_ns, self._steps)
-            except BaseException:
-                self._broken = True
-                raise
-            if not done:  # not the first step's arrays: checked, then the ordinary path
-                self._check(rec)
-                template.check_sizes(rec)
-                super().write_step(rec)
-                return
-            self._steps += 1
-            self._last_ns = t_ns
+        store = self._store
+        assert store is not None
+        try:  # no critical section per step: put counts the step in one compiled call
+            done = template.put(store, rec, t_ns, self._steps)
+        except BaseException:
+            self._broken = True
+            raise
+        if not done:  # not the first step's arrays: checked, then the ordinary path
+            self._check(rec)
+            template.check_sizes(rec)
+            super().write_step(rec)
+            return
+        if store.state[0] > store.chunk_size:  # a chunk to finish: a critical section
+            with deferred_signals():
+                try:
+                    store.finish_full_chunks()
+                except BaseException:
+                    self._broken = True
+                    raise
+
+    # the step count and the last time live in the store's state (put_step counts a step)
+    @property
+    def _steps(self) -> int:
+        store = self.__dict__.get("_store")
+        return int(store.state[2]) if store is not None else self.__dict__.get("_plain_steps", 0)
+
+    @_steps.setter
+    def _steps(self, value: int) -> None:
+        store = self.__dict__.get("_store")
+        if store is not None:
+            store.state[2] = value
+        else:
+            self.__dict__["_plain_steps"] = value
+
+    @property
+    def _last_ns(self) -> int:
+        store = self.__dict__.get("_store")
+        return int(store.state[3]) if store is not None else self.__dict__.get("_plain_last", -1)
+
+    @_last_ns.setter
+    def _last_ns(self, value: int) -> None:
+        store = self.__dict__.get("_store")
+        if store is not None:
+            store.state[3] = value
+        else:
+            self.__dict__["_plain_last"] = value
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ is left to the caller's ordinary path (:meth:`StepTemplate.append` returns ``Fal
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import operator
 import struct
@@ -121,12 +122,14 @@ class StepTemplate:
         scalar_names = [name for name, is_array in fields if not is_array]
         self._arrays = _getter(names)
         self._scalars = _getter(scalar_names)
-        self._tail = struct.Struct(f"<{len(scalar_names)}d")
+        self._tail = struct.Struct(
+            f"<{len(scalar_names)}d{_STAMP.format[1:]}{_STEP_FIELDS.format[1:]}"
+        )
         self._shapes: list[tuple[int, ...]] = []
         self._dtypes = [np.dtype(np.float64)] * len(names)
         self._keys_of = _getter(keys)
         self._memo_all = bool(dynamic) and all(memo)
-        self._memo_records: dict[tuple[Any, ...], tuple[NDArray[np.uint8], Any]] = {}
+        self._memo_records: dict[tuple[Any, ...], tuple[NDArray[np.uint8], Any, int]] = {}
         self._plan = np.zeros((0, 4), dtype=np.int64)
         self._runs = np.zeros((0, 4), dtype=np.int64)
         self._dynamic_rows = np.zeros(0, dtype=np.intp)
@@ -384,43 +387,48 @@ class StepTemplate:
 
     # -- per step ------------------------------------------------------------------------------
 
-    def put(self, store: ChunkStore, rec: Any, stamp: bytes, t_ns: int, seq: int) -> bool:
+    def put(self, store: ChunkStore, rec: Any, t_ns: int, seq: int) -> bool:
         """Write the step's messages into ``store``'s open chunk, as ``Writer.add_message`` would
-        one after another; ``False`` (nothing written) when a float field is not the float64
-        array of the first step's shape (the caller takes its ordinary path)."""
+        one after another, and count it (one compiled call: the step is in the store whole or
+        not at all); ``False`` (nothing written) when a float field is not the float64 array of
+        the first step's shape (the caller takes its ordinary path). The caller finishes the
+        chunks that end past the chunk size (:meth:`ChunkedWriter.finish_chunks`)."""
         arrays = self._arrays(rec)
+        sec, nsec = divmod(t_ns, 1_000_000_000)
         try:
             if (
                 list(map(_SHAPE, arrays)) != self._shapes
                 or list(map(_DTYPE, arrays)) != self._dtypes
             ):
                 return False
+            # the values, then the float fields, the stamp and the header tail in one pack
             source = b"".join(
-                [
-                    *arrays,
-                    self._tail.pack(*self._scalars(rec)),
-                    stamp,
-                    _STEP_FIELDS.pack(seq, t_ns, t_ns),
-                ]
+                [*arrays, self._tail.pack(*self._scalars(rec), sec, nsec, seq, t_ns, t_ns)]
             )
         except (AttributeError, TypeError, BufferError, struct.error):
             return False  # not an array (a list of floats), not contiguous, not a number
         if self._absent(rec) != self._nones:  # an optional field set that the log has not
             return False
-        dynamic, size = self._dynamic_records(rec, stamp)
+        found = None
+        if self._memo_all:
+            with contextlib.suppress(TypeError):  # an unhashable field value: no memo this step
+                found = self._memo_records.get(self._keys_of(rec))
+        if found is None or found[1] is not self._plan_ends:
+            found = self._dynamic_records(rec, _STAMP.pack(sec, nsec))
+        dynamic, _, size = found
         store.reserve(size, self._plan.shape[0])
-        fill = put_step(
-            store.buf, store.fill, self._template, self._plan, self._runs,
-            np.frombuffer(source, dtype=np.uint8), dynamic, store.table, store.count, t_ns,
+        put_step(
+            store.buf, store.state, self._template, self._plan, self._runs,
+            np.frombuffer(source, dtype=np.uint8), dynamic, store.table, t_ns,
         )  # fmt: skip
-        store.committed(fill, store.count + self._plan.shape[0])
         return True
 
-    def _dynamic_records(self, rec: Any, stamp: bytes) -> tuple[NDArray[np.uint8], int]:
+    def _dynamic_records(self, rec: Any, stamp: bytes) -> tuple[NDArray[np.uint8], Any, int]:
         """The dynamic messages' records of the step (their step fields 0) one after another,
-        and the step's size [bytes]; ``self._plan``'s dynamic rows are set to them."""
+        their bounds and the step's size [bytes]; ``self._plan``'s dynamic rows are set to
+        them."""
         if not self._dynamic:
-            return _NO_BYTES, self._template.size
+            return _NO_BYTES, self._plan_ends, self._template.size
         key: tuple[Any, ...] | None = self._keys_of(rec)
         try:
             hash(key)
@@ -434,17 +442,18 @@ class StepTemplate:
                 found = self._memo_records[key] = self._encode_dynamic(rec, stamp, key)
         else:
             found = self._encode_dynamic(rec, stamp, key)
-        records, ends = found
+        ends = found[1]
         if ends is not self._plan_ends:
             self._plan[self._dynamic_rows, 1] = ends[:-1]
             self._plan[self._dynamic_rows, 2] = ends[1:]
             self._plan_ends = ends
-        return records, self._template.size + int(ends[-1])
+        return found
 
     def _encode_dynamic(
         self, rec: Any, stamp: bytes, key: tuple[Any, ...] | None
-    ) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:
-        """(the dynamic records, their bounds) of ``rec`` (memoised per channel where it may)."""
+    ) -> tuple[NDArray[np.uint8], NDArray[np.int64], int]:
+        """(the dynamic records, their bounds, the step's size [bytes]) of ``rec`` (memoised per
+        channel where it may)."""
         records: list[bytes] = []
         for k, (_, channel_id, emit) in enumerate(self._dynamic):
             if key is not None and self._memo[k]:
@@ -458,4 +467,5 @@ class StepTemplate:
                 data = emit(stamp, rec)
             records.append(_HEADER.pack(OP_MESSAGE, 22 + len(data), channel_id, 0, 0, 0) + data)
         ends = np.concatenate([[0], np.cumsum([len(r) for r in records])]).astype(np.int64)
-        return np.frombuffer(b"".join(records), dtype=np.uint8), ends
+        size = self._template.size + int(ends[-1])
+        return np.frombuffer(b"".join(records), dtype=np.uint8), ends, size
