@@ -308,3 +308,45 @@ def test_scenario_compression_keys(tmp_path: Path, capsys: pytest.CaptureFixture
     assert (s.log.compression, s.log.compression_level) == ("zstd", -3)
     default = load_scenario(ROOT / "scenarios" / "fig5_case_C.yaml").log
     assert (default.compression, default.compression_level) == ("zstd", None)
+
+
+@pytest.mark.parametrize("when", ["before", "after"])
+def test_a_signal_inside_a_templated_step_keeps_the_step_whole_or_out(
+    flight: tuple[LogMeta, list[FlightStepRecord]],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    when: str,
+) -> None:
+    """No per-step critical section: a SIGINT raised just before the step's compiled call
+    leaves the step out, one just after it keeps it; the partial log's ``steps`` equals every
+    channel's message count either way (chunks of 3000 bytes: the signal also meets finishes)."""
+    import signal
+
+    from dynarm_cli.interrupts import Interrupted, handle_signals
+    from dynarm_cli.log import step_template
+    from dynarm_cli.log.mcap_writer import partial_log_path
+
+    meta, recs = flight
+    kernel = step_template.put_step
+    calls: list[int] = []
+
+    def interrupted(*args: Any) -> None:
+        calls.append(1)
+        if len(calls) == 20 and when == "before":
+            signal.raise_signal(signal.SIGINT)
+        kernel(*args)
+        if len(calls) == 20 and when == "after":
+            signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(step_template, "put_step", interrupted)
+    path = tmp_path / "sim.mcap"
+    with pytest.raises(Interrupted), handle_signals():
+        write_flight(path, meta, recs, keep_partial=True, chunk_size=3000)
+    log = read_log(partial_log_path(path))
+    # step 0 takes the ordinary path (the template is found on it); compiled call k writes step k
+    assert not log.complete and log.n_steps == (20 if when == "before" else 21)
+    assert_log_equals(log, meta, recs[: log.n_steps])
+    with open(partial_log_path(path), "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics is not None
+    assert set(summary.statistics.channel_message_counts.values()) == {log.n_steps}

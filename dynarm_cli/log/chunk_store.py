@@ -38,6 +38,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
+from dynarm_cli.interrupts import deferred_signals
 from dynarm_cli.log.mcap_fast import OP_MESSAGE
 
 #: The chunk compressions of a dynarm log (scenario key ``log.compression``).
@@ -328,8 +329,9 @@ class ChunkStore:
         """Room for ``size`` more bytes and ``messages`` more messages; the records the library's
         chunk builder got meanwhile (schemas and channels registered) join the chunk first."""
         pending = self._builder.record_writer._buffer
-        if pending.tell():
-            self._put_bytes(self._builder.record_writer.end())
+        if pending.tell():  # (the first step's channels): taken and put as one
+            with deferred_signals():
+                self._put_bytes(self._builder.record_writer.end())
         if self.fill + size > self.buf.size:
             grown = np.zeros(2 * (self.fill + size), dtype=np.uint8)
             grown[: self.fill] = self.buf[: self.fill]

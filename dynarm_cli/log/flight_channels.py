@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from dynarm_cli.interrupts import deferred_signals
+from dynarm_cli.interrupts import Interrupted, deferred_signals
 from dynarm_cli.log import cdr
 from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore
 from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
@@ -227,6 +227,8 @@ class FlightLogWriter(McapLogWriter):
         assert store is not None
         try:  # no critical section per step: put counts the step in one compiled call
             done = template.put(store, rec, t_ns, self._steps)
+        except (Interrupted, KeyboardInterrupt):
+            raise  # raised between bytecodes: the step is in the store whole or not at all
         except BaseException:
             self._broken = True
             raise

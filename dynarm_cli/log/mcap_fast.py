@@ -119,28 +119,6 @@ class ChunkAppender:
             if offset + 31 + len(data) > self._chunk_size:
                 self._finalize()
 
-    def add_records(self, data: bytes, records: list[tuple[int, int]], time_ns: int) -> bool:
-        """Append complete message records logged at ``time_ns`` [ns] — their bytes ``data``, one
-        after another, ``records`` the (channel id, record length) of each — with
-        :meth:`add_messages`' bookkeeping (the same file). ``False``, nothing written, when they
-        do not all fit the open chunk (the caller then takes :meth:`add_messages`)."""
-        stats, builder = self._stats, self._builder
-        buf = builder.record_writer._buffer
-        offset = buf.tell()
-        if not records or offset + len(data) > self._chunk_size:
-            return False
-        _count_messages(stats, builder, time_ns, len(records))
-        counts, indices = stats.channel_message_counts, builder.message_indices
-        for channel_id, length in records:
-            counts[channel_id] += 1
-            index = indices.get(channel_id)
-            if not index:
-                index = indices[channel_id] = self._index_type(channel_id=channel_id, records=[])
-            index.records.append((time_ns, offset))
-            offset += length
-        buf.write(data)  # ends at or below the chunk size: no chunk to finish
-        return True
-
 
 def _message_index_type() -> Any:
     """``mcap.records.MessageIndex`` whose ``write`` packs all its (time, offset) entries in

@@ -3,9 +3,12 @@
 A dynarm log writes one message per channel per control step (31 on a flight simulation), and
 almost all of them have a fixed layout: their bytes are constants (CDR headers, frame ids, joint
 names, lengths) around the step's stamp and float64 values. :class:`StepTemplate` finds that
-layout once, from the writer's own encoders, and then builds a step's records with one
-``concatenate`` of the record's values and one scatter into a copy of the template, instead of
-calling every channel's encoder (~2–3 µs each) and appending each message on its own.
+layout once, from the writer's own encoders, and then writes a step's records with one ``join``
+of the record's float64 arrays (checked by shape and dtype), one ``struct`` pack of its float
+fields, stamp and header tail, and one compiled call
+(:func:`~dynarm_cli.log.chunk_store.put_step`: the template's records and the value runs copied
+straight into the open chunk), instead of calling every channel's encoder (~2–3 µs each) and
+appending each message on its own.
 
 How the layout is found, for each channel encoder ``emit(stamp, record)``:
 
@@ -19,10 +22,11 @@ How the layout is found, for each channel encoder ``emit(stamp, record)``:
   alone (not on the stamp or the values, checked on the probes), they are kept per their
   values (:data:`MEMO_SIZE`): a run has few distinct statuses.
 
-The records are appended to the MCAP writer's open chunk exactly as
-:class:`~dynarm_cli.log.mcap_fast.ChunkAppender` does (message indices, statistics; the file is
-byte for byte the same, ``tests/test_flight_loop.py``). A step that does not fit the open chunk
-is left to the caller's ordinary path (:meth:`StepTemplate.append` returns ``False``).
+The records go to a :class:`~dynarm_cli.log.chunk_store.ChunkStore` (the open chunk in numpy)
+as ``Writer.add_message`` would put them (message indices, statistics, the chunk cut; the file is
+byte for byte the same, ``tests/test_flight_loop.py``, ``tests/test_log_compression.py``). A
+record whose arrays are not the first step's (another shape or dtype, a list) is left to the
+caller's ordinary path (:meth:`StepTemplate.put` returns ``False``).
 """
 
 from __future__ import annotations
