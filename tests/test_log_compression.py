@@ -350,3 +350,17 @@ def test_a_signal_inside_a_templated_step_keeps_the_step_whole_or_out(
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics is not None
     assert set(summary.statistics.channel_message_counts.values()) == {log.n_steps}
+
+
+def test_store_cuts_after_the_first_message_past_the_chunk_size() -> None:
+    import io
+
+    writer = ChunkedWriter(io.BytesIO(), compression="none", level=None, chunk_size=100)
+    writer.start()
+    store = ChunkStore(writer)
+    assert store.cut() is None
+    store._put_bytes(b"x" * 150)  # records without messages (schemas) past the size
+    assert store.cut() is None
+    store.add_messages([(1, b"y" * 10), (1, b"z" * 10)], 5, 0)  # the first one ends past it
+    assert writer._Writer__statistics.chunk_count == 1  # type: ignore[attr-defined]
+    assert (store.count, store.fill) == (1, 41)  # the second message opens the next chunk

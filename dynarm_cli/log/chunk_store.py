@@ -378,8 +378,10 @@ class ChunkStore:
         (``Writer.add_message`` finishes the chunk after it), ``None`` when none does."""
         if self.fill <= self.chunk_size:
             return None
-        ends = self.table[: self.count, _END]
-        return int(np.argmax(ends > self.chunk_size)) + 1
+        crossing = self.table[: self.count, _END] > self.chunk_size
+        if not crossing.any():  # only records without messages past the size: none to cut
+            return None
+        return int(np.argmax(crossing)) + 1
 
     # -- finishing -----------------------------------------------------------------------------
 
