@@ -330,13 +330,14 @@ def test_a_signal_inside_a_templated_step_keeps_the_step_whole_or_out(
     kernel = step_template.put_step
     calls: list[int] = []
 
-    def interrupted(*args: Any) -> None:
+    def interrupted(*args: Any) -> int:
         calls.append(1)
         if len(calls) == 20 and when == "before":
             signal.raise_signal(signal.SIGINT)
-        kernel(*args)
+        done: int = kernel(*args)
         if len(calls) == 20 and when == "after":
             signal.raise_signal(signal.SIGINT)
+        return done
 
     monkeypatch.setattr(step_template, "put_step", interrupted)
     path = tmp_path / "sim.mcap"

@@ -241,11 +241,15 @@ def put_step(
     dynamic: NDArray[np.uint8],
     table: NDArray[np.int64],
     time_ns: int,
-) -> None:
+) -> int:
     """Write one step's message records at ``buf[fill:]`` and their rows at ``table[count:]``,
-    then count the step: ``state`` = (fill, count, steps, last time [ns]) of a
+    then count the step: ``state`` = (fill, count, steps, last time [ns], chunk size) of a
     :class:`ChunkStore`, updated here at the end, so that the step is in the store whole or not
     at all (a signal's Python handler runs between bytecodes, never inside this call).
+
+    Returns 1 when the open chunk now ends past the chunk size (a chunk to finish), 0 when not,
+    −1 when the step does not fit the buffer or the table (nothing written:
+    :meth:`ChunkStore.reserve`, then again).
 
     ``plan`` rows (one per record, in order): (0, start, end, channel) for ``template[start:
     end]``, (1, start, end, channel) for ``dynamic[start:end]`` (its header's step fields are
@@ -253,8 +257,11 @@ def put_step(
     the bytes of the step's ``source`` (values, stamp, step fields) each record takes.
     """
     fill, count = state[0], state[1]
-    if fill + (template.shape[0] + dynamic.shape[0]) > buf.shape[0]:
-        raise ValueError("put_step: the step does not fit the buffer")
+    if (
+        fill + (template.shape[0] + dynamic.shape[0]) > buf.shape[0]
+        or count + plan.shape[0] > table.shape[0]
+    ):
+        return -1
     tail = source.shape[0] - _TAIL_SIZE
     r = 0
     for j in range(plan.shape[0]):
@@ -278,6 +285,7 @@ def put_step(
     state[1] = count
     state[2] += 1
     state[3] = time_ns
+    return 1 if fill > state[4] else 0
 
 
 class ChunkStore:
@@ -297,7 +305,8 @@ class ChunkStore:
         self.buf = np.zeros(self.chunk_size + step_bytes, dtype=np.uint8)
         self.table = np.zeros((1024, 4), dtype=np.int64)
         #: bytes and messages of the open chunk, steps written, last step's time [ns] (-1: none)
-        self.state = np.array([0, 0, 0, -1], dtype=np.int64)
+        #: (and the chunk size, for :func:`put_step`)
+        self.state = np.array([0, 0, 0, -1, self.chunk_size], dtype=np.int64)
         self._rest = (0, 0)  # (bytes, messages) of the chunk taken
         writer.store = self
 
@@ -325,13 +334,17 @@ class ChunkStore:
 
     # -- filling -------------------------------------------------------------------------------
 
-    def reserve(self, size: int, messages: int) -> None:
-        """Room for ``size`` more bytes and ``messages`` more messages; the records the library's
-        chunk builder got meanwhile (schemas and channels registered) join the chunk first."""
-        pending = self._builder.record_writer._buffer
-        if pending.tell():  # (the first step's channels): taken and put as one
+    def take_pending(self) -> None:
+        """The records the library's chunk builder got meanwhile (schemas and channels
+        registered) join the open chunk."""
+        if self._builder.record_writer._buffer.tell():  # taken and put as one
             with deferred_signals():
                 self._put_bytes(self._builder.record_writer.end())
+
+    def reserve(self, size: int, messages: int) -> None:
+        """Room for ``size`` more bytes and ``messages`` more messages (after
+        :meth:`take_pending`)."""
+        self.take_pending()
         if self.fill + size > self.buf.size:
             grown = np.zeros(2 * (self.fill + size), dtype=np.uint8)
             grown[: self.fill] = self.buf[: self.fill]
@@ -370,8 +383,10 @@ class ChunkStore:
             self.finish_full_chunks()
 
     def finish_full_chunks(self) -> None:
-        """Write the chunks that end past the chunk size (the last one stays open)."""
-        self._writer.finish_chunks(final=False)
+        """Write the chunks that end past the chunk size (the last one stays open); a critical
+        section."""
+        with deferred_signals():
+            self._writer.finish_chunks(final=False)
 
     def cut(self) -> int | None:
         """Messages of the chunk to finish: up to the first one ending past the chunk size

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from dynarm_cli.interrupts import Interrupted, deferred_signals
+from dynarm_cli.interrupts import Interrupted
 from dynarm_cli.log import cdr
 from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore
 from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
@@ -228,7 +228,9 @@ class FlightLogWriter(McapLogWriter):
         try:  # no critical section per step: put counts the step in one compiled call
             done = template.put(store, rec, t_ns, self._steps)
         except (Interrupted, KeyboardInterrupt):
-            raise  # raised between bytecodes: the step is in the store whole or not at all
+            # raised between bytecodes (a chunk finish holds them to its end): the step is in
+            # the store whole or not at all
+            raise
         except BaseException:
             self._broken = True
             raise
@@ -237,13 +239,6 @@ class FlightLogWriter(McapLogWriter):
             template.check_sizes(rec)
             super().write_step(rec)
             return
-        if store.state[0] > store.chunk_size:  # a chunk to finish: a critical section
-            with deferred_signals():
-                try:
-                    store.finish_full_chunks()
-                except BaseException:
-                    self._broken = True
-                    raise
 
     # the step count and the last time live in the store's state (put_step counts a step)
     @property

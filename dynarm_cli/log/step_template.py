@@ -395,8 +395,8 @@ class StepTemplate:
         """Write the step's messages into ``store``'s open chunk, as ``Writer.add_message`` would
         one after another, and count it (one compiled call: the step is in the store whole or
         not at all); ``False`` (nothing written) when a float field is not the float64 array of
-        the first step's shape (the caller takes its ordinary path). The caller finishes the
-        chunks that end past the chunk size (:meth:`ChunkedWriter.finish_chunks`)."""
+        the first step's shape (the caller takes its ordinary path). A chunk that now ends past
+        the chunk size is finished (:meth:`ChunkStore.finish_full_chunks`, a critical section)."""
         arrays = self._arrays(rec)
         sec, nsec = divmod(t_ns, 1_000_000_000)
         try:
@@ -420,11 +420,15 @@ class StepTemplate:
         if found is None or found[1] is not self._plan_ends:
             found = self._dynamic_records(rec, _STAMP.pack(sec, nsec))
         dynamic, _, size = found
-        store.reserve(size, self._plan.shape[0])
-        put_step(
-            store.buf, store.state, self._template, self._plan, self._runs,
-            np.frombuffer(source, dtype=np.uint8), dynamic, store.table, t_ns,
-        )  # fmt: skip
+        store.take_pending()
+        values = np.frombuffer(source, dtype=np.uint8)
+        args = (self._template, self._plan, self._runs, values, dynamic)
+        done = put_step(store.buf, store.state, *args, store.table, t_ns)
+        if done < 0:  # no room: grow, then again
+            store.reserve(size, self._plan.shape[0])
+            done = put_step(store.buf, store.state, *args, store.table, t_ns)
+        if done > 0:
+            store.finish_full_chunks()
         return True
 
     def _dynamic_records(self, rec: Any, stamp: bytes) -> tuple[NDArray[np.uint8], Any, int]:
