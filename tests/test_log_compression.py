@@ -14,7 +14,8 @@ from mcap.writer import Writer as McapWriter
 
 from dynarm_cli.log import McapLogWriter, chunk_store, mcap_fast, read_log
 from dynarm_cli.log import mcap_writer as writer_module
-from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore, group_messages
+from dynarm_cli.log.chunk_kernels import group_messages
+from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore
 from dynarm_cli.log.flight_channels import (
     FLIGHT_ZSTD_LEVEL,
     FlightLogWriter,

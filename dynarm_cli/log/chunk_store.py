@@ -8,9 +8,10 @@ additions here, each writing the bytes the library would for the same records:
   with a chosen method and level (:data:`COMPRESSIONS`; zstd level 3 gives the library's bytes)
   and can take the open chunk from a :class:`ChunkStore`;
 * :class:`ChunkStore` — the open chunk as one preallocated ``uint8`` buffer plus an ``int64``
-  table of its messages (channel, log time, offset, end), filled by :func:`put_step` (one
+  table of its messages (channel, log time, offset, end), filled by :func:`~dynarm_cli.log.chunk_kernels.put_step` (one
   compiled call writes a whole templated step: the flight log's fast path,
-  :class:`~dynarm_cli.log.step_template.StepTemplate`) or by :meth:`ChunkStore.add_messages`
+  :class:`~dynarm_cli.log.step_template.StepTemplate`; the compiled kernels are in
+  :mod:`~dynarm_cli.log.chunk_kernels`) or by :meth:`ChunkStore.add_messages`
   (``ChunkAppender.add_messages``' signature, for every other step). The file's statistics
   and the chunk's message indices are computed from the table when the chunk is finished. A step
   that crosses the chunk size is cut where ``Writer.add_message`` would cut it: after the first
@@ -33,9 +34,6 @@ from mcap.opcode import Opcode
 from mcap.records import Chunk, ChunkIndex
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from dynarm_cli.interrupts import deferred_signals
@@ -49,8 +47,6 @@ ZSTD_LEVELS = range(-7, 23)
 ZSTD_LIBRARY_LEVEL = 3
 _HEADER = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log time, publish time
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, entries length
-_TAIL = 11  # sequence, log and publish time start after opcode (1), length (8), channel (2)
-_TAIL_SIZE = 20
 # rows of the message table
 _CHANNEL, _TIME, _OFFSET, _END = range(4)
 
@@ -208,86 +204,6 @@ class ChunkedWriter(McapWriter):
         lib._Writer__chunk_indices.append(chunk_index)
 
 
-def _copy_bytes_intrinsic(
-    typingctx: Any, dst: Any, dst_at: Any, src: Any, src_at: Any, size: Any
-) -> tuple[Any, Callable[..., Any]]:
-    """``dst[dst_at : dst_at + size] = src[src_at : src_at + size]`` as one ``memcpy`` (1-D
-    ``uint8`` arrays, not overlapping; no bounds check: the caller's). numba's slice assignment
-    copies element by element, ~0.5 ns a byte; a step is ~9 kB."""
-    sig = types.void(dst, types.intp, src, types.intp, types.intp)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        d = context.make_array(signature.args[0])(context, builder, args[0])
-        s = context.make_array(signature.args[2])(context, builder, args[2])
-        to = builder.gep(d.data, [args[1]])
-        frm = builder.gep(s.data, [args[3]])
-        cgutils.raw_memcpy(builder, to, frm, args[4], 1)
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-_copy_bytes: Any = intrinsic(_copy_bytes_intrinsic)
-
-
-@njit(cache=True, nogil=True)
-def put_step(
-    buf: NDArray[np.uint8],
-    state: NDArray[np.int64],
-    template: NDArray[np.uint8],
-    plan: NDArray[np.int64],
-    runs: NDArray[np.int64],
-    source: NDArray[np.uint8],
-    dynamic: NDArray[np.uint8],
-    table: NDArray[np.int64],
-    time_ns: int,
-) -> int:
-    """Write one step's message records at ``buf[fill:]`` and their rows at ``table[count:]``,
-    then count the step: ``state`` = (fill, count, steps, last time [ns], chunk size) of a
-    :class:`ChunkStore`, updated here at the end, so that the step is in the store whole or not
-    at all (a signal's Python handler runs between bytecodes, never inside this call).
-
-    Returns 1 when the open chunk now ends past the chunk size (a chunk to finish), 0 when not,
-    −1 when the step does not fit the buffer or the table (nothing written:
-    :meth:`ChunkStore.reserve`, then again).
-
-    ``plan`` rows (one per record, in order): (0, start, end, channel) for ``template[start:
-    end]``, (1, start, end, channel) for ``dynamic[start:end]`` (its header's step fields are
-    set from the source); ``runs`` rows (record, offset in it, source offset, length), by record:
-    the bytes of the step's ``source`` (values, stamp, step fields) each record takes.
-    """
-    fill, count = state[0], state[1]
-    if (
-        fill + (template.shape[0] + dynamic.shape[0]) > buf.shape[0]
-        or count + plan.shape[0] > table.shape[0]
-    ):
-        return -1
-    tail = source.shape[0] - _TAIL_SIZE
-    r = 0
-    for j in range(plan.shape[0]):
-        start, end = plan[j, 1], plan[j, 2]
-        n = end - start
-        if plan[j, 0] == 0:
-            _copy_bytes(buf, fill, template, start, n)
-        else:
-            _copy_bytes(buf, fill, dynamic, start, n)
-            _copy_bytes(buf, fill + _TAIL, source, tail, _TAIL_SIZE)
-        while r < runs.shape[0] and runs[r, 0] == j:
-            _copy_bytes(buf, fill + runs[r, 1], source, runs[r, 2], runs[r, 3])
-            r += 1
-        table[count, 0] = plan[j, 3]
-        table[count, 1] = time_ns
-        table[count, 2] = fill
-        table[count, 3] = fill + n
-        count += 1
-        fill += n
-    state[0] = fill
-    state[1] = count
-    state[2] += 1
-    state[3] = time_ns
-    return 1 if fill > state[4] else 0
-
-
 class ChunkStore:
     """The open chunk of a :class:`ChunkedWriter`: its bytes and its message table (module doc).
 
@@ -305,7 +221,7 @@ class ChunkStore:
         self.buf = np.zeros(self.chunk_size + step_bytes, dtype=np.uint8)
         self.table = np.zeros((1024, 4), dtype=np.int64)
         #: bytes and messages of the open chunk, steps written, last step's time [ns] (-1: none)
-        #: (and the chunk size, for :func:`put_step`)
+        #: (and the chunk size, for :func:`~dynarm_cli.log.chunk_kernels.put_step`)
         self.state = np.array([0, 0, 0, -1, self.chunk_size], dtype=np.int64)
         self._rest = (0, 0)  # (bytes, messages) of the chunk taken
         writer.store = self
@@ -410,6 +326,8 @@ class ChunkStore:
         rows = self.table[:cut]
         end = int(rows[cut - 1, _END])
         data = self.buf.data[:end]  # read before the rest moves down
+        from dynarm_cli.log.chunk_kernels import group_messages  # numba: not for --help
+
         order, counts, entries = group_messages(rows)
         start_time, end_time = int(rows[:, _TIME].min()), int(rows[:, _TIME].max())
         self._count(order, counts, start_time, end_time)
@@ -451,38 +369,3 @@ class ChunkStore:
         counted = stats.channel_message_counts
         for channel_id, n in zip(order.tolist(), counts.tolist(), strict=True):
             counted[channel_id] += n
-
-
-@njit(cache=True, nogil=True)
-def group_messages(
-    rows: NDArray[np.int64],
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.uint64]]:
-    """A chunk's message indices from its table ``rows`` (channel, time, offset, end): the
-    channels in the order they first appear, their message counts, and every (time, offset)
-    entry grouped by channel in that order (each channel's in file order)."""
-    n = rows.shape[0]
-    top = 0
-    for i in range(n):
-        top = max(top, rows[i, 0])
-    rank = np.full(top + 1, -1, dtype=np.int64)
-    order = np.empty(n, dtype=np.int64)
-    k = 0
-    for i in range(n):
-        c = rows[i, 0]
-        if rank[c] < 0:
-            rank[c] = k
-            order[k] = c
-            k += 1
-    counts = np.zeros(k, dtype=np.int64)
-    for i in range(n):
-        counts[rank[rows[i, 0]]] += 1
-    at = np.zeros(k, dtype=np.int64)
-    for j in range(1, k):
-        at[j] = at[j - 1] + counts[j - 1]
-    entries = np.empty((n, 2), dtype=np.uint64)
-    for i in range(n):
-        j = rank[rows[i, 0]]
-        entries[at[j], 0] = rows[i, 1]
-        entries[at[j], 1] = rows[i, 2]
-        at[j] += 1
-    return order[:k].copy(), counts, entries

@@ -41,7 +41,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dynarm_cli.log.chunk_store import ChunkStore, put_step
+from dynarm_cli.log.chunk_kernels import put_step
+from dynarm_cli.log.chunk_store import ChunkStore
 from dynarm_cli.log.mcap_fast import OP_MESSAGE
 
 Emit = Callable[[bytes, Any], bytes]
