@@ -26,8 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from dynarm_cli.interrupts import deferred_signals
+from dynarm_cli.interrupts import Interrupted
 from dynarm_cli.log import cdr
+from dynarm_cli.log.chunk_store import ChunkedWriter, ChunkStore
 from dynarm_cli.log.mcap_writer import McapLogWriter, ros2_msgdef
 from dynarm_cli.log.records import StepRecord
 from dynarm_cli.log.step_template import StepTemplate
@@ -123,20 +124,35 @@ def _stamped_f64_encoder(frame_id: str, count: int) -> Callable[[bytes, bytes], 
     return encode
 
 
+#: zstd level of a flight log unless one is given (docs/log-format.md, "Compression"): zstd's
+#: fast level -1 compresses a flight chunk ~3x faster than level 3 to within ~2 % of its size.
+FLIGHT_ZSTD_LEVEL = -1
+
+
 class FlightLogWriter(McapLogWriter):
-    """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`)."""
+    """:class:`McapLogWriter` plus the flight channels (records: :class:`FlightStepRecord`);
+    zstd at :data:`FLIGHT_ZSTD_LEVEL` unless another compression or level is given."""
 
     #: Write steps from a byte template (:class:`~dynarm_cli.log.step_template.StepTemplate`);
     #: ``False``: every step through the channel encoders (the reference path, the same file).
     use_template = True
 
     def __init__(self, path: Path, meta: Any, *, sim: bool, **kwargs: Any) -> None:
+        if kwargs.get("compression", "zstd") == "zstd" and kwargs.get("compression_level") is None:
+            kwargs["compression_level"] = FLIGHT_ZSTD_LEVEL
         self._flight = flight_channels(meta.rotor_names, sim)
         self._template: StepTemplate | None = None
+        self._store: ChunkStore | None = None
         super().__init__(path, meta, **kwargs)
 
-    def _start(self, chunk_size: int, compression: str) -> None:
-        super()._start(chunk_size, compression)
+    def _start(self, chunk_size: int, compression: str, level: int | None) -> None:
+        super()._start(chunk_size, compression, level)
+        if isinstance(self._writer, ChunkedWriter) and ChunkStore.supports(self._writer):
+            # the open chunk in numpy: every step's messages go there (the same file)
+            store = ChunkStore(self._writer)
+            store.state[2], store.state[3] = self._steps, self._last_ns
+            self._store = store
+            self._appender = store
         schemas = {
             t: self._writer.register_schema(t, "ros2msg", ros2_msgdef(t).encode("utf-8"))
             for t in (POSE_STAMPED, TWIST_STAMPED)
@@ -192,7 +208,12 @@ class FlightLogWriter(McapLogWriter):
         if template is None or self._closed:
             super().write_step(rec)
             # (a log drawing the robot has steps of different sizes: not templated)
-            if self._steps == 1 and self.use_template and self._appender and self._scene is None:
+            if (
+                self._steps == 1
+                and self.use_template
+                and self._store is not None
+                and self._scene is None
+            ):
                 self._template = StepTemplate.build(self._emitters, rec)
             return
         t = float(rec.t)
@@ -202,20 +223,49 @@ class FlightLogWriter(McapLogWriter):
         if t_ns <= self._last_ns:
             super().write_step(rec)  # its error message
             return
-        with deferred_signals():
+        store = self._store
+        assert store is not None
+        try:  # no critical section per step: put counts the step in one compiled call
+            done = template.put(store, rec, t_ns, self._steps)
+        except (Interrupted, KeyboardInterrupt):
+            # raised between bytecodes (a chunk finish holds them to its end): the step is in
+            # the store whole or not at all
+            raise
+        except BaseException:
+            self._broken = True
+            raise
+        if not done:  # not the first step's arrays: checked, then the ordinary path
             self._check(rec)
-            stamp = cdr.stamp_bytes(t_ns)
-            assert self._appender is not None
-            try:
-                done = template.append(self._appender, rec, stamp, t_ns, self._steps)
-            except BaseException:
-                self._broken = True
-                raise
-            if not done:  # the step does not fit the open chunk: the ordinary path
-                super().write_step(rec)
-                return
-            self._steps += 1
-            self._last_ns = t_ns
+            template.check_sizes(rec)
+            super().write_step(rec)
+            return
+
+    # the step count and the last time live in the store's state (put_step counts a step)
+    @property
+    def _steps(self) -> int:
+        store = self.__dict__.get("_store")
+        return int(store.state[2]) if store is not None else self.__dict__.get("_plain_steps", 0)
+
+    @_steps.setter
+    def _steps(self, value: int) -> None:
+        store = self.__dict__.get("_store")
+        if store is not None:
+            store.state[2] = value
+        else:
+            self.__dict__["_plain_steps"] = value
+
+    @property
+    def _last_ns(self) -> int:
+        store = self.__dict__.get("_store")
+        return int(store.state[3]) if store is not None else self.__dict__.get("_plain_last", -1)
+
+    @_last_ns.setter
+    def _last_ns(self, value: int) -> None:
+        store = self.__dict__.get("_store")
+        if store is not None:
+            store.state[3] = value
+        else:
+            self.__dict__["_plain_last"] = value
 
 
 @dataclass(frozen=True)
