@@ -207,11 +207,28 @@ def _load_runs(
     ]
 
 
+#: The robot a bag is analysed with when ``--robot`` is not given (the authors' arm).
+BAG_ROBOT = "dynarm3"
+
+
+def _log_robot(dataset: Dataset, urdf: Path | None) -> tuple[Any, str]:
+    """A dynarm log's own robot (the robot file it was made with, else the built-in robot of its
+    name; ``--urdf`` replacing its URDF), or ``(None, why)`` when it does not load."""
+    from dynarm_cli.errors import DynarmError
+    from dynarm_cli.report.kinematics import SnapshotUnavailableError, robot_file_of
+
+    assert dataset.log_meta is not None
+    try:
+        return _robot_for(str(robot_file_of(dataset.log_meta)), urdf), ""
+    except (SnapshotUnavailableError, DynarmError) as exc:
+        return None, str(exc)
+
+
 @app.command()
 def analyze(
     logs: RunsArg,
     topics: TopicsOpt = None,
-    robot: RobotOpt = "dynarm3",
+    robot: RobotOpt = None,
     urdf: UrdfOpt = None,
     out: Annotated[Path, typer.Option("-o", "--out", help="Output directory.")] = Path(
         "out/analysis"
@@ -230,7 +247,9 @@ def analyze(
     """Metrics and report of recorded runs.
 
     Reads ROS 1/2 bags (topics mapped by the authors' layout or --topics) or dynarm MCAP logs;
-    writes summary.json and the report to out/analysis/ unless -o is given.
+    writes summary.json and the report to out/analysis/ unless -o is given. Without --robot, a
+    dynarm log is analysed with its own robot (a flight log: its flying variant, as the run was
+    made) and a bag with dynarm3.
     """
     import json
 
@@ -241,10 +260,34 @@ def analyze(
     from dynarm_cli.pipeline.outputs import check_output
 
     check_output(out, "dir")
-    model = _robot_for(robot, urdf)
+    given = _robot_for(robot, urdf) if robot is not None else None
+    if urdf is not None and not urdf.is_file():
+        from dynarm_cli.errors import RobotModelError
+
+        raise RobotModelError(f"--urdf {urdf}: file not found")
     datasets = _load_runs(logs, topics, msg_dir, namespace, rate)
+    bag_model = given
+    if given is None and any(d.log_meta is None for d in datasets):
+        bag_model = _robot_for(BAG_ROBOT, urdf)
+    models = []
+    for dataset in datasets:
+        model = given if dataset.log_meta is None or given is not None else None
+        if model is None and dataset.log_meta is None:
+            model = bag_model
+        elif model is None:
+            model, why = _log_robot(dataset, urdf)
+            if model is None:
+                typer.echo(
+                    f"{dataset.files[0] if dataset.files else dataset.name}: the log's robot: "
+                    f"{why}: analysed without a robot model (give --robot)",
+                    err=True,
+                )
+        models.append(model)
     case = id_case.value if id_case else None
-    results = [analyze_dataset(dataset, model, id_case=case) for dataset in datasets]
+    results = [
+        analyze_dataset(dataset, model, id_case=case)
+        for dataset, model in zip(datasets, models, strict=True)
+    ]
     out.mkdir(parents=True, exist_ok=True)
     if len(results) == 1:
         write_summary(results[0], out / "summary.json")
@@ -258,7 +301,7 @@ def analyze(
         for item in result.analysis.skipped if result.analysis is not None else ():
             typer.echo(f"skipped {item.what}: {item.reason}", err=True)
     if report:
-        _write_report(datasets, out, ("pdf", "html"), model, animate)
+        _write_report(datasets, out, ("pdf", "html"), bag_model, animate)
     typer.echo(f"summary: {out / 'summary.json'}")
 
 

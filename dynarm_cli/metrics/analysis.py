@@ -8,10 +8,16 @@ and returns a :class:`~dynarm_cli.metrics.summary.RunSummary` — the summary of
 (:mod:`~dynarm_cli.metrics.ee`), joints, rotors and solve times (:mod:`~dynarm_cli.metrics.usage`)
 and the ID consistency check (:mod:`~dynarm_cli.metrics.id_check`). Every metric that cannot be
 computed is ``None`` and listed under ``skipped`` with the reason.
+
+A dynarm flight log (``base: floating``) is analysed as it was made
+(:mod:`~dynarm_cli.metrics.flight_analysis`): the end effector's forward kinematics from the
+measured base pose, the summary's ``flight_metrics`` computed from the log, and the ID check
+skipped with the reason.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,6 +30,7 @@ from dynarm_cli.metrics.analysis_types import (
     Transforming,
 )
 from dynarm_cli.metrics.ee import end_effector
+from dynarm_cli.metrics.flight_analysis import flight_analysis
 from dynarm_cli.metrics.id_check import (
     ID_MAX_STEPS,
     ID_TOL_TAU,
@@ -101,14 +108,19 @@ def analyze(
         tol_tau, tol_thrust: consistency tolerances [N·m], [N].
     """
     skipped: list[Skipped] = list(dataset.skipped)
+    flight = flight_analysis(dataset)
     if robot is not None:
         skipped.extend(_model_mismatch(dataset, robot))
+    if flight is not None:
+        skipped.extend(flight.skipped)
     joints, joint_totals = joint_analysis(dataset, robot, skipped)
     rotors, rotor_totals = rotor_analysis(dataset, robot, skipped)
-    ee = end_effector(dataset, robot, skipped)
+    ee = end_effector(dataset, robot, skipped, flight.fk_base if flight is not None else None)
     solve = solve_time_stats(dataset, skipped)
     if not id_check:
         check = IDCheck(skipped="not requested")
+    elif flight is not None:
+        check = IDCheck(skipped=flight.id_check_skipped)
     elif robot is None:
         check = IDCheck(skipped="no robot model given")
     else:
@@ -136,6 +148,7 @@ def analyze(
         analysis_version=ANALYSIS_VERSION,
         name=dataset.name,
         robot=robot.name if robot is not None else None,
+        base="floating" if flight is not None else "fixed",
         source=RunSource.from_json(dataset.provenance(), f"{dataset.name} provenance"),
         steps=dataset.n_steps,
         duration=dataset.duration,
@@ -149,10 +162,8 @@ def analyze(
         skipped=tuple(seen.values()),
         is_transforming=_transforming(dataset),
     )
-    return _with_analysis(summarize(log), analysis)
-
-
-def _with_analysis(summary: RunSummary, analysis: RunAnalysis) -> RunSummary:
-    from dataclasses import replace
-
-    return replace(summary, analysis=analysis)
+    return replace(
+        summarize(log),
+        analysis=analysis,
+        flight_metrics=flight.metrics if flight is not None else None,
+    )

@@ -236,6 +236,8 @@ class RunAnalysis(JsonResult):
         analysis_version: :data:`ANALYSIS_VERSION`.
         name: run name.
         robot: robot model used (``None``: none given).
+        base: ``fixed``, or ``floating`` for a dynarm flight log (the robot's flying variant,
+            as the run was made: its metadata's ``settings.base``).
         source: provenance.
         steps, duration: grid points and span [s].
         ee, joints, joint_totals, rotors, rotor_totals, solve_time_us, is_transforming: metrics.
@@ -258,3 +260,4 @@ class RunAnalysis(JsonResult):
     id_check: IDCheck
     skipped: tuple[SkippedItem, ...]
     is_transforming: Transforming | None = None
+    base: str = "fixed"

@@ -21,7 +21,25 @@ import numpy as np
 
 from dynarm_cli.log.flight_channels import FlightSeries
 from dynarm_cli.log.records import LogData
-from dynarm_cli.quaternion import quat_multiply
+from dynarm_cli.metrics.flight import (
+    FlightChannelsError,
+    flight_series,
+    is_flight_log,
+    log_flight_metrics,
+    rotation_vectors,
+)
+
+__all__ = [
+    "FLIGHT_JSON",
+    "FlightDataError",
+    "FlightNumbers",
+    "FlightView",
+    "flight_numbers",
+    "flight_view",
+    "gimbal_columns",
+    "is_flight_log",
+    "rotation_vectors",
+]
 
 #: The run's own numbers, next to its log (pipeline/flight_runs.py).
 FLIGHT_JSON = "flight.json"
@@ -29,24 +47,6 @@ FLIGHT_JSON = "flight.json"
 
 class FlightDataError(Exception):
     """A log lacks the flight channels a flight figure needs (the message is the reason)."""
-
-
-def is_flight_log(log: LogData) -> bool:
-    """True for a log of a ``base: floating`` run (plan or simulation)."""
-    return log.meta.settings.get("base") == "floating"
-
-
-def rotation_vectors(quat: np.ndarray, quat_target: np.ndarray) -> np.ndarray:
-    """Rotation vectors ``log(R_targetᵀ R)`` (N, 3) [rad] of unit quaternions ``[x, y, z, w]``
-    (N, 4) against their targets, in the target frame; the angle ``‖·‖`` is in [0, π]."""
-    conj = quat_target * np.array([-1.0, -1.0, -1.0, 1.0])
-    err = quat_multiply(conj, quat)
-    err = np.where(err[:, 3:4] < 0.0, -err, err)  # the shorter way round
-    vec, w = err[:, :3], err[:, 3]
-    s = np.linalg.norm(vec, axis=1)
-    angle = 2.0 * np.arctan2(s, w)
-    scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
-    return np.asarray(vec * scale[:, None], dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -71,33 +71,13 @@ class FlightView:
     gimbals: tuple[tuple[int, ...], ...]
 
 
-_SERIES: dict[tuple[str, int, int], FlightSeries] = {}
-#: Logs whose flight channels are kept (a report's flight logs; the oldest read is dropped).
-_KEEP = 16
-
-
 def _series(log: LogData) -> FlightSeries:
-    """The flight channels of the log's file, read once per file version."""
-    from dynarm_cli.log.flight_read import read_flight_arrays
-
-    if log.path is None:
-        raise FlightDataError(
-            "the log was not read from a file, so its flight channels are not known"
-        )
-    path = Path(log.path)
+    """The flight channels of the log's file, read once per file version
+    (:func:`~dynarm_cli.metrics.flight.flight_series`)."""
     try:
-        stat = path.stat()
-    except OSError as exc:
-        raise FlightDataError(f"log {path}: {exc.strerror or exc}") from None
-    key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
-    if key not in _SERIES:
-        series = read_flight_arrays(path, log.meta.rotor_names)
-        if "base_pose" not in series.fields or "base_pose_target" not in series.fields:
-            raise FlightDataError(f"log {path}: no /dynarm/flight/base_pose channels")
-        if len(_SERIES) >= _KEEP:
-            del _SERIES[next(iter(_SERIES))]
-        _SERIES[key] = series
-    return _SERIES[key]
+        return flight_series(log)
+    except FlightChannelsError as exc:
+        raise FlightDataError(str(exc)) from None
 
 
 def gimbal_columns(log: LogData) -> tuple[tuple[int, ...], ...]:
@@ -173,24 +153,16 @@ class FlightNumbers:
     source: str
 
 
-def _from_log(log: LogData, view: FlightView | None) -> dict[str, float]:
-    """The numbers of ``log`` computed from its channels, as the run computes them."""
-    meta = log.meta
-    sk = [meta.joint_names.index(n) for n in meta.skeleton_joints]
-    thrust = log.thrust_cmd if log.thrust_cmd is not None else log.thrust
-    out = {
-        "max_ee_error": float(np.max(np.linalg.norm(log.ee_pos - log.ee_pos_target, axis=1))),
-        "max_thrust_ratio": float(np.max(thrust / meta.thrust_max)),
-        "max_torque_ratio": float(np.max(np.abs(log.tau[:, sk]) / meta.torque_peak[sk]))
-        if sk
-        else 0.0,
-    }
-    if view is not None:
-        out["max_base_position_error"] = float(np.max(np.linalg.norm(view.base_pos_error, axis=1)))
-        out["max_base_attitude_error"] = float(np.max(np.linalg.norm(view.base_rot_error, axis=1)))
-    if meta.kind == "plan":
-        out["max_residual"] = float(np.max(log.residual))
-    return out
+def _from_log(log: LogData) -> dict[str, float]:
+    """The numbers of ``log`` computed from its channels, as the run computes them
+    (:func:`~dynarm_cli.metrics.flight.log_flight_metrics`; no base errors when the flight
+    channels cannot be read)."""
+    try:
+        series: FlightSeries | None = _series(log)
+    except FlightDataError:
+        series = None
+    metrics = log_flight_metrics(log, series).to_json()
+    return {k: float(v) for k, v in metrics.items() if isinstance(v, (int, float))}
 
 
 def _run_json(log: LogData) -> dict[str, float] | None:
@@ -212,12 +184,7 @@ def flight_numbers(log: LogData) -> FlightNumbers:
     the rest (a plan's peak ratios; everything for a log without its ``flight.json``)
     computed from the log (see :class:`FlightNumbers`)."""
     given = _run_json(log) or {}
-    view: FlightView | None
-    try:
-        view = flight_view(log)
-    except FlightDataError:
-        view = None
-    computed = _from_log(log, view)
+    computed = _from_log(log)
     merged = {**computed, **given}
 
     def pick(key: str) -> float:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dynarm_cli.errors import DynarmError
-from dynarm_cli.log.records import LogData
+from dynarm_cli.log.records import LogData, LogMeta
 
 if TYPE_CHECKING:
     from dynarm_cli.model.robot import RobotModel
@@ -47,11 +47,11 @@ class Snapshot:
     ee: np.ndarray
 
 
-def _robot_file(log: LogData) -> Path:
-    """Robot YAML of the log, or raise :class:`SnapshotUnavailableError` naming what was tried."""
+def robot_file_of(meta: LogMeta) -> Path:
+    """Robot YAML a log was made with: ``settings.robot_file`` when that file exists, else the
+    builtin robot ``robot_name``; raise :class:`SnapshotUnavailableError` naming what was tried."""
     from dynarm_cli.scenario import resolve_robot_file
 
-    meta = log.meta
     logged = meta.settings.get("robot_file", "")
     if logged and Path(logged).is_file():
         return Path(logged)
@@ -60,6 +60,11 @@ def _robot_file(log: LogData) -> Path:
         return builtin
     tried = f"robot file {logged!r} does not exist and " if logged else ""
     raise SnapshotUnavailableError(f"{tried}robot {meta.robot_name!r} is not a builtin robot")
+
+
+def _robot_file(log: LogData) -> Path:
+    """Robot YAML of the log (:func:`robot_file_of` of its metadata)."""
+    return robot_file_of(log.meta)
 
 
 _ROBOTS: dict[str, RobotModel] = {}

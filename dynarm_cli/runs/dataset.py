@@ -17,7 +17,7 @@ import numpy as np
 from dynarm_cli.runs.align import Series
 
 if TYPE_CHECKING:
-    from dynarm_cli.log.records import LogData
+    from dynarm_cli.log.records import LogData, LogMeta
 
 _NS = 1_000_000_000
 
@@ -131,7 +131,9 @@ class Dataset:
         grid: how the grid was made (reference topic or rate).
         alignment: resampling methods used, one line per method.
         skipped: what was left out and why.
-        log: the original log when the input was a dynarm MCAP log.
+        log: the original log when the input was a dynarm MCAP log (on its own steps).
+        log_meta: the metadata of a dynarm MCAP log, resampled (``--rate``) or not (``None``
+            for bags): the robot, its base (``settings.base``) and limits the run was made with.
         scenario_yaml: the scenario text a dynarm log embeds (``""`` for bags).
         t_ns: absolute grid times [ns] (int64).
         tf_parents: TF frame → parent frame of the frames of ``link_pos`` (empty without TF).
@@ -153,6 +155,7 @@ class Dataset:
     alignment: dict[str, str] = field(default_factory=dict)
     skipped: list[Skipped] = field(default_factory=list)
     log: LogData | None = None
+    log_meta: LogMeta | None = None
     t_ns: np.ndarray | None = None
     scenario_yaml: str = ""
     tf_parents: dict[str, str] = field(default_factory=dict)

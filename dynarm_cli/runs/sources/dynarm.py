@@ -126,6 +126,7 @@ def dataset_from_log(
             rate_hz=rate_hz,
         )
     ds.log = log if rate_hz is None or log.n_steps == 0 else None
+    ds.log_meta = log.meta
     ds.scenario_yaml = log.meta.scenario_yaml
     return ds
 
