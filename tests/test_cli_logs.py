@@ -100,6 +100,7 @@ def test_analyze_with_an_explicit_urdf(sim_log: Path, tmp_path: Path) -> None:
     assert main(["analyze", str(sim_log), "--urdf", str(urdf), "-o", str(out), "--no-report"]) == 0
     summary = read_summary(out / "summary.json")
     assert summary.analysis is not None and summary.analysis.robot == "dynarm3"
+    assert summary.analysis.base == "fixed" and summary.flight_metrics is None
 
 
 def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> None:
