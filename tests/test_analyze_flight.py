@@ -181,8 +181,9 @@ def test_flight_fk_is_the_runs_own_measured_ee(logs: FlightLogs) -> None:
 
 
 def test_resampled_flight_log(logs: FlightLogs, tmp_path: Path) -> None:
-    """--rate: flight_metrics are still those of the log's own steps; the FK says why not."""
-    doc = _analyze(logs.sim, tmp_path / "a", "--rate", "500", "--no-report")
+    """--rate: flight_metrics are still those of the log's own steps, and so is the report; the
+    FK says why it is not computed."""
+    doc = _analyze(logs.sim, tmp_path / "a", "--rate", "500")
     analysis = doc["analysis"]
     assert isinstance(analysis, dict) and analysis["base"] == "floating"
     reasons = {s["what"]: s["reason"] for s in analysis["skipped"]}
@@ -191,6 +192,9 @@ def test_resampled_flight_log(logs: FlightLogs, tmp_path: Path) -> None:
     metrics = doc["flight_metrics"]
     assert isinstance(metrics, dict)
     _assert_same_metrics(metrics, _run_flight_metrics(logs.sim))
+    # the report draws the log on its own steps: the flight figures, not the arm's
+    html = (tmp_path / "a" / "report.html").read_text(encoding="utf-8")
+    assert '<figure id="flight-motion">' in html and 'id="fig7"' not in html
 
 
 def test_flight_log_without_flight_channels(tmp_path: Path) -> None:

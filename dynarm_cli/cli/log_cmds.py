@@ -301,8 +301,20 @@ def analyze(
         for item in result.analysis.skipped if result.analysis is not None else ():
             typer.echo(f"skipped {item.what}: {item.reason}", err=True)
     if report:
-        _write_report(datasets, out, ("pdf", "html"), bag_model, animate)
+        _write_report(_flight_own_steps(datasets), out, ("pdf", "html"), bag_model, animate)
     typer.echo(f"summary: {out / 'summary.json'}")
+
+
+def _flight_own_steps(datasets: list[Dataset]) -> list[Dataset]:
+    """The runs the report draws: a flight log resampled by ``--rate`` on its own steps again
+    (its flight figures read the flight channels, which are on those steps)."""
+    from dynarm_cli.metrics.flight_analysis import is_flight_run
+    from dynarm_cli.runs.load import load_dataset
+
+    return [
+        load_dataset([Path(d.files[0])]) if d.log is None and is_flight_run(d) else d
+        for d in datasets
+    ]
 
 
 def _print_rows(rows: list[dict[str, Any]]) -> None:
