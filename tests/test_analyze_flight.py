@@ -158,6 +158,22 @@ def test_analyze_of_a_flight_plan_log(
     assert metrics["max_base_position_error_meas"] is None  # a plan measures nothing
 
 
+def test_flight_runs_compared(logs: FlightLogs, tmp_path: Path) -> None:
+    """Several runs: comparison.json gains the base and the flight_metrics columns."""
+    out = tmp_path / "a"
+    assert main(["analyze", str(logs.sim), str(logs.plan), "-o", str(out), "--no-report"]) == 0
+    rows = json.loads((out / "comparison.json").read_text(encoding="utf-8"))
+    assert [r["base"] for r in rows] == ["floating", "floating"]
+    for row, log in zip(rows, (logs.sim, logs.plan), strict=True):
+        run = _run_flight_metrics(log)
+        assert row["flight_metrics.max_base_position_error"] == pytest.approx(
+            run["max_base_position_error"], rel=1e-12
+        )
+        assert row["flight_metrics.max_ee_error"] == pytest.approx(run["max_ee_error"], rel=1e-12)
+    assert rows[0]["flight_metrics.max_residual"] is None
+    assert rows[1]["flight_metrics.max_residual"] is not None
+
+
 def test_flight_fk_is_the_runs_own_measured_ee(logs: FlightLogs) -> None:
     """The floating forward kinematics (root at the measured base pose, twist in the base
     frame) gives the run's own ee_pos_meas / ee_vel_meas, which the loop computed with the

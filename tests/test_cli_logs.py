@@ -55,6 +55,7 @@ def test_analyze_bag_and_log_agree(
     rows = json.loads((out / "comparison.json").read_text())
     assert rows[0]["ee_pos_error_max"] == pytest.approx(rows[1]["ee_pos_error_max"], rel=1e-6)
     assert rows[0]["id_consistent"] and rows[1]["id_consistent"]
+    assert not [k for k in rows[0] if k.startswith("flight_metrics.") or k == "base"]
     assert "runs compared" in capsys.readouterr().out
 
 

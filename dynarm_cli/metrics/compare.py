@@ -1,12 +1,17 @@
 """Runs side by side: one row of typed metrics per :func:`~dynarm_cli.metrics.analysis.analyze`
-result (``dynarm analyze`` with several runs, ``comparison.json``)."""
+result (``dynarm analyze`` with several runs, ``comparison.json``).
+
+When any run is a flight log (its summary has ``flight_metrics``), every row also has
+``base`` and the ``flight_metrics.<field>`` columns (``None`` for a run without them), e.g. the
+whole-body controller and the multirotor baseline on the same swing."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from dynarm_cli.metrics.analysis_types import RunAnalysis
+from dynarm_cli.metrics.flight import FlightMetrics
 from dynarm_cli.metrics.result import JsonResult
 from dynarm_cli.metrics.summary import RunSummary
 
@@ -62,6 +67,7 @@ def compare_runs(results: Sequence[RunSummary]) -> list[ComparisonRow]:
     """One :class:`ComparisonRow` per analysed run (each must carry its ``analysis``)."""
     rows: list[ComparisonRow] = []
     seen: dict[str, int] = {}
+    flight = any(r.flight_metrics is not None for r in results)
     for i, result in enumerate(results):
         a = result.analysis
         if a is None:
@@ -70,11 +76,17 @@ def compare_runs(results: Sequence[RunSummary]) -> list[ComparisonRow]:
         seen[name] = seen.get(name, 0) + 1
         if seen[name] > 1:
             name = f"{name}#{seen[name]}"
+        values: dict[str, Cell] = {column: read(a) for column, read in COMPARE_COLUMNS.items()}
+        if flight:
+            values["base"] = a.base
+            fm = result.flight_metrics
+            for f in fields(FlightMetrics):
+                values[f"flight_metrics.{f.name}"] = None if fm is None else getattr(fm, f.name)
         rows.append(
             ComparisonRow(
                 run=name,
                 files=", ".join(a.source.files),
-                values={column: read(a) for column, read in COMPARE_COLUMNS.items()},
+                values=values,
                 skipped=len(a.skipped),
             )
         )
