@@ -271,17 +271,16 @@ def analyze(
         bag_model = _robot_for(BAG_ROBOT, urdf)
     models = []
     for dataset in datasets:
-        model = given if dataset.log_meta is None or given is not None else None
-        if model is None and dataset.log_meta is None:
-            model = bag_model
-        elif model is None:
-            model, why = _log_robot(dataset, urdf)
-            if model is None:
-                typer.echo(
-                    f"{dataset.files[0] if dataset.files else dataset.name}: the log's robot: "
-                    f"{why}: analysed without a robot model (give --robot)",
-                    err=True,
-                )
+        if given is not None or dataset.log_meta is None:
+            models.append(bag_model)  # --robot, else a bag's dynarm3
+            continue
+        model, why = _log_robot(dataset, urdf)
+        if model is None:
+            typer.echo(
+                f"{dataset.files[0] if dataset.files else dataset.name}: the log's robot: "
+                f"{why}: analysed without a robot model (give --robot)",
+                err=True,
+            )
         models.append(model)
     case = id_case.value if id_case else None
     results = [
