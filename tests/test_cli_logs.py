@@ -55,6 +55,7 @@ def test_analyze_bag_and_log_agree(
     rows = json.loads((out / "comparison.json").read_text())
     assert rows[0]["ee_pos_error_max"] == pytest.approx(rows[1]["ee_pos_error_max"], rel=1e-6)
     assert rows[0]["id_consistent"] and rows[1]["id_consistent"]
+    assert not [k for k in rows[0] if k.startswith("flight_metrics.") or k == "base"]
     assert "runs compared" in capsys.readouterr().out
 
 
@@ -100,6 +101,7 @@ def test_analyze_with_an_explicit_urdf(sim_log: Path, tmp_path: Path) -> None:
     assert main(["analyze", str(sim_log), "--urdf", str(urdf), "-o", str(out), "--no-report"]) == 0
     summary = read_summary(out / "summary.json")
     assert summary.analysis is not None and summary.analysis.robot == "dynarm3"
+    assert summary.analysis.base == "fixed" and summary.flight_metrics is None
 
 
 def test_analyze_draws_the_report_of_a_bag(sim_log: Path, tmp_path: Path) -> None:
