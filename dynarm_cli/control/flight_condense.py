@@ -195,6 +195,73 @@ def shift_to_unconstrained(
 
 
 @njit(cache=True, nogil=True)
+def unconstrained_point(
+    P: FloatArray,
+    A: FloatArray,
+    b: FloatArray,
+    n_eq: int,
+    n_ineq: int,
+    n_soc: int,
+    margin: float,
+    d: FloatArray,
+) -> bool:
+    """The shifted QP's optimum when no inequality binds: into ``d``, and whether it is that.
+
+    The QP after :func:`shift_to_unconstrained`: minimise ½ dᵀPd subject to the equality rows
+    A[:n_eq] d = b[:n_eq], the inequality rows A d ≤ b and the second-order cones (4 rows each,
+    s = b − A d, s₀ ≥ ‖s₁…₃‖) that follow. ``d`` becomes the minimiser under the equality rows
+    alone: 0 without any, else P⁻¹Eᵀ(E P⁻¹ Eᵀ)⁻¹ e. Returns True when it is inside every
+    inequality row and every cone by more than ``margin`` (then, the QP being convex, it is the
+    QP's optimum and no limit is active); False otherwise, or when P or E P⁻¹ Eᵀ is not
+    positive definite (``d`` is then unspecified).
+    """
+    nz = P.shape[0]
+    d[:] = 0.0
+    if n_eq:
+        L, ok = cholesky_lower(P)
+        if not ok:
+            return False
+        X = np.ascontiguousarray(A[:n_eq].T)  # (nz, n_eq) → P⁻¹ Eᵀ
+        cholesky_solve(L, X)
+        S = np.empty((n_eq, n_eq))
+        for i in range(n_eq):
+            for j in range(n_eq):
+                s = 0.0
+                for c in range(nz):
+                    s += A[i, c] * X[c, j]
+                S[i, j] = s
+        Ls, ok = cholesky_lower(S)
+        if not ok:
+            return False  # dependent equality rows: left to the backend
+        y = np.empty((n_eq, 1))
+        for i in range(n_eq):
+            y[i, 0] = b[i]
+        cholesky_solve(Ls, y)
+        for c in range(nz):
+            s = 0.0
+            for i in range(n_eq):
+                s += X[c, i] * y[i, 0]
+            d[c] = s
+    for r in range(n_eq, n_eq + n_ineq):
+        s = b[r]
+        for c in range(nz):
+            s -= A[r, c] * d[c]
+        if not s > margin:
+            return False
+    r0 = n_eq + n_ineq
+    for k in range(n_soc):
+        slack = np.empty(4)
+        for j in range(4):
+            s = b[r0 + 4 * k + j]
+            for c in range(nz):
+                s -= A[r0 + 4 * k + j, c] * d[c]
+            slack[j] = s
+        if not slack[0] - np.sqrt(slack[1] ** 2 + slack[2] ** 2 + slack[3] ** 2) > margin:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
 def expand(
     d: FloatArray,
     z_hat: FloatArray,

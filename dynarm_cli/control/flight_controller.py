@@ -60,6 +60,9 @@ class FlightControllerSettings:
         min_thrust_for_direction: below this ‖f_i*‖ [N] the gimbal command is kept.
         form, solver: the direction stage: cone form through Clarabel, or the polyhedral form
             with any backend (the applied stage uses :data:`APPLIED_SOLVER`).
+        skip_qp_when_inactive: both stages return their optimum without the backend when no
+            limit binds (:class:`~dynarm_cli.control.flight_qp.FlightID`, status
+            ``"unconstrained"``); False: every step through the backends.
     """
 
     joint_kp: float = 100.0
@@ -71,6 +74,7 @@ class FlightControllerSettings:
     min_thrust_for_direction: float = 0.5
     form: ConeForm = "cone"
     solver: str = "clarabel"
+    skip_qp_when_inactive: bool = True
 
 
 @dataclass(frozen=True)
@@ -120,12 +124,15 @@ class FlightController:
             joints=weights.joints,
             acceleration=weights.acceleration,
         )
+        skip = s.skip_qp_when_inactive
         self.direction_id = FlightID(
-            model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",)
-        )
+            model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",),
+            skip_qp_when_inactive=skip,
+        )  # fmt: skip
         self.applied_id = FlightID(
-            model, w, limits, "axis", "polyhedral", APPLIED_SOLVER, hard_tasks=("joints",)
-        )
+            model, w, limits, "axis", "polyhedral", APPLIED_SOLVER, hard_tasks=("joints",),
+            skip_qp_when_inactive=skip,
+        )  # fmt: skip
         robot = model.robot
         self.joint_reference = np.asarray(joint_reference, dtype=float).copy()
         self.joint_velocity_reference = np.zeros_like(self.joint_reference)

@@ -50,7 +50,7 @@ from dynarm_cli.control.flight_backends import (
     solve_daqp,
     solve_qpsolvers,
 )
-from dynarm_cli.control.flight_condense import expand, fill_condensed
+from dynarm_cli.control.flight_condense import expand, fill_condensed, unconstrained_point
 from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
 from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
 from dynarm_cli.control.flight_polytope import thrust_polytope
@@ -108,6 +108,7 @@ class FlightID:
         rings: int = 2,
         options: dict[str, Any] | None = None,
         condensed: bool = True,
+        skip_qp_when_inactive: bool = False,
     ) -> None:
         if solver != "clarabel":
             check_solver(solver)
@@ -160,6 +161,13 @@ class FlightID:
         self._zero_tasks = (np.zeros(model.n_base), np.zeros(3), np.zeros(n))
         self._soft_flags = tuple(t in self.soft for t in TASK_NAMES)
         self._step_targets, self._step_weights = self._zero_tasks, self._zero_tasks
+        #: Condensed form: return the optimum under the equality rows alone when it is inside
+        #: every inequality row and cone by more than ACTIVE_TOL; it is then the QP's optimum
+        #: (convexity) and the backend is skipped (status "unconstrained"; docs/model.md,
+        #: "Unconstrained shortcut"). Off by default: the backends' own solutions.
+        self.skip_qp_when_inactive = skip_qp_when_inactive and condensed
+        self._d = np.zeros(self.nx)  # the shortcut's point in the shifted unknowns
+        self._n_soc = len(lay.soc)
         user = options or {}
         if solver == "clarabel":
             self._options = {
@@ -230,8 +238,9 @@ class FlightID:
 
     # -- per step ------------------------------------------------------------------------------
 
-    def _fill(self, terms: FlightTerms, targets: FlightTargets) -> None:
-        """Write this step's numbers into the preallocated P, q, A, b (pattern unchanged)."""
+    def _fill(self, terms: FlightTerms, targets: FlightTargets) -> bool:
+        """Write this step's numbers into the preallocated P, q, A, b (pattern unchanged);
+        whether the QP was shifted to its unconstrained minimiser (condensed, P definite)."""
         lay = self.layout
         self._step_targets, self._step_weights = self._task_arrays(terms, targets)
         if self.thrust_model == "vector":
@@ -241,9 +250,9 @@ class FlightID:
             )  # fmt: skip
         if not self.condensed:
             self._fill_full(terms, self._task_terms(terms, targets))
-            return
+            return False
         B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        fill_condensed(
+        return fill_condensed(
             terms.mass_matrix, terms.bias, B, terms.ee_jacobian_world, self._step_targets,
             self._step_weights, self.weights.torque, self.weights.acceleration,
             self._condensed_layout, self.limits.tau_min, self.limits.tau_max, lay.P_static,
@@ -319,7 +328,13 @@ class FlightID:
         """(q̈, τ, f) of this step. Raises :class:`FlightInfeasibleError` when the limits and hard
         tasks admit no solution, :class:`FlightSolverError` when the backend fails otherwise."""
         start = time.perf_counter()
-        self._fill(terms, targets)
+        shifted = self._fill(terms, targets)
+        if shifted and self.skip_qp_when_inactive:
+            d, ne, ni = self._d, self.n_eq, self.n_ineq
+            if unconstrained_point(self._P, self._A, self._b, ne, ni, self._n_soc, ACTIVE_TOL, d):
+                result = self._result(terms, targets, self._full_x(d), "unconstrained", start)
+                if result.status == "unconstrained":  # else outside a limit: the backend decides
+                    return result
         if self._screen is not None and self.screen_torque_rows:
             screened = self._solve_clarabel_screened()
             if screened is not None:

@@ -119,7 +119,9 @@ class FlightIDResult:
         tau: joint torques (n,) [N·m].
         thrust: world-frame thrust vectors (Nr, 3) [N] (axis model: λ_i times the rotor axis).
         thrust_magnitude: ‖f_i‖ (Nr,) [N].
-        status: "optimal" or the backend's status when it is not a clean optimum.
+        status: "optimal"; "unconstrained" when no limit binds and the backend was skipped
+            (``FlightID(skip_qp_when_inactive=True)``); or the backend's status when it is not
+            a clean optimum.
         residual: max |M q̈ + h − Sᵀτ − B f| over all rows, base rows included [N, N·m].
         solver_residual: the same residual at the backend's own (q̈, τ, u), before the
             consistency step [N, N·m].
