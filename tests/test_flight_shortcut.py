@@ -157,3 +157,48 @@ def test_controller_with_and_without_the_shortcut_gives_the_same_commands(
         np.testing.assert_allclose(a.thrust, b.thrust, atol=1e-9)
         np.testing.assert_allclose(a.gimbal_command, b.gimbal_command, atol=1e-12)
     assert ("unconstrained", "optimal") in statuses
+
+
+@pytest.mark.parametrize(
+    ("thrust_model", "form", "solver"),
+    [("vector", "cone", "clarabel"), ("vector", "polyhedral", "daqp"), ("axis", "polyhedral", "daqp")],
+)  # fmt: skip
+def test_one_compiled_step_equals_the_separate_kernels(
+    models: dict[str, FlightModel], thrust_model: str, form: str, solver: str
+) -> None:
+    """flight_shortcut.condensed_step (packed inputs) against the separate compiled calls it
+    replaces (thrust rows and condensation, the shortcut's test, expansion, result): the same
+    QP arrays and the same result, bit for bit."""
+    fm = models["dragon4"]
+    full = FlightLimits.of(fm)
+    lim = FlightLimits(0.05 * full.tau_min, 0.05 * full.tau_max, full.thrust_min, full.thrust_max)
+    args = (fm, FlightWeights.uniform(fm), lim, thrust_model, form, solver)
+    taken = 0
+    for hard in HARD:
+        fused = FlightID(*args, hard_tasks=hard, skip_qp_when_inactive=True)  # type: ignore[arg-type]
+        parts = FlightID(*args, hard_tasks=hard)  # type: ignore[arg-type]
+        for terms, targets in _states(fm, "dragon4", 6, seed=29):
+            try:
+                a = fused.solve(terms, targets)
+            except FlightInfeasibleError:
+                a = None
+            shifted = parts._fill(terms, targets)
+            for name in ("_P", "_q", "_A", "_b", "_Q", "_q0", "_T", "_t0", "_z_hat"):
+                assert np.array_equal(getattr(fused, name), getattr(parts, name)), name
+            if a is None or a.status != "unconstrained":
+                continue
+            taken += 1
+            d = parts._d
+            assert shifted
+            assert unconstrained_point(
+                parts._P, parts._A, parts._b, parts.n_eq, parts.n_ineq, len(parts.layout.soc),
+                ACTIVE_TOL, d,
+            )  # fmt: skip
+            b = parts._result(terms, targets, parts._full_x(d), "unconstrained", 0.0)
+            for field in ("qdd", "tau", "thrust", "thrust_magnitude"):
+                assert np.array_equal(getattr(a, field), getattr(b, field)), field
+            assert (a.residual, a.solver_residual, a.qdd_correction, a.objective) == (
+                b.residual, b.solver_residual, b.qdd_correction, b.objective,
+            )  # fmt: skip
+            assert a.active_limits == b.active_limits
+    assert taken > 0

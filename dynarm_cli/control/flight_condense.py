@@ -242,19 +242,22 @@ def unconstrained_point(
             for i in range(n_eq):
                 s += X[c, i] * y[i, 0]
             d[c] = s
+    moved = n_eq > 0  # else d = 0: the slacks are b itself
     for r in range(n_eq, n_eq + n_ineq):
         s = b[r]
-        for c in range(nz):
-            s -= A[r, c] * d[c]
+        if moved:
+            for c in range(nz):
+                s -= A[r, c] * d[c]
         if not s > margin:
             return False
     r0 = n_eq + n_ineq
+    slack = np.empty(4)
     for k in range(n_soc):
-        slack = np.empty(4)
         for j in range(4):
             s = b[r0 + 4 * k + j]
-            for c in range(nz):
-                s -= A[r0 + 4 * k + j, c] * d[c]
+            if moved:
+                for c in range(nz):
+                    s -= A[r0 + 4 * k + j, c] * d[c]
             slack[j] = s
         if not slack[0] - np.sqrt(slack[1] ** 2 + slack[2] ** 2 + slack[3] ** 2) > margin:
             return False

@@ -23,11 +23,12 @@ from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
     FlightLimits,
+    FlightTargets,
     FlightWeights,
     TaskName,
     ThrustModel,
 )
-from dynarm_cli.model.floating import FlightModel
+from dynarm_cli.model.floating import FlightModel, FlightTerms
 
 FloatArray = NDArray[np.float64]
 Polytope = tuple[FloatArray, FloatArray, NDArray[np.bool_]]
@@ -243,3 +244,46 @@ def hard_and_soft(
     hard = tuple(t for t in TASK_NAMES if t in hard_tasks and dims[t] > 0)
     soft = tuple(t for t in TASK_NAMES if t not in hard and dims[t] > 0)
     return hard, soft
+
+
+def fill_full(
+    lay: FlightLayout,
+    weights: FlightWeights,
+    soft: tuple[TaskName, ...],
+    task_maps: dict[str, FloatArray | None],
+    terms: FlightTerms,
+    targets: FlightTargets,
+    P: FloatArray,
+    q: FloatArray,
+    A: FloatArray,
+    b: FloatArray,
+) -> None:
+    """One step of the full formulation (``condensed=False``, the reference) into P, q, A, b:
+    the dynamics' equality rows, the hard tasks' rows and the soft tasks' cost (numpy)."""
+    nv = lay.model.nv
+    B = terms.thrust_map_vector if lay.thrust_model == "vector" else terms.thrust_map_axis
+    ee = None if targets.ee is None else np.asarray(targets.ee) - terms.ee_drift_world
+    tasks: dict[str, tuple[FloatArray | None, FloatArray | None]] = {
+        "base": (task_maps["base"], targets.base),
+        "ee": (terms.ee_jacobian_world, ee),
+        "joints": (task_maps["joints"], targets.joints),
+    }
+    r0 = lay.blocks["dyn"]
+    A[r0 : r0 + nv, :nv] = terms.mass_matrix
+    A[r0 : r0 + nv, lay.col_u :] = -B
+    b[r0 : r0 + nv] = -terms.bias
+    for t in lay.eq_tasks:
+        r = lay.blocks[f"task.{t}"]
+        Jt, at = tasks[t]
+        if t == "ee":
+            A[r : r + 3, :nv] = Jt
+        b[r : r + lay.task_dim(t)] = at
+    P[:] = lay.P_static
+    q[:] = 0.0
+    for t in soft:
+        Jt, at = tasks[t]
+        if Jt is None or at is None:
+            continue
+        w = getattr(weights, t)
+        P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
+        q[:nv] -= 2.0 * Jt.T @ (w * at)

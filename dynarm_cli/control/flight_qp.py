@@ -50,10 +50,11 @@ from dynarm_cli.control.flight_backends import (
     solve_daqp,
     solve_qpsolvers,
 )
-from dynarm_cli.control.flight_condense import expand, fill_condensed, unconstrained_point
+from dynarm_cli.control.flight_condense import expand, fill_condensed
 from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
-from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
+from dynarm_cli.control.flight_layout import FlightLayout, fill_full, hard_and_soft
 from dynarm_cli.control.flight_polytope import thrust_polytope
+from dynarm_cli.control.flight_shortcut import UNCONSTRAINED, PackedStep, condensed_step
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -72,6 +73,8 @@ FloatArray = NDArray[np.float64]
 
 #: A limit counts as active within this of it [N·m], [N] or [rad].
 ACTIVE_TOL = 1e-6
+#: A returned point beyond a limit by more than this is "unverified" [N·m], [N].
+RESULT_SLACK = 1e-6
 #: Clarabel tolerances of the flight ID (tighter ones end in AlmostSolved on cone problems).
 CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "tol_gap_abs": 1e-10,
@@ -139,20 +142,31 @@ class FlightID:
         self.nx, self.n_eq, self.n_ineq = lay.nx, lay.n_eq, lay.n_ineq
         self._labels = tuple(f"tau.{j}" for j in model.robot.joint_names)
         self._rotor_names = [r.name for r in model.rotors]
-        self._A = lay.A_static.copy()
-        self._b = lay.b_static.copy()
-        self._P = np.zeros((self.nx, self.nx))
-        self._q = np.zeros(self.nx)
+        nv, n = model.nv, model.n_joints
+        sizes = {
+            "n_base": model.n_base, "nv": nv, "n": n, "nr": model.nr, "nx": self.nx,
+            "rows": lay.rows, "nu": lay.nu, "facets": len(lay.tight_args[4]), "n_eq": self.n_eq,
+            "n_ineq": self.n_ineq, "n_soc": len(lay.soc), "col_u": lay.col_u,
+            "joints_hard": int(lay.joints_hard), "row_base": lay.blocks.get("task.base", -1),
+            "row_ee": lay.blocks.get("task.ee", -1), "row_tau": lay.blocks["tau"],
+            "vector": int(thrust_model == "vector"), "polyhedral": int(self.form == "polyhedral"),
+        }  # fmt: skip
+        #: the working arrays (one buffer) and constants of the shortcut's compiled step
+        self._pack = pack = PackedStep(
+            sizes, lay.fill_args, lay.tight_args,
+            [weights.torque, weights.thrust, limits.tau_min, limits.tau_max, limits.thrust_min,
+             limits.thrust_max, lay.P_static, lay.b_static],
+            (float(weights.acceleration), ACTIVE_TOL, RESULT_SLACK, ACTIVE_TOL),
+        )  # fmt: skip
+        # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
+        self._P, self._q, self._A, self._b, self._Q, self._q0, self._T, self._t0 = pack.views[:8]
+        self._z_hat, self._d, self._x_full = pack.views[8:]
+        self._A[:] = lay.A_static
+        self._b[:] = lay.b_static
         self._task_maps = {
             "base": np.eye(6, model.nv) if model.n_base else None,
             "joints": np.eye(model.n_joints, model.nv, model.n_base),
         }
-        # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
-        nv, n = model.nv, model.n_joints
-        self._Q, self._q0 = np.zeros((nv, self.nx)), np.zeros(nv)
-        self._T, self._t0 = np.zeros((n, self.nx)), np.zeros(n)
-        self._z_hat = np.zeros(self.nx)
-        self._x_full = np.zeros(nv + n + lay.nu)
         self._work = (self._Q, self._q0, self._T, self._t0, self._z_hat)
         row = {t: lay.blocks.get(f"task.{t}", -1) for t in ("base", "ee")}
         self._condensed_layout = (
@@ -166,8 +180,8 @@ class FlightID:
         #: (convexity) and the backend is skipped (status "unconstrained"; docs/model.md,
         #: "Unconstrained shortcut"). Off by default: the backends' own solutions.
         self.skip_qp_when_inactive = skip_qp_when_inactive and condensed
-        self._d = np.zeros(self.nx)  # the shortcut's point in the shifted unknowns
-        self._n_soc = len(lay.soc)
+        self._shortcut_args = (pack.work, pack.consts, pack.ints, pack.apex, pack.bases)
+        self._shortcut_codes = (pack.codes, pack.tight)
         user = options or {}
         if solver == "clarabel":
             self._options = {
@@ -209,16 +223,12 @@ class FlightID:
         # finish_step's constant arguments
         self._result_layout = (
             model.n_base, model.nv, model.nv + model.n_joints, self.thrust_model == "vector",
-            1e-6, ACTIVE_TOL,
+            RESULT_SLACK, ACTIVE_TOL,
         )  # fmt: skip
         self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
         self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
         self._any_cone_gimbal = any(lay.cone_gimbal)
-        self._codes = (
-            np.zeros(model.n_joints, dtype=np.int64),
-            np.zeros(model.nr, dtype=np.int64),
-            np.zeros((model.nr, 2), dtype=np.bool_),
-        )
+        self._codes = (pack.joint, pack.rotor, pack.tight)
 
     def _screen_pattern(
         self,
@@ -249,7 +259,10 @@ class FlightID:
                 *lay.fill_args,
             )  # fmt: skip
         if not self.condensed:
-            self._fill_full(terms, self._task_terms(terms, targets))
+            fill_full(
+                lay, self.weights, self.soft, self._task_maps, terms, targets, self._P, self._q,
+                self._A, self._b,
+            )  # fmt: skip
             return False
         B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
         return fill_condensed(
@@ -285,56 +298,16 @@ class FlightID:
         )
         return values, weights
 
-    def _fill_full(
-        self, terms: FlightTerms, tasks: dict[str, tuple[FloatArray | None, FloatArray | None]]
-    ) -> None:
-        lay, A, b, P, q = self.layout, self._A, self._b, self._P, self._q
-        nv = self.model.nv
-        B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        r0 = lay.blocks["dyn"]
-        A[r0 : r0 + nv, :nv] = terms.mass_matrix
-        A[r0 : r0 + nv, lay.col_u :] = -B
-        b[r0 : r0 + nv] = -terms.bias
-        for t in lay.eq_tasks:
-            r = lay.blocks[f"task.{t}"]
-            Jt, at = tasks[t]
-            if t == "ee":
-                A[r : r + 3, :nv] = Jt
-            b[r : r + lay.task_dim(t)] = at
-        P[:] = lay.P_static
-        q[:] = 0.0
-        for t in self.soft:
-            Jt, at = tasks[t]
-            if Jt is None or at is None:
-                continue
-            w = getattr(self.weights, t)
-            P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
-            q[:nv] -= 2.0 * Jt.T @ (w * at)
-
-    def _task_terms(
-        self, terms: FlightTerms, targets: FlightTargets
-    ) -> dict[str, tuple[FloatArray | None, FloatArray | None]]:
-        out: dict[str, tuple[FloatArray | None, FloatArray | None]] = {}
-        if self.model.n_base:
-            out["base"] = (self._task_maps["base"], targets.base)
-        out["ee"] = (
-            terms.ee_jacobian_world,
-            None if targets.ee is None else np.asarray(targets.ee) - terms.ee_drift_world,
-        )
-        out["joints"] = (self._task_maps["joints"], targets.joints)
-        return out
-
     def solve(self, terms: FlightTerms, targets: FlightTargets, t: float = 0.0) -> FlightIDResult:
         """(q̈, τ, f) of this step. Raises :class:`FlightInfeasibleError` when the limits and hard
         tasks admit no solution, :class:`FlightSolverError` when the backend fails otherwise."""
         start = time.perf_counter()
-        shifted = self._fill(terms, targets)
-        if shifted and self.skip_qp_when_inactive:
-            d, ne, ni = self._d, self.n_eq, self.n_ineq
-            if unconstrained_point(self._P, self._A, self._b, ne, ni, self._n_soc, ACTIVE_TOL, d):
-                result = self._result(terms, targets, self._full_x(d), "unconstrained", start)
-                if result.status == "unconstrained":  # else outside a limit: the backend decides
-                    return result
+        if self.skip_qp_when_inactive:
+            shortcut = self._shortcut(terms, targets, start)
+            if shortcut is not None:
+                return shortcut
+        else:
+            self._fill(terms, targets)
         if self._screen is not None and self.screen_torque_rows:
             screened = self._solve_clarabel_screened()
             if screened is not None:
@@ -356,6 +329,26 @@ class FlightID:
             x, status = self._solve_clarabel(t, True)
             result = self._result(terms, targets, self._full_x(x), status, start)
         return result
+
+    def _shortcut(
+        self, terms: FlightTerms, targets: FlightTargets, start: float
+    ) -> FlightIDResult | None:
+        """Fill the condensed QP and return its unconstrained optimum when that is the QP's
+        (one compiled call, :func:`~dynarm_cli.control.flight_shortcut.condensed_step`); None
+        (the QP filled) when the backend must solve it."""
+        self._step_targets, self._step_weights = self._task_arrays(terms, targets)
+        vector = self.thrust_model == "vector"
+        out = self._outputs()
+        step = condensed_step(
+            terms.mass_matrix, terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            terms.ee_jacobian_world, terms.rotor_axis_world, terms.nominal_axis_world,
+            terms.roll_axis_world, self._step_targets, self._step_weights, out,
+            *self._shortcut_args, *self._shortcut_codes,
+        )  # fmt: skip
+        if step[0] != UNCONSTRAINED or step[4]:  # step[4]: outside a limit (not expected)
+            return None
+        return self._make_result(out, step[1:], "unconstrained", start)
 
     def _full_x(self, x: FloatArray) -> FloatArray:
         """The backend's point as (q̈, τ, u) (condensed: from z)."""
@@ -474,23 +467,39 @@ class FlightID:
         status: str,
         start: float,
     ) -> FlightIDResult:
-        m, lay = self.model, self.layout
-        qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
-        thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
-        correction, residual, solver_residual, outside, objective, anything, self._torques_inside = (
-            finish_step(
-                terms.mass_matrix, terms.bias,
-                terms.thrust_map_vector if vector else terms.thrust_map_axis,
-                np.ascontiguousarray(x, dtype=float), self._result_layout,
-                terms.rotor_axis_world, terms.nominal_axis_world,
-                (qdd, tau, thrust, magnitude, along), self._codes, self._limit_arrays,
-                lay.tight_args,
-                self._cost_weights, terms.ee_jacobian_world, self._step_targets,
-                self._step_weights,
-            )
+        out = self._outputs()
+        finish = finish_step(
+            terms.mass_matrix, terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            np.ascontiguousarray(x, dtype=float), self._result_layout,
+            terms.rotor_axis_world, terms.nominal_axis_world, out, self._codes,
+            self._limit_arrays, self.layout.tight_args, self._cost_weights,
+            terms.ee_jacobian_world, self._step_targets, self._step_weights,
         )  # fmt: skip
+        return self._make_result(out, finish, status, start)
+
+    def _outputs(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Fresh (q̈, τ, thrust vectors, magnitudes, along-axis) arrays of one result."""
+        m = self.model
+        return (
+            np.empty(m.nv), np.empty(m.n_joints), np.empty((m.nr, 3)), np.empty(m.nr),
+            np.empty(m.nr),
+        )  # fmt: skip
+
+    def _make_result(
+        self,
+        out: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+        finish: tuple[float, float, float, bool, float, bool, bool],
+        status: str,
+        start: float,
+    ) -> FlightIDResult:
+        """The result of finished ``out`` (finish_step's values ``finish``)."""
+        lay = self.layout
+        qdd, tau, thrust, magnitude, along = out
+        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
+        correction, residual, solver_residual, outside, objective, anything, inside = finish
+        self._torques_inside = inside
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
         active: tuple[str, ...] = ()
