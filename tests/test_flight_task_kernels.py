@@ -6,7 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from dynarm_cli.control.flight_task_kernels import base_pd_into, joint_targets_into
+from dynarm_cli.control.flight_task_kernels import (
+    along_axes_into,
+    base_pd_into,
+    joint_targets_into,
+)
 from dynarm_cli.control.flight_tasks import (
     BaseTarget,
     PoseGains,
@@ -75,3 +79,32 @@ def test_joint_targets_equal_the_numpy_expression() -> None:
         q, qd, q_ref, qd_ref, qdd_ref, skeleton, gimbal, cmd, np.array([kp, kd, gkp, gkd]), out
     )
     np.testing.assert_array_equal(out, expected)
+
+
+def test_along_axes_equals_einsum() -> None:
+    """The applied thrust along each rotor axis (flight controller): the kernel against numpy's
+    einsum, which it replaced (same summation order here: equal to the last bit on this machine;
+    asserted to 1e-15 relative so another numpy's order does not fail it)."""
+    rng = np.random.default_rng(17)
+    for _ in range(200):
+        axes = rng.normal(size=(5, 3))
+        axes /= np.linalg.norm(axes, axis=1)[:, None]
+        vectors = rng.uniform(0.0, 40.0, 5)[:, None] * axes + rng.normal(0, 1e-3, (5, 3))
+        out = np.empty(5)
+        along_axes_into(vectors, axes, out)
+        want = np.einsum("ij,ij->i", vectors, axes)
+        np.testing.assert_allclose(out, want, rtol=1e-15, atol=0)
+
+
+def test_base_target_kernel_arrays_convert_lists_once() -> None:
+    """A BaseTarget given as lists: its kernel inputs are float arrays, built once, and the PD
+    equals the reference."""
+    target = BaseTarget([0, 0, 1], np.eye(3).tolist(), [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0])  # type: ignore[arg-type]
+    arrays = target.kernel_arrays
+    assert all(a.dtype == np.float64 for a in arrays) and arrays is target.kernel_arrays
+    rng = np.random.default_rng(3)
+    pos, v = rng.normal(size=3), rng.normal(size=6)
+    R = _rotation(rng, 0.2)
+    got = base_acceleration_target(pos, R, v, target, PoseGains())
+    want = base_acceleration_target_reference(pos, R, v, target, PoseGains())
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * (1 + np.abs(want).max()))

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_qp import FlightID
 from dynarm_cli.control.flight_steering import GimbalSteering
-from dynarm_cli.control.flight_task_kernels import joint_targets_into
+from dynarm_cli.control.flight_task_kernels import along_axes_into, joint_targets_into
 from dynarm_cli.control.flight_tasks import BaseIntegrator, BaseTarget, PoseGains, base_pid_target
 from dynarm_cli.control.flight_types import (
     ConeForm,
@@ -222,9 +222,11 @@ class FlightController:
             )
             self._gimbal_targets(joint_acc, qj, qdj)  # the servo towards the new command
         applied = self.applied_id.solve(terms, FlightTargets(base=base_acc, joints=joint_acc), t)
+        thrust = np.empty(applied.thrust.shape[0])  # λ along each actual axis
+        along_axes_into(applied.thrust, terms.rotor_axis_world, thrust)
         return FlightCommand(
             tau=applied.tau,
-            thrust=np.einsum("ij,ij->i", applied.thrust, terms.rotor_axis_world),
+            thrust=thrust,
             thrust_vector_desired=direction.thrust,
             thrust_vector_applied=applied.thrust,
             gimbal_command=self.gimbal_command.copy(),

@@ -116,3 +116,17 @@ def joint_targets_into(
     for k in range(gimbal.shape[0]):
         j = gimbal[k]
         out[j] = gkp * (gimbal_command[k] - q_joints[j]) - gkd * qd_joints[j]
+
+
+@njit(cache=True, nogil=True)
+def along_axes_into(vectors: FloatArray, axes: FloatArray, out: FloatArray) -> None:
+    """out[i] = vectors[i]·axes[i] (rows of (Nr, 3)) [N for thrust vectors on unit axes].
+
+    The products are summed as (x + z) + y, the order of numpy's ``einsum("ij,ij->i")`` on this
+    machine, so the flight log stays bit for bit the same as with einsum.
+    """
+    for i in range(vectors.shape[0]):
+        x = vectors[i, 0] * axes[i, 0]
+        y = vectors[i, 1] * axes[i, 1]
+        z = vectors[i, 2] * axes[i, 2]
+        out[i] = (x + z) + y

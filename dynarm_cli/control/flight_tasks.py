@@ -43,6 +43,20 @@ class BaseTarget:
     lin_acc_world: FloatArray
     ang_acc_world: FloatArray
 
+    @cached_property
+    def kernel_arrays(
+        self,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(position, R, ṗ, ω, p̈, ω̇) as float arrays, converted once (the compiled PD's inputs;
+        a BaseTarget is frozen, so they never go stale)."""
+        return (
+            np.asarray(self.pos_world, dtype=float), np.asarray(self.rot_world, dtype=float),
+            np.asarray(self.lin_vel_world, dtype=float),
+            np.asarray(self.ang_vel_world, dtype=float),
+            np.asarray(self.lin_acc_world, dtype=float),
+            np.asarray(self.ang_acc_world, dtype=float),
+        )  # fmt: skip
+
     @classmethod
     def hold(cls, pos_world: FloatArray, rot_world: FloatArray) -> BaseTarget:
         """Hold a pose: zero velocity and acceleration."""
@@ -149,12 +163,7 @@ def base_acceleration_target(
         np.asarray(pos_world, dtype=float),
         np.asarray(rot_world, dtype=float),
         np.asarray(v_base, dtype=float),
-        np.asarray(target.pos_world, dtype=float),
-        np.asarray(target.rot_world, dtype=float),
-        np.asarray(target.lin_vel_world, dtype=float),
-        np.asarray(target.ang_vel_world, dtype=float),
-        np.asarray(target.lin_acc_world, dtype=float),
-        np.asarray(target.ang_acc_world, dtype=float),
+        *target.kernel_arrays,
         gains.pd_array,
         _NO_INTEGRAL if integral_world is None else np.asarray(integral_world, dtype=float),
         out,
