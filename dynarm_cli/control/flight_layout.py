@@ -287,3 +287,20 @@ def fill_full(
         w = getattr(weights, t)
         P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
         q[:nv] -= 2.0 * Jt.T @ (w * at)
+
+
+def screen_pattern(
+    lay: FlightLayout,
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], int] | None:
+    """The CSC pattern of A without the torque-limit rows: (kept rows, the full-A row of each
+    stored value, its column, indptr, inequality rows left); None when there is nothing to screen
+    (no joints, or no other inequality row)."""
+    n = lay.model.n_joints
+    if n == 0 or lay.n_ineq - 2 * n <= 0:
+        return None
+    keep = np.ones(lay.rows, dtype=bool)
+    keep[lay.blocks["tau"] : lay.blocks["tau"] + 2 * n] = False
+    kept = np.flatnonzero(keep)
+    cols, rows = np.nonzero(lay.mask[keep].T)  # column-major (CSC) order
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=lay.nx))])
+    return kept, kept[rows], cols, indptr, lay.n_ineq - 2 * n

@@ -52,7 +52,12 @@ from dynarm_cli.control.flight_backends import (
 )
 from dynarm_cli.control.flight_condense import expand, fill_condensed
 from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
-from dynarm_cli.control.flight_layout import FlightLayout, fill_full, hard_and_soft
+from dynarm_cli.control.flight_layout import (
+    FlightLayout,
+    fill_full,
+    hard_and_soft,
+    screen_pattern,
+)
 from dynarm_cli.control.flight_polytope import thrust_polytope
 from dynarm_cli.control.flight_shortcut import UNCONSTRAINED, PackedStep, condensed_step
 from dynarm_cli.control.flight_types import (
@@ -142,22 +147,9 @@ class FlightID:
         self.nx, self.n_eq, self.n_ineq = lay.nx, lay.n_eq, lay.n_ineq
         self._labels = tuple(f"tau.{j}" for j in model.robot.joint_names)
         self._rotor_names = [r.name for r in model.rotors]
-        nv, n = model.nv, model.n_joints
-        sizes = {
-            "n_base": model.n_base, "nv": nv, "n": n, "nr": model.nr, "nx": self.nx,
-            "rows": lay.rows, "nu": lay.nu, "facets": len(lay.tight_args[4]), "n_eq": self.n_eq,
-            "n_ineq": self.n_ineq, "n_soc": len(lay.soc), "col_u": lay.col_u,
-            "joints_hard": int(lay.joints_hard), "row_base": lay.blocks.get("task.base", -1),
-            "row_ee": lay.blocks.get("task.ee", -1), "row_tau": lay.blocks["tau"],
-            "vector": int(thrust_model == "vector"), "polyhedral": int(self.form == "polyhedral"),
-        }  # fmt: skip
+        n = model.n_joints
         #: the working arrays (one buffer) and constants of the shortcut's compiled step
-        self._pack = pack = PackedStep(
-            sizes, lay.fill_args, lay.tight_args,
-            [weights.torque, weights.thrust, limits.tau_min, limits.tau_max, limits.thrust_min,
-             limits.thrust_max, lay.P_static, lay.b_static],
-            (float(weights.acceleration), ACTIVE_TOL, RESULT_SLACK, ACTIVE_TOL),
-        )  # fmt: skip
+        self._pack = pack = PackedStep.of(lay, weights, limits, ACTIVE_TOL, RESULT_SLACK)
         # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
         self._P, self._q, self._A, self._b, self._Q, self._q0, self._T, self._t0 = pack.views[:8]
         self._z_hat, self._d, self._x_full = pack.views[8:]
@@ -205,7 +197,7 @@ class FlightID:
         self.screen_torque_rows = solver == "clarabel" and condensed
         #: Steps whose screened solve was not accepted (solved again with the torque rows).
         self.screen_fallbacks = 0
-        self._screen = self._screen_pattern()
+        self._screen = screen_pattern(lay) if self.screen_torque_rows else None
         self._clarabel_screened: Any = None
         self._torques_inside = False  # set by _result: every |τ − limit| > ACTIVE_TOL
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
@@ -229,22 +221,6 @@ class FlightID:
         self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
         self._any_cone_gimbal = any(lay.cone_gimbal)
         self._codes = (pack.joint, pack.rotor, pack.tight)
-
-    def _screen_pattern(
-        self,
-    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], int] | None:
-        """The CSC pattern of A without the torque-limit rows: (kept rows, the full-A row of
-        each stored value, its column, indptr, inequality rows left); None when there is nothing
-        to screen (no joints, or no other inequality row)."""
-        lay, n = self.layout, self.model.n_joints
-        if not self.screen_torque_rows or n == 0 or self.n_ineq - 2 * n <= 0:
-            return None
-        keep = np.ones(lay.rows, dtype=bool)
-        keep[lay.blocks["tau"] : lay.blocks["tau"] + 2 * n] = False
-        kept = np.flatnonzero(keep)
-        cols, rows = np.nonzero(lay.mask[keep].T)  # column-major (CSC) order
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.nx))])
-        return kept, kept[rows], cols, indptr, self.n_ineq - 2 * n
 
     # -- per step ------------------------------------------------------------------------------
 

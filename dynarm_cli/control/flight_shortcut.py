@@ -27,6 +27,8 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_condense import expand, fill_condensed, unconstrained_point
 from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
+from dynarm_cli.control.flight_layout import FlightLayout
+from dynarm_cli.control.flight_types import FlightLimits, FlightWeights
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -79,6 +81,33 @@ class PackedStep:
         ints: :data:`INT_FIELDS`, then the per-rotor rows; ``apex``: facets through the apex.
         codes: the result's joint and rotor limit codes (n + Nr); ``joint``, ``rotor`` views.
     """
+
+    @classmethod
+    def of(
+        cls,
+        lay: FlightLayout,
+        weights: FlightWeights,
+        limits: FlightLimits,
+        margin: float,
+        slack: float,
+    ) -> PackedStep:
+        """The packed step of one flight ID's layout; ``margin``: the shortcut's (ACTIVE_TOL),
+        ``slack``/tolerance of the result as :func:`finish_step` takes them."""
+        sizes = {
+            "n_base": lay.model.n_base, "nv": lay.model.nv, "n": lay.model.n_joints,
+            "nr": lay.model.nr, "nx": lay.nx, "rows": lay.rows, "nu": lay.nu,
+            "facets": len(lay.tight_args[4]), "n_eq": lay.n_eq, "n_ineq": lay.n_ineq,
+            "n_soc": len(lay.soc), "col_u": lay.col_u, "joints_hard": int(lay.joints_hard),
+            "row_base": lay.blocks.get("task.base", -1), "row_ee": lay.blocks.get("task.ee", -1),
+            "row_tau": lay.blocks["tau"], "vector": int(lay.thrust_model == "vector"),
+            "polyhedral": int(lay.form == "polyhedral"),
+        }  # fmt: skip
+        floats = [
+            weights.torque, weights.thrust, limits.tau_min, limits.tau_max, limits.thrust_min,
+            limits.thrust_max, lay.P_static, lay.b_static,
+        ]  # fmt: skip
+        scalars = (float(weights.acceleration), margin, slack, margin)
+        return cls(sizes, lay.fill_args, lay.tight_args, floats, scalars)
 
     def __init__(
         self,
