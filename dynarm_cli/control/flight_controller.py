@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from dynarm_cli.control.flight_qp import FlightID
 from dynarm_cli.control.flight_steering import GimbalSteering
-from dynarm_cli.control.flight_task_kernels import joint_targets_into
+from dynarm_cli.control.flight_task_kernels import along_axes_into, joint_targets_into
 from dynarm_cli.control.flight_tasks import BaseIntegrator, BaseTarget, PoseGains, base_pid_target
 from dynarm_cli.control.flight_types import (
     ConeForm,
@@ -60,6 +60,9 @@ class FlightControllerSettings:
         min_thrust_for_direction: below this ‖f_i*‖ [N] the gimbal command is kept.
         form, solver: the direction stage: cone form through Clarabel, or the polyhedral form
             with any backend (the applied stage uses :data:`APPLIED_SOLVER`).
+        skip_qp_when_inactive: both stages return their optimum without the backend when no
+            limit binds (:class:`~dynarm_cli.control.flight_qp.FlightID`, status
+            ``"unconstrained"``); False: every step through the backends.
     """
 
     joint_kp: float = 100.0
@@ -71,6 +74,7 @@ class FlightControllerSettings:
     min_thrust_for_direction: float = 0.5
     form: ConeForm = "cone"
     solver: str = "clarabel"
+    skip_qp_when_inactive: bool = True
 
 
 @dataclass(frozen=True)
@@ -120,12 +124,15 @@ class FlightController:
             joints=weights.joints,
             acceleration=weights.acceleration,
         )
+        skip = s.skip_qp_when_inactive
         self.direction_id = FlightID(
-            model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",)
-        )
+            model, w, limits, "vector", s.form, s.solver, hard_tasks=("joints",),
+            skip_qp_when_inactive=skip,
+        )  # fmt: skip
         self.applied_id = FlightID(
-            model, w, limits, "axis", "polyhedral", APPLIED_SOLVER, hard_tasks=("joints",)
-        )
+            model, w, limits, "axis", "polyhedral", APPLIED_SOLVER, hard_tasks=("joints",),
+            skip_qp_when_inactive=skip,
+        )  # fmt: skip
         robot = model.robot
         self.joint_reference = np.asarray(joint_reference, dtype=float).copy()
         self.joint_velocity_reference = np.zeros_like(self.joint_reference)
@@ -215,9 +222,11 @@ class FlightController:
             )
             self._gimbal_targets(joint_acc, qj, qdj)  # the servo towards the new command
         applied = self.applied_id.solve(terms, FlightTargets(base=base_acc, joints=joint_acc), t)
+        thrust = np.empty(applied.thrust.shape[0])  # λ along each actual axis
+        along_axes_into(applied.thrust, terms.rotor_axis_world, thrust)
         return FlightCommand(
             tau=applied.tau,
-            thrust=np.einsum("ij,ij->i", applied.thrust, terms.rotor_axis_world),
+            thrust=thrust,
             thrust_vector_desired=direction.thrust,
             thrust_vector_applied=applied.thrust,
             gimbal_command=self.gimbal_command.copy(),

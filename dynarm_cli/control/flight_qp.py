@@ -52,8 +52,14 @@ from dynarm_cli.control.flight_backends import (
 )
 from dynarm_cli.control.flight_condense import expand, fill_condensed
 from dynarm_cli.control.flight_kernels import fill_thrust_rows, finish_step
-from dynarm_cli.control.flight_layout import FlightLayout, hard_and_soft
+from dynarm_cli.control.flight_layout import (
+    FlightLayout,
+    fill_full,
+    hard_and_soft,
+    screen_pattern,
+)
 from dynarm_cli.control.flight_polytope import thrust_polytope
+from dynarm_cli.control.flight_shortcut import UNCONSTRAINED, PackedStep, condensed_step
 from dynarm_cli.control.flight_types import (
     TASK_NAMES,
     ConeForm,
@@ -72,6 +78,8 @@ FloatArray = NDArray[np.float64]
 
 #: A limit counts as active within this of it [N·m], [N] or [rad].
 ACTIVE_TOL = 1e-6
+#: A returned point beyond a limit by more than this is "unverified" [N·m], [N].
+RESULT_SLACK = 1e-6
 #: Clarabel tolerances of the flight ID (tighter ones end in AlmostSolved on cone problems).
 CLARABEL_SETTINGS: dict[str, float | int | bool] = {
     "tol_gap_abs": 1e-10,
@@ -108,6 +116,7 @@ class FlightID:
         rings: int = 2,
         options: dict[str, Any] | None = None,
         condensed: bool = True,
+        skip_qp_when_inactive: bool = False,
     ) -> None:
         if solver != "clarabel":
             check_solver(solver)
@@ -138,20 +147,18 @@ class FlightID:
         self.nx, self.n_eq, self.n_ineq = lay.nx, lay.n_eq, lay.n_ineq
         self._labels = tuple(f"tau.{j}" for j in model.robot.joint_names)
         self._rotor_names = [r.name for r in model.rotors]
-        self._A = lay.A_static.copy()
-        self._b = lay.b_static.copy()
-        self._P = np.zeros((self.nx, self.nx))
-        self._q = np.zeros(self.nx)
+        n = model.n_joints
+        #: the working arrays (one buffer) and constants of the shortcut's compiled step
+        self._pack = pack = PackedStep.of(lay, weights, limits, ACTIVE_TOL, RESULT_SLACK)
+        # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
+        self._P, self._q, self._A, self._b, self._Q, self._q0, self._T, self._t0 = pack.views[:8]
+        self._z_hat, self._d, self._x_full = pack.views[8:]
+        self._A[:] = lay.A_static
+        self._b[:] = lay.b_static
         self._task_maps = {
             "base": np.eye(6, model.nv) if model.n_base else None,
             "joints": np.eye(model.n_joints, model.nv, model.n_base),
         }
-        # condensed: q̈ = q0 + Q z, τ = t0 + T z, z = z_hat + d (the backend solves for d)
-        nv, n = model.nv, model.n_joints
-        self._Q, self._q0 = np.zeros((nv, self.nx)), np.zeros(nv)
-        self._T, self._t0 = np.zeros((n, self.nx)), np.zeros(n)
-        self._z_hat = np.zeros(self.nx)
-        self._x_full = np.zeros(nv + n + lay.nu)
         self._work = (self._Q, self._q0, self._T, self._t0, self._z_hat)
         row = {t: lay.blocks.get(f"task.{t}", -1) for t in ("base", "ee")}
         self._condensed_layout = (
@@ -160,6 +167,13 @@ class FlightID:
         self._zero_tasks = (np.zeros(model.n_base), np.zeros(3), np.zeros(n))
         self._soft_flags = tuple(t in self.soft for t in TASK_NAMES)
         self._step_targets, self._step_weights = self._zero_tasks, self._zero_tasks
+        #: Condensed form: return the optimum under the equality rows alone when it is inside
+        #: every inequality row and cone by more than ACTIVE_TOL; it is then the QP's optimum
+        #: (convexity) and the backend is skipped (status "unconstrained"; docs/model.md,
+        #: "Unconstrained shortcut"). Off by default: the backends' own solutions.
+        self.skip_qp_when_inactive = skip_qp_when_inactive and condensed
+        self._shortcut_args = (pack.work, pack.consts, pack.ints, pack.apex, pack.bases)
+        self._shortcut_codes = (pack.codes, pack.tight)
         user = options or {}
         if solver == "clarabel":
             self._options = {
@@ -183,7 +197,7 @@ class FlightID:
         self.screen_torque_rows = solver == "clarabel" and condensed
         #: Steps whose screened solve was not accepted (solved again with the torque rows).
         self.screen_fallbacks = 0
-        self._screen = self._screen_pattern()
+        self._screen = screen_pattern(lay) if self.screen_torque_rows else None
         self._clarabel_screened: Any = None
         self._torques_inside = False  # set by _result: every |τ − limit| > ACTIVE_TOL
         #: Solve through daqp's own API (dense, no qpsolvers conversion per step); False: through
@@ -201,37 +215,18 @@ class FlightID:
         # finish_step's constant arguments
         self._result_layout = (
             model.n_base, model.nv, model.nv + model.n_joints, self.thrust_model == "vector",
-            1e-6, ACTIVE_TOL,
+            RESULT_SLACK, ACTIVE_TOL,
         )  # fmt: skip
         self._limit_arrays = (limits.tau_min, limits.tau_max, limits.thrust_min, limits.thrust_max)
         self._cost_weights = (weights.torque, weights.thrust, float(weights.acceleration))
         self._any_cone_gimbal = any(lay.cone_gimbal)
-        self._codes = (
-            np.zeros(model.n_joints, dtype=np.int64),
-            np.zeros(model.nr, dtype=np.int64),
-            np.zeros((model.nr, 2), dtype=np.bool_),
-        )
-
-    def _screen_pattern(
-        self,
-    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], int] | None:
-        """The CSC pattern of A without the torque-limit rows: (kept rows, the full-A row of
-        each stored value, its column, indptr, inequality rows left); None when there is nothing
-        to screen (no joints, or no other inequality row)."""
-        lay, n = self.layout, self.model.n_joints
-        if not self.screen_torque_rows or n == 0 or self.n_ineq - 2 * n <= 0:
-            return None
-        keep = np.ones(lay.rows, dtype=bool)
-        keep[lay.blocks["tau"] : lay.blocks["tau"] + 2 * n] = False
-        kept = np.flatnonzero(keep)
-        cols, rows = np.nonzero(lay.mask[keep].T)  # column-major (CSC) order
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=self.nx))])
-        return kept, kept[rows], cols, indptr, self.n_ineq - 2 * n
+        self._codes = (pack.joint, pack.rotor, pack.tight)
 
     # -- per step ------------------------------------------------------------------------------
 
-    def _fill(self, terms: FlightTerms, targets: FlightTargets) -> None:
-        """Write this step's numbers into the preallocated P, q, A, b (pattern unchanged)."""
+    def _fill(self, terms: FlightTerms, targets: FlightTargets) -> bool:
+        """Write this step's numbers into the preallocated P, q, A, b (pattern unchanged);
+        whether the QP was shifted to its unconstrained minimiser (condensed, P definite)."""
         lay = self.layout
         self._step_targets, self._step_weights = self._task_arrays(terms, targets)
         if self.thrust_model == "vector":
@@ -240,10 +235,13 @@ class FlightID:
                 *lay.fill_args,
             )  # fmt: skip
         if not self.condensed:
-            self._fill_full(terms, self._task_terms(terms, targets))
-            return
+            fill_full(
+                lay, self.weights, self.soft, self._task_maps, terms, targets, self._P, self._q,
+                self._A, self._b,
+            )  # fmt: skip
+            return False
         B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        fill_condensed(
+        return fill_condensed(
             terms.mass_matrix, terms.bias, B, terms.ee_jacobian_world, self._step_targets,
             self._step_weights, self.weights.torque, self.weights.acceleration,
             self._condensed_layout, self.limits.tau_min, self.limits.tau_max, lay.P_static,
@@ -276,50 +274,16 @@ class FlightID:
         )
         return values, weights
 
-    def _fill_full(
-        self, terms: FlightTerms, tasks: dict[str, tuple[FloatArray | None, FloatArray | None]]
-    ) -> None:
-        lay, A, b, P, q = self.layout, self._A, self._b, self._P, self._q
-        nv = self.model.nv
-        B = terms.thrust_map_vector if self.thrust_model == "vector" else terms.thrust_map_axis
-        r0 = lay.blocks["dyn"]
-        A[r0 : r0 + nv, :nv] = terms.mass_matrix
-        A[r0 : r0 + nv, lay.col_u :] = -B
-        b[r0 : r0 + nv] = -terms.bias
-        for t in lay.eq_tasks:
-            r = lay.blocks[f"task.{t}"]
-            Jt, at = tasks[t]
-            if t == "ee":
-                A[r : r + 3, :nv] = Jt
-            b[r : r + lay.task_dim(t)] = at
-        P[:] = lay.P_static
-        q[:] = 0.0
-        for t in self.soft:
-            Jt, at = tasks[t]
-            if Jt is None or at is None:
-                continue
-            w = getattr(self.weights, t)
-            P[:nv, :nv] += 2.0 * Jt.T @ (w[:, None] * Jt)
-            q[:nv] -= 2.0 * Jt.T @ (w * at)
-
-    def _task_terms(
-        self, terms: FlightTerms, targets: FlightTargets
-    ) -> dict[str, tuple[FloatArray | None, FloatArray | None]]:
-        out: dict[str, tuple[FloatArray | None, FloatArray | None]] = {}
-        if self.model.n_base:
-            out["base"] = (self._task_maps["base"], targets.base)
-        out["ee"] = (
-            terms.ee_jacobian_world,
-            None if targets.ee is None else np.asarray(targets.ee) - terms.ee_drift_world,
-        )
-        out["joints"] = (self._task_maps["joints"], targets.joints)
-        return out
-
     def solve(self, terms: FlightTerms, targets: FlightTargets, t: float = 0.0) -> FlightIDResult:
         """(q̈, τ, f) of this step. Raises :class:`FlightInfeasibleError` when the limits and hard
         tasks admit no solution, :class:`FlightSolverError` when the backend fails otherwise."""
         start = time.perf_counter()
-        self._fill(terms, targets)
+        if self.skip_qp_when_inactive:
+            shortcut = self._shortcut(terms, targets, start)
+            if shortcut is not None:
+                return shortcut
+        else:
+            self._fill(terms, targets)
         if self._screen is not None and self.screen_torque_rows:
             screened = self._solve_clarabel_screened()
             if screened is not None:
@@ -341,6 +305,26 @@ class FlightID:
             x, status = self._solve_clarabel(t, True)
             result = self._result(terms, targets, self._full_x(x), status, start)
         return result
+
+    def _shortcut(
+        self, terms: FlightTerms, targets: FlightTargets, start: float
+    ) -> FlightIDResult | None:
+        """Fill the condensed QP and return its unconstrained optimum when that is the QP's
+        (one compiled call, :func:`~dynarm_cli.control.flight_shortcut.condensed_step`); None
+        (the QP filled) when the backend must solve it."""
+        self._step_targets, self._step_weights = self._task_arrays(terms, targets)
+        vector = self.thrust_model == "vector"
+        out = self._outputs()
+        step = condensed_step(
+            terms.mass_matrix, terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            terms.ee_jacobian_world, terms.rotor_axis_world, terms.nominal_axis_world,
+            terms.roll_axis_world, self._step_targets, self._step_weights, out,
+            *self._shortcut_args, *self._shortcut_codes,
+        )  # fmt: skip
+        if step[0] != UNCONSTRAINED or step[4]:  # step[4]: outside a limit (not expected)
+            return None
+        return self._make_result(out, step[1:], "unconstrained", start)
 
     def _full_x(self, x: FloatArray) -> FloatArray:
         """The backend's point as (q̈, τ, u) (condensed: from z)."""
@@ -459,23 +443,39 @@ class FlightID:
         status: str,
         start: float,
     ) -> FlightIDResult:
-        m, lay = self.model, self.layout
-        qdd, tau = np.empty(m.nv), np.empty(m.n_joints)
-        thrust, magnitude, along = np.empty((m.nr, 3)), np.empty(m.nr), np.empty(m.nr)
         vector = self.thrust_model == "vector"
-        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
-        correction, residual, solver_residual, outside, objective, anything, self._torques_inside = (
-            finish_step(
-                terms.mass_matrix, terms.bias,
-                terms.thrust_map_vector if vector else terms.thrust_map_axis,
-                np.ascontiguousarray(x, dtype=float), self._result_layout,
-                terms.rotor_axis_world, terms.nominal_axis_world,
-                (qdd, tau, thrust, magnitude, along), self._codes, self._limit_arrays,
-                lay.tight_args,
-                self._cost_weights, terms.ee_jacobian_world, self._step_targets,
-                self._step_weights,
-            )
+        out = self._outputs()
+        finish = finish_step(
+            terms.mass_matrix, terms.bias,
+            terms.thrust_map_vector if vector else terms.thrust_map_axis,
+            np.ascontiguousarray(x, dtype=float), self._result_layout,
+            terms.rotor_axis_world, terms.nominal_axis_world, out, self._codes,
+            self._limit_arrays, self.layout.tight_args, self._cost_weights,
+            terms.ee_jacobian_world, self._step_targets, self._step_weights,
         )  # fmt: skip
+        return self._make_result(out, finish, status, start)
+
+    def _outputs(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Fresh (q̈, τ, thrust vectors, magnitudes, along-axis) arrays of one result."""
+        m = self.model
+        return (
+            np.empty(m.nv), np.empty(m.n_joints), np.empty((m.nr, 3)), np.empty(m.nr),
+            np.empty(m.nr),
+        )  # fmt: skip
+
+    def _make_result(
+        self,
+        out: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+        finish: tuple[float, float, float, bool, float, bool, bool],
+        status: str,
+        start: float,
+    ) -> FlightIDResult:
+        """The result of finished ``out`` (finish_step's values ``finish``)."""
+        lay = self.layout
+        qdd, tau, thrust, magnitude, along = out
+        joint, rotor_code, tight = self._codes  # rewritten every step; only read here
+        correction, residual, solver_residual, outside, objective, anything, inside = finish
+        self._torques_inside = inside
         if outside:
             status = "unverified"  # the backend's point leaves a limit by more than its tolerance
         active: tuple[str, ...] = ()
