@@ -1,11 +1,23 @@
-"""The flight simulation's per-cycle checks and worst errors in one compiled call.
+"""The flight simulation's per-cycle work in two compiled calls.
 
-:func:`cycle_errors` replaces ~20 small numpy/Pinocchio calls of the loop of
-:func:`~dynarm_cli.pipeline.flight_sim.run_flight_simulation` (``isfinite``, ``norm``, ``log3``,
-``max``: ~1–3 µs each): the finiteness of the true state, the base position error that stops a
-diverged run, and the running maxima of ``flight.json``. The attitude error is the rotation
-angle of the base quaternion, 2 atan2(‖(x, y, z)‖, |w|), which is ‖log₃(R_WB)‖ (Pinocchio's
-``log3``) without forming R (``tests/test_flight_loop.py`` checks both to 1e-12).
+The loop of :func:`~dynarm_cli.pipeline.flight_sim.run_flight_simulation` calls
+
+* :func:`state_error` on the true DART state, before the controller: the finiteness of every
+  entry and the base position error that stops a diverged run, in one call;
+* :func:`cycle_outputs` after the controller: the applied rotor thrusts (first-order lag, noise,
+  limits: :class:`~dynarm_cli.pipeline.flight_realism.RotorThrust`'s formulas), the world-frame
+  thrust vectors λ_i z_i, the logged joint references with the gimbal commands inserted, the
+  joint rows of M q̈ + h, and the running maxima of ``flight.json`` (:func:`cycle_errors`), into
+  one fresh output array per cycle.
+
+They replace ~25 small numpy/Pinocchio calls (``isfinite``, ``norm``, ``log3``, ``minimum``,
+``max``, fancy indexing, ``copy``: ~0.3–1.5 µs each). Every entry is the same IEEE operation as
+the numpy formula it replaces, in the same order (no fused multiply-add: numba's default), so the
+log is bit for bit the same; the matrix–vector products stay numpy's (BLAS) for that reason
+(``tests/test_flight_loop_body.py`` compares the records with the numpy formulas, bit for bit).
+The attitude error is the rotation angle of the base quaternion, 2 atan2(‖(x, y, z)‖, |w|),
+which is ‖log₃(R_WB)‖ (Pinocchio's ``log3``) without forming R (``tests/test_flight_loop.py``
+checks both to 1e-12).
 """
 
 from __future__ import annotations
@@ -99,3 +111,127 @@ def cycle_errors(
             value = ratio_tau
         if value > worst[k]:
             worst[k] = value
+
+
+#: Slots of the ``carry`` array of :func:`cycle_outputs` after the :data:`WORST_SLOTS`: the
+#: lagged rotor thrusts before noise [N] (Nr), then 1.0 once the rotors had a command.
+CARRY_WORST = len(WORST_SLOTS)
+
+
+@njit(cache=True, nogil=True)
+def state_error(q: FloatArray, v: FloatArray, base_target: FloatArray) -> float:
+    """‖p_base − p_target‖ [m] of the free-flyer state (q, v), or −1.0 if an entry of q or v is
+    not finite (:func:`state_is_finite` and :func:`base_error` in one call)."""
+    if not state_is_finite(q, v):
+        return -1.0
+    return _distance(q[:3], base_target)
+
+
+@njit(cache=True, nogil=True)
+def cycle_outputs(
+    thrust_cmd: FloatArray,
+    thrust_noise: FloatArray,
+    rotor_axis_world: FloatArray,
+    q_ref: FloatArray,
+    gimbal_command: FloatArray,
+    rnea_joints: FloatArray,
+    bias: FloatArray,
+    q_true: FloatArray,
+    q_meas: FloatArray,
+    ee_true: FloatArray,
+    ee_meas: FloatArray,
+    ee_target: FloatArray,
+    tau: FloatArray,
+    limits: FloatArray,
+    indices: IntArray,
+    carry: FloatArray,
+    out: FloatArray,
+) -> None:
+    """One cycle's derived arrays into ``out``; ``rnea_joints`` and ``carry`` updated in place.
+
+    Args:
+        thrust_cmd: commanded thrusts λ (Nr,) [N]; thrust_noise: this cycle's thrust noise draw
+            (Nr,) [N], or empty for no ``sim.thrust_noise``.
+        rotor_axis_world: each rotor's +z at the true state, world frame (Nr, 3).
+        q_ref: joint references of the cycle (n,) [rad]; gimbal_command: the vectoring joints'
+            commanded angles [rad] (inserted at their indices).
+        rnea_joints: M[6:] q̈ (n,) [N·m], to which h[6:] of ``bias`` (nv,) is added; with an
+            empty ``bias`` it is left as it is.
+        q_true, q_meas, ee_true, ee_meas, ee_target, tau: as :func:`cycle_errors`.
+        limits: [thrust_min (Nr) | thrust_max (Nr) | peak torques of the skeleton joints |
+            base target position (3) [m] | lag factor α] (:func:`loop_constants`).
+        indices: [vectoring joint indices | skeleton joint indices] (:func:`loop_constants`).
+        carry: [worst (:data:`WORST_SLOTS`) | lagged thrusts (Nr) [N] | started flag].
+        out: [applied thrusts (Nr) [N] | thrust vectors λ_i z_i, row-major (Nr, 3) [N] |
+            joint references with the gimbal commands (n,) [rad]].
+    """
+    nr = thrust_cmd.shape[0]
+    ng = gimbal_command.shape[0]
+    n_sk = indices.shape[0] - ng
+    lo = limits[:nr]
+    hi = limits[nr : 2 * nr]
+    tau_peak = limits[2 * nr : 2 * nr + n_sk]
+    base_target = limits[2 * nr + n_sk : 2 * nr + n_sk + 3]
+    alpha = limits[2 * nr + n_sk + 3]
+    state = carry[CARRY_WORST : CARRY_WORST + nr]
+    started = carry[CARRY_WORST + nr] != 0.0
+    noisy = thrust_noise.shape[0] > 0
+    # RotorThrust.apply: λ ← λ + α (clip(λ_cmd) − λ), then noise in the limits
+    for i in range(nr):
+        target = thrust_cmd[i]
+        if target < lo[i]:
+            target = lo[i]
+        if target > hi[i]:
+            target = hi[i]
+        if not started or alpha == 1.0:
+            state[i] = target
+        else:
+            state[i] = state[i] + alpha * (target - state[i])
+        applied = state[i]
+        if noisy:
+            applied = state[i] + thrust_noise[i]
+            if applied < lo[i]:
+                applied = lo[i]
+            if applied > hi[i]:
+                applied = hi[i]
+        out[i] = applied
+        for j in range(3):
+            out[nr + 3 * i + j] = applied * rotor_axis_world[i, j]
+    carry[CARRY_WORST + nr] = 1.0
+    start = 4 * nr
+    for j in range(q_ref.shape[0]):
+        out[start + j] = q_ref[j]
+    for g in range(ng):
+        out[start + indices[g]] = gimbal_command[g]
+    if bias.shape[0] > 0:
+        nb = bias.shape[0] - rnea_joints.shape[0]
+        for j in range(rnea_joints.shape[0]):
+            rnea_joints[j] = rnea_joints[j] + bias[nb + j]
+    cycle_errors(
+        q_true, q_meas, base_target, ee_true, ee_meas, ee_target, thrust_cmd, hi, tau,
+        indices[ng:], tau_peak, carry,
+    )  # fmt: skip
+
+
+def loop_constants(
+    thrust_min: FloatArray,
+    thrust_max: FloatArray,
+    tau_peak_skeleton: FloatArray,
+    base_target: FloatArray,
+    lag: float,
+    gimbal_idx: IntArray,
+    skeleton_idx: IntArray,
+) -> tuple[FloatArray, IntArray, FloatArray]:
+    """(``limits``, ``indices``, a fresh ``carry``) of :func:`cycle_outputs` for a run.
+
+    Args:
+        thrust_min, thrust_max: rotor limits (Nr,) [N]; tau_peak_skeleton: peak torques of the
+            skeleton joints [N·m]; base_target: held base position (3,) [m].
+        lag: the rotors' lag factor α (:func:`~dynarm_cli.pipeline.flight_realism.lag_factor`).
+        gimbal_idx, skeleton_idx: indices of the vectoring and of the skeleton joints.
+    """
+    parts = [thrust_min, thrust_max, tau_peak_skeleton, base_target, [lag]]
+    limits = np.concatenate(parts).astype(np.float64)
+    indices = np.concatenate([gimbal_idx, skeleton_idx]).astype(np.int64)
+    carry = np.zeros(CARRY_WORST + len(thrust_max) + 1)
+    return limits, indices, carry

@@ -26,9 +26,12 @@ its target or a non-finite state raises :class:`SimulationDivergedError`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,13 +44,8 @@ from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
-from dynarm_cli.pipeline.flight_loop_kernels import (
-    WORST_SLOTS,
-    base_error,
-    cycle_errors,
-    state_is_finite,
-)
-from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
+from dynarm_cli.pipeline.flight_loop_kernels import cycle_outputs, loop_constants, state_error
+from dynarm_cli.pipeline.flight_realism import lag_factor, measure
 from dynarm_cli.pipeline.flight_setup import (
     FlightSetup,
     JointReferencePlan,
@@ -60,6 +58,9 @@ from dynarm_cli.trajectory import EEReference
 
 FloatArray = NDArray[np.float64]
 MAX_BASE_ERROR = 1.0  # [m]
+#: Cycles between two calls of the progress callback (and the last cycle): a progress bar's
+#: update costs ~25 µs (rich), an eighth of a cycle's budget, if it were called every cycle.
+PROGRESS_EVERY = 100
 
 
 @dataclass(frozen=True)
@@ -173,6 +174,64 @@ class MultirotorBaseline:
         return self.kp * (ref - q_joints) - self.kd * qd_joints
 
 
+def record_is_plain(cls: type = FlightStepRecord) -> bool:
+    """Whether instances of the dataclass ``cls`` are plain data — its generated ``__init__``
+    stores its keyword arguments in the instance ``__dict__`` and nothing else (no
+    ``__post_init__``, not frozen, no ``__slots__``) —, so that :func:`fast_record` builds the
+    same :class:`FlightStepRecord` as its ``__init__``."""
+    return (
+        dataclasses.is_dataclass(cls)
+        and not cls.__dataclass_params__.frozen  # type: ignore[attr-defined]
+        and not hasattr(cls, "__post_init__")
+        and all("__slots__" not in vars(c) for c in cls.__mro__)
+    )
+
+
+def check_record_fields(values: dict[str, Any]) -> None:
+    """Raise TypeError unless ``values`` names every field of :class:`FlightStepRecord` exactly
+    (what its ``__init__`` checks; :func:`fast_record` does not)."""
+    fields = [f.name for f in dataclasses.fields(FlightStepRecord)]
+    if list(values) != fields:
+        missing = sorted(set(fields) - set(values))
+        unknown = sorted(set(values) - set(fields))
+        raise TypeError(
+            f"FlightStepRecord values: missing {missing}, unknown {unknown} (or not in the "
+            "fields' order)"
+        )
+
+
+def fast_record(values: dict[str, Any]) -> FlightStepRecord:
+    """``FlightStepRecord(**values)`` without the call of its generated ``__init__`` (37 keyword
+    arguments matched and stored one by one: ~3 µs of a 1 kHz cycle; this: ~0.3 µs): a new
+    instance whose ``__dict__`` is ``values`` — for a :func:`record_is_plain` class and values
+    that pass :func:`check_record_fields`, the same object ``__init__`` would build."""
+    rec: FlightStepRecord = object.__new__(FlightStepRecord)
+    rec.__dict__ = values
+    return rec
+
+
+def slow_record(values: dict[str, Any]) -> FlightStepRecord:
+    """``FlightStepRecord(**values)`` (the reference of :func:`fast_record`)."""
+    return FlightStepRecord(**values)
+
+
+def _progress_steps(n: int) -> Iterator[int]:
+    """The cycle counts 1..n at which the progress callback is called: every
+    :data:`PROGRESS_EVERY` cycles, and the last."""
+    yield from range(PROGRESS_EVERY, n, PROGRESS_EVERY)
+    yield n
+
+
+def _diverged(t: float, err: float) -> SimulationDivergedError:
+    """The error of a state that fails :func:`state_error`'s check at time t [s]."""
+    if err < 0.0:
+        return SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
+    return SimulationDivergedError(
+        f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
+        f"(allowed: {MAX_BASE_ERROR:g} m)"
+    )
+
+
 def run_flight_simulation(
     s: Scenario,
     sink: StepSink,
@@ -234,10 +293,17 @@ def run_flight_simulation(
     sim = DartFlyer(robot, s.rate_hz, mismatch.mass_scale, mismatch.inertia_scale)
     sim.set_state(q, v)
     rng = np.random.default_rng(cfg.seed)
-    rotors = RotorThrust(cfg, 1.0 / s.rate_hz, robot.thrust_min, robot.thrust_max, rng)
     _, tau_peak = robot.torque_limits("peak")
-    tau_peak_sk, thrust_max = tau_peak[sk], robot.thrust_max
-    worst = np.zeros(len(WORST_SLOTS))
+    thrust_max = robot.thrust_max
+    nr = len(thrust_max)
+    limits, indices, carry = loop_constants(
+        robot.thrust_min, thrust_max, tau_peak[sk], base_pos,
+        lag_factor(cfg.rotor_time_constant, 1.0 / s.rate_hz), gi, sk,
+    )  # fmt: skip
+    thrust_noise = float(cfg.thrust_noise)  # sim.thrust_noise [N]: drawn each cycle if > 0
+    no_noise = np.empty(0)
+    no_bias = np.empty(0)
+    width = 4 * nr + robot.nq  # cycle_outputs' out: λ applied, λ_i z_i, q_des
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     twist_target = np.zeros(6)
     zero_tau = np.zeros(robot.nq)
@@ -249,19 +315,17 @@ def run_flight_simulation(
             noise.base_velocity, noise.base_angular_velocity,
         )
     )  # fmt: skip
+    new_record = fast_record if record_is_plain() else slow_record
     n = len(times)
+    report = _progress_steps(n) if progress is not None else iter(())
+    next_report = next(report, -1)
     start = time.perf_counter()
     for k in range(n):
         t = float(times[k])
         q_true, v_true = sim.state()
-        if not state_is_finite(q_true, v_true):
-            raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
-        err = base_error(q_true, base_pos)
-        if err > MAX_BASE_ERROR:
-            raise SimulationDivergedError(
-                f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
-                f"(allowed: {MAX_BASE_ERROR:g} m)"
-            )
+        err = state_error(q_true, v_true, base_pos)  # −1: not finite
+        if not 0.0 <= err <= MAX_BASE_ERROR:
+            raise _diverged(t, err)
         if plan_ahead:
             q_ref, qd_ref, qdd_ref = plan.at(k)
         else:
@@ -282,8 +346,8 @@ def run_flight_simulation(
             status, residual, solve_time = result.status, result.residual, result.solve_time
             active, qdd = result.active_limits, result.qdd[6:]
             gimbal_cmd = cmd.gimbal_command
-            # M q̈ + h on the joint rows at the q̈ the applied ID step decided
-            rnea_joints = (terms.mass_matrix[6:] @ result.qdd) + terms.bias[6:]
+            # M q̈ + h on the joint rows at the q̈ the applied ID step decided (+ h: cycle_outputs)
+            rnea_joints, bias = terms.mass_matrix[6:] @ result.qdd, terms.bias
         else:
             tick = time.perf_counter()
             ref, lam, _ = baseline.step(q, v, terms, q_ref, qd_ref)
@@ -292,64 +356,73 @@ def run_flight_simulation(
             status, residual, solve_time = "baseline", 0.0, time.perf_counter() - tick
             active, qdd = (), np.zeros(robot.nq)
             gimbal_cmd = baseline.gimbal_cmd
-            rnea_joints = terms.bias[6:].copy()  # no ID: q̈ = 0
-        lam_applied = rotors.apply(lam)
-        f_applied = lam_applied[:, None] * terms_true.rotor_axis_world
+            rnea_joints, bias = terms.bias[6:].copy(), no_bias  # no ID: q̈ = 0
+        ee_target = pos_t[k]
+        ee_pos, ee_pos_m = terms_true.ee_pos_world, terms.ee_pos_world
+        out = np.empty(width)
+        cycle_outputs(
+            lam, rng.normal(0.0, thrust_noise, (nr,)) if thrust_noise > 0.0 else no_noise,
+            terms_true.rotor_axis_world, q_ref, gimbal_cmd, rnea_joints, bias,
+            q_true, q, ee_pos, ee_pos_m, ee_target, tau, limits, indices, carry, out,
+        )  # fmt: skip
+        lam_applied = out[:nr]
         gen = terms.thrust_map_axis[6:] @ lam
         ee_vel = terms_true.ee_jacobian_world @ v_true
-        ee_vel_m = terms.ee_jacobian_world @ v if noisy else ee_vel
-        qj, qj_true = q[7:], q_true[7:]
-        qd_j, qd_true = v[6:], v_true[6:]
-        q_des = q_ref.copy()
-        q_des[gi] = gimbal_cmd
-        rec = FlightStepRecord(
-            t=t,
-            q=qj,
-            qd=qd_j,
-            qdd=qdd,
-            q_des=q_des,
-            qd_des=qd_ref,
-            tau=tau,
-            tau_by_thrust=gen,
-            rnea=rnea_joints,
-            thrust=lam,
-            ee_pos=terms_true.ee_pos_world,
-            ee_vel=ee_vel,
-            ee_pos_target=pos_t[k],
-            ee_vel_target=vel_t[k],
-            ee_acc_target=acc_t[k],
-            q_meas=qj,
-            qd_meas=qd_j,
-            q_true=qj_true,
-            qd_true=qd_true,
-            ee_pos_meas=terms.ee_pos_world,
-            ee_vel_meas=ee_vel_m,
-            tau_cmd=tau,
-            thrust_cmd=lam,
-            tau_applied=tau,
-            thrust_applied=lam_applied,
-            status=status,
-            solve_time=solve_time,
-            residual=residual if math.isfinite(residual) else 0.0,
-            active_limits=active,
-            flagged=False,
-            base_pose=q_true[:7],
-            base_pose_target=pose_target,
-            base_pose_meas=q[:7],
-            base_twist=v_true[:6],
-            base_twist_target=twist_target,
-            base_twist_meas=v[:6],
-            thrust_vec=f_applied,
-        )
+        qj_true, qd_true = q_true[7:], v_true[6:]
+        if noisy:
+            ee_vel_m = terms.ee_jacobian_world @ v
+            qj, qd_j, pose_m, twist_m = q[7:], v[6:], q[:7], v[:6]
+        else:
+            ee_vel_m, qj, qd_j, pose_m, twist_m = ee_vel, qj_true, qd_true, None, None
+        pose, twist = q_true[:7], v_true[:6]
+        values = {  # FlightStepRecord's fields, in their order
+            "q": qj,
+            "qd": qd_j,
+            "qdd": qdd,
+            "q_des": out[4 * nr :],
+            "qd_des": qd_ref,
+            "tau": tau,
+            "tau_by_thrust": gen,
+            "rnea": rnea_joints,
+            "thrust": lam,
+            "ee_pos": ee_pos,
+            "ee_vel": ee_vel,
+            "ee_pos_target": ee_target,
+            "ee_vel_target": vel_t[k],
+            "ee_acc_target": acc_t[k],
+            "q_meas": qj,
+            "qd_meas": qd_j,
+            "q_true": qj_true,
+            "qd_true": qd_true,
+            "ee_pos_meas": ee_pos_m,
+            "ee_vel_meas": ee_vel_m,
+            "tau_cmd": tau,
+            "thrust_cmd": lam,
+            "tau_applied": tau,
+            "thrust_applied": lam_applied,
+            "t": t,
+            "status": status,
+            "solve_time": solve_time,
+            "residual": residual if math.isfinite(residual) else 0.0,
+            "active_limits": active,
+            "flagged": False,
+            "base_pose": pose,
+            "base_pose_target": pose_target,
+            "base_twist": twist,
+            "base_twist_target": twist_target,
+            "thrust_vec": out[nr : 4 * nr].reshape(nr, 3),
+            "base_pose_meas": pose if pose_m is None else pose_m,
+            "base_twist_meas": twist if twist_m is None else twist_m,
+        }
+        if k == 0:
+            check_record_fields(values)
+        rec = new_record(values)
         sink(rec)
-        cycle_errors(
-            q_true, q, base_pos, terms_true.ee_pos_world, terms.ee_pos_world, pos_t[k],
-            lam, thrust_max, tau, sk, tau_peak_sk, worst,
-        )  # fmt: skip
         sim.apply(tau if baseline is None else zero_tau, lam_applied)
         sim.step()
-        if progress is not None:
+        if k + 1 == next_report and progress is not None:
             progress(k + 1, n)
+            next_report = next(report, -1)
     wall = time.perf_counter() - start
     plan_time = plan.plan_time
     return FlightSimOutcome(
@@ -357,13 +430,13 @@ def run_flight_simulation(
         steps=n,
         wall_time=wall - plan_time,
         sim_time=float(times[-1]),
-        max_base_position_error=float(worst[0]),
-        max_base_attitude_error=float(worst[1]),
-        max_ee_error=float(worst[2]),
-        max_thrust_ratio=float(worst[3]),
-        max_torque_ratio=float(worst[4]),
-        max_base_position_error_meas=float(worst[5]),
-        max_base_attitude_error_meas=float(worst[6]),
-        max_ee_error_meas=float(worst[7]),
+        max_base_position_error=float(carry[0]),
+        max_base_attitude_error=float(carry[1]),
+        max_ee_error=float(carry[2]),
+        max_thrust_ratio=float(carry[3]),
+        max_torque_ratio=float(carry[4]),
+        max_base_position_error_meas=float(carry[5]),
+        max_base_attitude_error_meas=float(carry[6]),
+        max_ee_error_meas=float(carry[7]),
         plan_time=plan_time,
     )
