@@ -230,7 +230,7 @@ def loop_constants(
         lag: the rotors' lag factor α (:func:`~dynarm_cli.pipeline.flight_realism.lag_factor`).
         gimbal_idx, skeleton_idx: indices of the vectoring and of the skeleton joints.
     """
-    parts = [thrust_min, thrust_max, tau_peak_skeleton, base_target, [lag]]
+    parts = (thrust_min, thrust_max, tau_peak_skeleton, base_target, np.array([lag]))
     limits = np.concatenate(parts).astype(np.float64)
     indices = np.concatenate([gimbal_idx, skeleton_idx]).astype(np.int64)
     carry = np.zeros(CARRY_WORST + len(thrust_max) + 1)
