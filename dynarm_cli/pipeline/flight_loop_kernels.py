@@ -235,3 +235,44 @@ def loop_constants(
     indices = np.concatenate([gimbal_idx, skeleton_idx]).astype(np.int64)
     carry = np.zeros(CARRY_WORST + len(thrust_max) + 1)
     return limits, indices, carry
+
+
+@njit(cache=True, nogil=True)
+def rigid_allocation(
+    mass_base: FloatArray,
+    acc_base: FloatArray,
+    bias_base: FloatArray,
+    thrust_map_base: FloatArray,
+    rotor_axis_world: FloatArray,
+    thrust_min: FloatArray,
+    thrust_max: FloatArray,
+    vectors: FloatArray,
+    thrust: FloatArray,
+) -> None:
+    """The multirotor baseline's thrusts for the base wrench M_bb a + h_b, in one call.
+
+    The least-squares (minimum-norm) thrust vectors f of B_base f = M_bb a + h_b (LAPACK
+    ``gelsd``, singular values below ε·max(6, 3 Nr) times the largest cut, as
+    ``numpy.linalg.lstsq(..., rcond=None)``), each scaled down to ‖f_i‖ ≤ λ_max,i, into
+    ``vectors`` (Nr, 3) [N]; their components along each rotor's actual +z, clipped to the
+    limits, into ``thrust`` (Nr,) [N].
+
+    Args:
+        mass_base: M_bb (6, 6); acc_base: the base task acceleration a (6,); bias_base: h_b (6,)
+            [N, N·m]; thrust_map_base: B's base rows for thrust vectors (6, 3 Nr), C-contiguous.
+        rotor_axis_world: each rotor's +z, world frame (Nr, 3); thrust_min, thrust_max: (Nr,) [N].
+    """
+    nr = thrust.shape[0]
+    wrench = mass_base @ acc_base + bias_base
+    rcond = np.finfo(np.float64).eps * max(thrust_map_base.shape[0], thrust_map_base.shape[1])
+    f = np.linalg.lstsq(thrust_map_base, wrench, rcond)[0]
+    for i in range(nr):
+        f0, f1, f2 = f[3 * i], f[3 * i + 1], f[3 * i + 2]
+        mag = np.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+        scale = min(1.0, thrust_max[i] / max(mag, 1e-12))
+        f0, f1, f2 = f0 * scale, f1 * scale, f2 * scale
+        vectors[i, 0], vectors[i, 1], vectors[i, 2] = f0, f1, f2
+        lam = (
+            f0 * rotor_axis_world[i, 0] + f1 * rotor_axis_world[i, 1] + f2 * rotor_axis_world[i, 2]
+        )
+        thrust[i] = min(max(lam, thrust_min[i]), thrust_max[i])

@@ -44,7 +44,12 @@ from dynarm_cli.log.flight_channels import FlightStepRecord
 from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
-from dynarm_cli.pipeline.flight_loop_kernels import cycle_outputs, loop_constants, state_error
+from dynarm_cli.pipeline.flight_loop_kernels import (
+    cycle_outputs,
+    loop_constants,
+    rigid_allocation,
+    state_error,
+)
 from dynarm_cli.pipeline.flight_realism import lag_factor, measure
 from dynarm_cli.pipeline.flight_setup import (
     FlightSetup,
@@ -133,6 +138,9 @@ class MultirotorBaseline:
         self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
         self._steering = GimbalSteering(setup.model)
         self._zero_v = np.zeros(setup.model.nv)
+        self._v_rigid = np.zeros(setup.model.nv)  # [v_base; 0]: the joints held
+        self._gimbal_idx = np.asarray(robot.vectoring_idx, dtype=np.intp)
+        self._n_rotors = len(robot.thrust_max)
 
     def step(
         self,
@@ -142,7 +150,8 @@ class MultirotorBaseline:
         q_ref: FloatArray,
         qd_ref: FloatArray,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(τ (n,) [N·m], λ along the actual axes (Nr,) [N], desired vectors (Nr, 3) [N])."""
+        """(joint references with the gimbal commands (n,) [rad], λ along the actual axes (Nr,)
+        [N], desired thrust vectors (Nr, 3) [N], world frame)."""
         fm, robot = self.setup.model, self.setup.robot
         pos, R = fm.base_pose(q)
         a = base_pid_target(
@@ -150,21 +159,19 @@ class MultirotorBaseline:
         )
         # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
         # joint motion and its coupling terms are ignored (the conventional assumption).
-        M_bb = terms.mass_matrix[:6, :6]
-        v_rigid = np.zeros_like(v)
+        v_rigid = self._v_rigid
         v_rigid[:6] = v[:6]
-        wrench = M_bb @ a + fm.rnea(q, v_rigid, self._zero_v)[:6]
-        B_base = terms.thrust_map_vector[:6]
-        f = np.linalg.lstsq(B_base, wrench, rcond=None)[0].reshape(-1, 3)
-        mag = np.linalg.norm(f, axis=1)
-        lam_max = robot.thrust_max
-        scale = np.minimum(1.0, lam_max / np.maximum(mag, 1e-12))
-        f = f * scale[:, None]
+        h_rigid = fm.rnea(q, v_rigid, self._zero_v)[:6]
+        f = np.empty((self._n_rotors, 3))
+        lam = np.empty(self._n_rotors)
+        rigid_allocation(
+            terms.mass_matrix[:6, :6], a, h_rigid, terms.thrust_map_vector[:6],
+            terms.rotor_axis_world, robot.thrust_min, robot.thrust_max, f, lam,
+        )  # fmt: skip
         self.gimbal_cmd = self.gimbal_cmd.copy()
         self._steering.update(terms.nominal_axis_world, terms.roll_axis_world, f, self.gimbal_cmd)
-        lam = np.clip(np.einsum("ij,ij->i", f, terms.rotor_axis_world), robot.thrust_min, lam_max)
         ref = np.array(q_ref, dtype=float)
-        ref[list(robot.vectoring_idx)] = self.gimbal_cmd
+        ref[self._gimbal_idx] = self.gimbal_cmd
         return ref, lam, f
 
     def servo_torque(
