@@ -475,3 +475,17 @@ def test_multirotor_run_equals_the_numpy_baseline_to_round_off(
             )
     assert out_fast.max_ee_error == pytest.approx(out_slow.max_ee_error, abs=1e-12)
     assert out_fast.max_thrust_ratio == pytest.approx(out_slow.max_thrust_ratio, abs=1e-12)
+
+
+def test_gemv_of_takes_np_dot_only_for_c_contiguous_matrices() -> None:
+    s = _hover()
+    setup = flight_setup(s, "sim")
+    terms = setup.model.compute(setup.q0, np.zeros(setup.model.nv))
+    assert flight_sim.gemv_of(terms) is np.dot
+    fortran = dataclasses.replace(terms, mass_matrix=np.asfortranarray(terms.mass_matrix))
+    assert flight_sim.gemv_of(fortran) is np.matmul
+    rng = np.random.default_rng(9)
+    for _ in range(300):  # what the loop relies on: np.dot is @, bit for bit, for C rows
+        for shape in ((20, 20), (20, 4), (3, 20), (26, 26)):
+            a, x = rng.normal(size=shape)[6 if shape[0] > 6 else 0 :], rng.normal(size=shape[1])
+            assert _same(np.dot(a, x), a @ x)

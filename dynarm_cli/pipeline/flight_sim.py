@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -222,6 +222,17 @@ def slow_record(values: dict[str, Any]) -> FlightStepRecord:
     return FlightStepRecord(**values)
 
 
+def gemv_of(terms: FlightTerms) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The matrix–vector product of the loop for the layout of ``terms``' matrices: ``np.dot``
+    when they are C-contiguous — the same BLAS gemv call as ``@`` (``np.matmul``), so the same
+    numbers bit for bit, without the matmul ufunc's ~0.3 µs of dispatch —, else ``np.matmul``
+    (for other layouts the two may call different gemv kernels)."""
+    matrices = (terms.mass_matrix, terms.thrust_map_axis, terms.ee_jacobian_world)
+    if all(m.flags.c_contiguous for m in matrices):
+        return np.dot
+    return np.matmul
+
+
 def _progress_steps(n: int) -> Iterator[int]:
     """The cycle counts 1..n at which the progress callback is called: every
     :data:`PROGRESS_EVERY` cycles, and the last."""
@@ -323,12 +334,12 @@ def run_flight_simulation(
         )
     )  # fmt: skip
     new_record = fast_record if record_is_plain() else slow_record
+    dot: Callable[[FloatArray, FloatArray], FloatArray] = np.matmul  # from cycle 0: gemv_of
     n = len(times)
     report = _progress_steps(n) if progress is not None else iter(())
     next_report = next(report, -1)
     start = time.perf_counter()
-    for k in range(n):
-        t = float(times[k])
+    for k, t in enumerate(times.tolist()):
         q_true, v_true = sim.state()
         err = state_error(q_true, v_true, base_pos)  # −1: not finite
         if not 0.0 <= err <= MAX_BASE_ERROR:
@@ -345,6 +356,8 @@ def run_flight_simulation(
             q, v, noisy = measured.q, measured.v, measured.noisy
         terms = fm.compute(q, v)
         terms_true = fm.compute(q_true, v_true) if noisy else terms
+        if k == 0:
+            dot = gemv_of(terms)
         if baseline is None:
             ctrl.set_joint_reference(q_ref, qd_ref, qdd_ref)
             cmd = ctrl.step(q, v, t, terms, run_direction=k % direction_every == 0)
@@ -354,7 +367,7 @@ def run_flight_simulation(
             active, qdd = result.active_limits, result.qdd[6:]
             gimbal_cmd = cmd.gimbal_command
             # M q̈ + h on the joint rows at the q̈ the applied ID step decided (+ h: cycle_outputs)
-            rnea_joints, bias = terms.mass_matrix[6:] @ result.qdd, terms.bias
+            rnea_joints, bias = dot(terms.mass_matrix[6:], result.qdd), terms.bias
         else:
             tick = time.perf_counter()
             ref, lam, _ = baseline.step(q, v, terms, q_ref, qd_ref)
@@ -373,11 +386,11 @@ def run_flight_simulation(
             q_true, q, ee_pos, ee_pos_m, ee_target, tau, limits, indices, carry, out,
         )  # fmt: skip
         lam_applied = out[:nr]
-        gen = terms.thrust_map_axis[6:] @ lam
-        ee_vel = terms_true.ee_jacobian_world @ v_true
+        gen = dot(terms.thrust_map_axis[6:], lam)
+        ee_vel = dot(terms_true.ee_jacobian_world, v_true)
         qj_true, qd_true = q_true[7:], v_true[6:]
         if noisy:
-            ee_vel_m = terms.ee_jacobian_world @ v
+            ee_vel_m = dot(terms.ee_jacobian_world, v)
             qj, qd_j, pose_m, twist_m = q[7:], v[6:], q[:7], v[:6]
         else:
             ee_vel_m, qj, qd_j, pose_m, twist_m = ee_vel, qj_true, qd_true, None, None
