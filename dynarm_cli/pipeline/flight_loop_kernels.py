@@ -18,6 +18,9 @@ log is bit for bit the same; the matrix–vector products stay numpy's (BLAS) fo
 The attitude error is the rotation angle of the base quaternion, 2 atan2(‖(x, y, z)‖, |w|),
 which is ‖log₃(R_WB)‖ (Pinocchio's ``log3``) without forming R (``tests/test_flight_loop.py``
 checks both to 1e-12).
+
+:func:`rigid_allocation` is the multirotor baseline's thrust allocation (least squares, magnitude
+clip, projection on the rotor axes) in one call, at round-off from its numpy form.
 """
 
 from __future__ import annotations
