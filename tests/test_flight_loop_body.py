@@ -230,17 +230,17 @@ def test_cycle_outputs_equal_rotor_thrust_and_numpy_at_random_inputs() -> None:
                 ee_t, ee_m, ee_ref = (rng.normal(size=3) for _ in range(3))
                 tau = rng.normal(0.0, 10.0, n)
                 noise = draws.normal(0.0, 0.5, (nr,)) if noisy else np.empty(0)
-                out, rnea = np.empty(4 * nr + n), mq.copy()
+                out, vectors, rnea = np.empty(nr + n), np.empty((nr, 3)), mq.copy()
                 cycle_outputs(
                     lam, noise, axes, q_ref, gimbal, rnea, bias, q_true, q_meas, ee_t, ee_m,
-                    ee_ref, tau, limits, indices, carry, out,
+                    ee_ref, tau, limits, indices, carry, out, vectors,
                 )  # fmt: skip
                 applied = rotors.apply(lam)
                 q_des = q_ref.copy()
                 q_des[gi] = gimbal
                 assert _same(out[:nr], applied)
-                assert _same(out[nr : 4 * nr].reshape(nr, 3), applied[:, None] * axes)
-                assert _same(out[4 * nr :], q_des)
+                assert _same(vectors, applied[:, None] * axes)
+                assert _same(out[nr:], q_des)
                 assert _same(rnea, mq + bias[6:])
                 cycle_errors(
                     q_true, q_meas, base, ee_t, ee_m, ee_ref, lam, hi, tau, sk, tau_peak, worst
@@ -250,7 +250,7 @@ def test_cycle_outputs_equal_rotor_thrust_and_numpy_at_random_inputs() -> None:
     rnea = kept.copy()
     cycle_outputs(
         lam, np.empty(0), axes, q_ref, gimbal, rnea, np.empty(0), q_true, q_meas, ee_t, ee_m,
-        ee_ref, tau, limits, indices, carry, np.empty(4 * nr + n),
+        ee_ref, tau, limits, indices, carry, np.empty(nr + n), np.empty((nr, 3)),
     )  # fmt: skip
     assert _same(rnea, kept)  # no bias: rnea_joints as given (the baseline's h)
 

@@ -149,8 +149,10 @@ def cycle_outputs(
     indices: IntArray,
     carry: FloatArray,
     out: FloatArray,
+    vectors: FloatArray,
 ) -> None:
-    """One cycle's derived arrays into ``out``; ``rnea_joints`` and ``carry`` updated in place.
+    """One cycle's derived arrays into ``out`` and ``vectors``; ``rnea_joints`` and ``carry``
+    updated in place.
 
     Args:
         thrust_cmd: commanded thrusts λ (Nr,) [N]; thrust_noise: this cycle's thrust noise draw
@@ -165,8 +167,8 @@ def cycle_outputs(
             base target position (3) [m] | lag factor α] (:func:`loop_constants`).
         indices: [vectoring joint indices | skeleton joint indices] (:func:`loop_constants`).
         carry: [worst (:data:`WORST_SLOTS`) | lagged thrusts (Nr) [N] | started flag].
-        out: [applied thrusts (Nr) [N] | thrust vectors λ_i z_i, row-major (Nr, 3) [N] |
-            joint references with the gimbal commands (n,) [rad]].
+        out: [applied thrusts (Nr) [N] | joint references with the gimbal commands (n,) [rad]].
+        vectors: the applied thrust vectors λ_i z_i, world frame (Nr, 3) [N].
     """
     nr = thrust_cmd.shape[0]
     ng = gimbal_command.shape[0]
@@ -199,9 +201,9 @@ def cycle_outputs(
                 applied = hi[i]
         out[i] = applied
         for j in range(3):
-            out[nr + 3 * i + j] = applied * rotor_axis_world[i, j]
+            vectors[i, j] = applied * rotor_axis_world[i, j]
     carry[CARRY_WORST + nr] = 1.0
-    start = 4 * nr
+    start = nr
     for j in range(q_ref.shape[0]):
         out[start + j] = q_ref[j]
     for g in range(ng):

@@ -321,7 +321,8 @@ def run_flight_simulation(
     thrust_noise = float(cfg.thrust_noise)  # sim.thrust_noise [N]: drawn each cycle if > 0
     no_noise = np.empty(0)
     no_bias = np.empty(0)
-    width = 4 * nr + robot.nq  # cycle_outputs' out: λ applied, λ_i z_i, q_des
+    width, vectors_shape = nr + robot.nq, (nr, 3)  # cycle_outputs' out (λ applied, q_des)
+    applied_part, q_des_part = slice(0, nr), slice(nr, None)
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     twist_target = np.zeros(6)
     zero_tau = np.zeros(robot.nq)
@@ -379,13 +380,13 @@ def run_flight_simulation(
             rnea_joints, bias = terms.bias[6:].copy(), no_bias  # no ID: q̈ = 0
         ee_target = pos_t[k]
         ee_pos, ee_pos_m = terms_true.ee_pos_world, terms.ee_pos_world
-        out = np.empty(width)
+        out, vectors = np.empty(width), np.empty(vectors_shape)
         cycle_outputs(
             lam, rng.normal(0.0, thrust_noise, (nr,)) if thrust_noise > 0.0 else no_noise,
             terms_true.rotor_axis_world, q_ref, gimbal_cmd, rnea_joints, bias,
-            q_true, q, ee_pos, ee_pos_m, ee_target, tau, limits, indices, carry, out,
+            q_true, q, ee_pos, ee_pos_m, ee_target, tau, limits, indices, carry, out, vectors,
         )  # fmt: skip
-        lam_applied = out[:nr]
+        lam_applied = out[applied_part]
         gen = dot(terms.thrust_map_axis[6:], lam)
         ee_vel = dot(terms_true.ee_jacobian_world, v_true)
         qj_true, qd_true = q_true[7:], v_true[6:]
@@ -399,7 +400,7 @@ def run_flight_simulation(
             "q": qj,
             "qd": qd_j,
             "qdd": qdd,
-            "q_des": out[4 * nr :],
+            "q_des": out[q_des_part],
             "qd_des": qd_ref,
             "tau": tau,
             "tau_by_thrust": gen,
@@ -430,7 +431,7 @@ def run_flight_simulation(
             "base_pose_target": pose_target,
             "base_twist": twist,
             "base_twist_target": twist_target,
-            "thrust_vec": out[nr : 4 * nr].reshape(nr, 3),
+            "thrust_vec": vectors,
             "base_pose_meas": pose if pose_m is None else pose_m,
             "base_twist_meas": twist if twist_m is None else twist_m,
         }
