@@ -27,6 +27,7 @@ from dynarm_cli.pipeline.flight_loop_kernels import (
     cycle_outputs,
     loop_constants,
     rigid_allocation,
+    rigid_bias,
     state_error,
 )
 from dynarm_cli.pipeline.flight_realism import RotorThrust, lag_factor, measure
@@ -489,3 +490,23 @@ def test_gemv_of_takes_np_dot_only_for_c_contiguous_matrices() -> None:
         for shape in ((20, 20), (20, 4), (3, 20), (26, 26)):
             a, x = rng.normal(size=shape)[6 if shape[0] > 6 else 0 :], rng.normal(size=shape[1])
             assert _same(np.dot(a, x), a @ x)
+
+
+@pytest.mark.parametrize("scenario", ["flight_hover.yaml", "flight_swing.yaml"])
+def test_rigid_bias_is_the_rnea_at_the_base_twist(scenario: str) -> None:
+    import pinocchio as pin
+
+    setup = flight_setup(load_scenario(SCENARIOS / scenario), "sim")
+    fm = setup.model
+    rng = np.random.default_rng(17)
+    for _ in range(30):
+        q = setup.q0.copy()
+        q[3:7] = pin.Quaternion(pin.exp3(rng.normal(0.0, 1.0, 3))).coeffs()
+        q[7:] += rng.normal(0.0, 0.5, q.size - 7)
+        v = np.zeros(fm.nv)
+        v[:6] = rng.normal(0.0, 2.0, 6)
+        terms = fm.compute(q, rng.normal(size=fm.nv))  # M does not depend on v
+        expected = fm.rnea(q, v, np.zeros(fm.nv))[:6]
+        _, R = fm.base_pose(q)
+        got = rigid_bias(terms.mass_matrix[:6, :6], R, v[:6], fm.gravity_world)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())

@@ -243,6 +243,47 @@ def loop_constants(
 
 
 @njit(cache=True, nogil=True)
+def rigid_bias(
+    mass_base: FloatArray, rot_world: FloatArray, v_base: FloatArray, gravity_world: FloatArray
+) -> FloatArray:
+    """h_b [N, N·m] (6,): the base rows of the RNEA at the base twist with the joints at rest.
+
+    With q̇_joints = 0 and q̈ = 0 every body moves rigidly with the base, so the base rows of
+    M q̈ + h are those of one rigid body, the composite inertia M_bb (6, 6) (base frame, linear
+    rows first — Pinocchio's free-flyer convention): M_bb a_g + v ×* (M_bb v), with the gravity
+    acceleration a_g = [−R_WBᵀ g; 0] and the spatial force cross product
+    [v; ω] ×* [f; n] = [ω × f; v × f + ω × n].
+
+    Args:
+        mass_base: M_bb; rot_world: R_WB (3, 3); v_base: [v_B; ω_B] (6,) base frame [m/s, rad/s];
+        gravity_world: g (3,) [m/s²].
+    """
+    a_g = np.zeros(6)
+    g0, g1, g2 = gravity_world[0], gravity_world[1], gravity_world[2]
+    for i in range(3):
+        a_g[i] = -(rot_world[0, i] * g0 + rot_world[1, i] * g1 + rot_world[2, i] * g2)
+    momentum = np.zeros(6)
+    h = np.zeros(6)
+    for r in range(6):
+        m_v, m_a = 0.0, 0.0
+        for c in range(6):
+            m_v += mass_base[r, c] * v_base[c]
+            m_a += mass_base[r, c] * a_g[c]
+        momentum[r] = m_v
+        h[r] = m_a
+    v0, v1, v2, w0, w1, w2 = v_base[0], v_base[1], v_base[2], v_base[3], v_base[4], v_base[5]
+    f0, f1, f2 = momentum[0], momentum[1], momentum[2]
+    n0, n1, n2 = momentum[3], momentum[4], momentum[5]
+    h[0] += w1 * f2 - w2 * f1
+    h[1] += w2 * f0 - w0 * f2
+    h[2] += w0 * f1 - w1 * f0
+    h[3] += v1 * f2 - v2 * f1 + w1 * n2 - w2 * n1
+    h[4] += v2 * f0 - v0 * f2 + w2 * n0 - w0 * n2
+    h[5] += v0 * f1 - v1 * f0 + w0 * n1 - w1 * n0
+    return h
+
+
+@njit(cache=True, nogil=True)
 def rigid_allocation(
     mass_base: FloatArray,
     acc_base: FloatArray,

@@ -48,6 +48,7 @@ from dynarm_cli.pipeline.flight_loop_kernels import (
     cycle_outputs,
     loop_constants,
     rigid_allocation,
+    rigid_bias,
     state_error,
 )
 from dynarm_cli.pipeline.flight_realism import lag_factor, measure
@@ -137,8 +138,6 @@ class MultirotorBaseline:
         robot = setup.robot
         self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
         self._steering = GimbalSteering(setup.model)
-        self._zero_v = np.zeros(setup.model.nv)
-        self._v_rigid = np.zeros(setup.model.nv)  # [v_base; 0]: the joints held
         self._gimbal_idx = np.asarray(robot.vectoring_idx, dtype=np.intp)
         self._n_rotors = len(robot.thrust_max)
 
@@ -158,14 +157,14 @@ class MultirotorBaseline:
             pos, R, v[:6], self.setup.base_target, self.setup.base_gains, self.base_integrator
         )
         # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
-        # joint motion and its coupling terms are ignored (the conventional assumption).
-        v_rigid = self._v_rigid
-        v_rigid[:6] = v[:6]
-        h_rigid = fm.rnea(q, v_rigid, self._zero_v)[:6]
+        # joint motion and its coupling terms are ignored (the conventional assumption). Its
+        # bias is the RNEA's base rows at [v_base; 0] (rigid_bias: that RNEA in closed form).
+        mass_base = terms.mass_matrix[:6, :6]
+        h_rigid = rigid_bias(mass_base, R, v[:6], fm.gravity_world)
         f = np.empty((self._n_rotors, 3))
         lam = np.empty(self._n_rotors)
         rigid_allocation(
-            terms.mass_matrix[:6, :6], a, h_rigid, terms.thrust_map_vector[:6],
+            mass_base, a, h_rigid, terms.thrust_map_vector[:6],
             terms.rotor_axis_world, robot.thrust_min, robot.thrust_max, f, lam,
         )  # fmt: skip
         self.gimbal_cmd = self.gimbal_cmd.copy()
