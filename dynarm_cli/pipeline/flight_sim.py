@@ -388,13 +388,12 @@ def run_flight_simulation(
         lam_applied = out[applied_part]
         gen = dot(terms.thrust_map_axis[6:], lam)
         ee_vel = dot(terms_true.ee_jacobian_world, v_true)
-        qj_true, qd_true = q_true[7:], v_true[6:]
+        qj_true, qd_true, pose, twist = q_true[7:], v_true[6:], q_true[:7], v_true[:6]
         if noisy:
             ee_vel_m = dot(terms.ee_jacobian_world, v)
             qj, qd_j, pose_m, twist_m = q[7:], v[6:], q[:7], v[:6]
-        else:
-            ee_vel_m, qj, qd_j, pose_m, twist_m = ee_vel, qj_true, qd_true, None, None
-        pose, twist = q_true[:7], v_true[:6]
+        else:  # the measured state is the true one: the same arrays
+            ee_vel_m, qj, qd_j, pose_m, twist_m = ee_vel, qj_true, qd_true, pose, twist
         values = {  # FlightStepRecord's fields, in their order
             "q": qj,
             "qd": qd_j,
@@ -431,8 +430,8 @@ def run_flight_simulation(
             "base_twist": twist,
             "base_twist_target": twist_target,
             "thrust_vec": vectors,
-            "base_pose_meas": pose if pose_m is None else pose_m,
-            "base_twist_meas": twist if twist_m is None else twist_m,
+            "base_pose_meas": pose_m,
+            "base_twist_meas": twist_m,
         }
         if k == 0:
             check_record_fields(values)
