@@ -33,8 +33,8 @@ from dynarm_cli.pipeline.flight_setup import JointReferencePlan, flight_setup
 from dynarm_cli.pipeline.flight_sim import (
     PROGRESS_EVERY,
     MultirotorBaseline,
-    check_record_fields,
     fast_record,
+    record_fields_match,
     record_is_plain,
     run_flight_simulation,
     slow_record,
@@ -313,7 +313,7 @@ def test_fast_record_is_the_dataclass_init(monkeypatch: pytest.MonkeyPatch) -> N
     records: list[Any] = []
     run_flight_simulation(_hover(**{"task.hold_after": 0.0}), records.append)
     values = dict(vars(records[-1]))
-    check_record_fields(values)
+    assert record_fields_match(values)
     fast, slow = fast_record(dict(values)), slow_record(dict(values))
     assert type(fast) is type(slow) is FlightStepRecord
     assert list(vars(fast)) == list(vars(slow))
@@ -321,19 +321,33 @@ def test_fast_record_is_the_dataclass_init(monkeypatch: pytest.MonkeyPatch) -> N
     assert record_is_plain()
 
 
-def test_check_record_fields_names_the_missing_and_unknown_fields() -> None:
+def test_record_fields_match_only_every_field_in_order() -> None:
     records: list[Any] = []
     run_flight_simulation(_hover(**{"task.hold_after": 0.0}), records.append)
     values = dict(vars(records[0]))
-    del values["thrust_vec"]
-    values["thrust_vector"] = None
-    with pytest.raises(TypeError, match=r"missing \['thrust_vec'\], unknown \['thrust_vector'\]"):
-        check_record_fields(values)
-    swapped = dict(vars(records[0]))
+    assert record_fields_match(values)
+    missing = dict(values)
+    del missing["thrust_vec"]
+    unknown = {**values, "thrust_vector": None}
+    swapped = dict(values)
     first = next(iter(swapped))
     swapped[first] = swapped.pop(first)  # the same keys, another order
-    with pytest.raises(TypeError, match=r"missing \[\], unknown \[\] \(or not in the fields"):
-        check_record_fields(swapped)
+    for bad in (missing, unknown, swapped):
+        assert not record_fields_match(bad)
+
+
+def test_a_record_class_with_other_fields_gets_them_from_its_init(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    @dataclasses.dataclass(kw_only=True)
+    class Extended(FlightStepRecord):
+        extra: float = 7.0  # a field the loop does not set: its default
+
+    monkeypatch.setattr(flight_sim, "FlightStepRecord", Extended)
+    records: list[Any] = []
+    run_flight_simulation(_hover(**{"task.hold_after": 0.0}), records.append)
+    assert len(records) == 101
+    assert all(type(r) is Extended and r.extra == 7.0 for r in records)
 
 
 @dataclasses.dataclass(kw_only=True)

@@ -193,24 +193,18 @@ def record_is_plain(cls: type = FlightStepRecord) -> bool:
     )
 
 
-def check_record_fields(values: dict[str, Any]) -> None:
-    """Raise TypeError unless ``values`` names every field of :class:`FlightStepRecord` exactly
-    (what its ``__init__`` checks; :func:`fast_record` does not)."""
-    fields = [f.name for f in dataclasses.fields(FlightStepRecord)]
-    if list(values) != fields:
-        missing = sorted(set(fields) - set(values))
-        unknown = sorted(set(values) - set(fields))
-        raise TypeError(
-            f"FlightStepRecord values: missing {missing}, unknown {unknown} (or not in the "
-            "fields' order)"
-        )
+def record_fields_match(values: dict[str, Any]) -> bool:
+    """Whether ``values`` names every field of :class:`FlightStepRecord`, in the fields' order
+    (what :func:`fast_record` needs; the ``__init__`` would also fill defaults and reject unknown
+    names)."""
+    return list(values) == [f.name for f in dataclasses.fields(FlightStepRecord)]
 
 
 def fast_record(values: dict[str, Any]) -> FlightStepRecord:
     """``FlightStepRecord(**values)`` without the call of its generated ``__init__`` (37 keyword
     arguments matched and stored one by one: ~3 µs of a 1 kHz cycle; this: ~0.3 µs): a new
     instance whose ``__dict__`` is ``values`` — for a :func:`record_is_plain` class and values
-    that pass :func:`check_record_fields`, the same object ``__init__`` would build."""
+    that :func:`record_fields_match`, the same object ``__init__`` would build."""
     rec: FlightStepRecord = object.__new__(FlightStepRecord)
     rec.__dict__ = values
     return rec
@@ -433,8 +427,8 @@ def run_flight_simulation(
             "base_pose_meas": pose_m,
             "base_twist_meas": twist_m,
         }
-        if k == 0:
-            check_record_fields(values)
+        if k == 0 and not record_fields_match(values):
+            new_record = slow_record  # the class has other fields: its __init__ decides
         rec = new_record(values)
         sink(rec)
         sim.apply(tau if baseline is None else zero_tau, lam_applied)
