@@ -64,8 +64,8 @@ from dynarm_cli.trajectory import EEReference
 
 FloatArray = NDArray[np.float64]
 MAX_BASE_ERROR = 1.0  # [m]
-#: Cycles between two calls of the progress callback (and the last cycle): a progress bar's
-#: update costs ~25 µs (rich), an eighth of a cycle's budget, if it were called every cycle.
+#: Cycles between two calls of the progress callback (and the last cycle): ``dynarm simulate``'s
+#: rich progress bar added 6–25 µs to every cycle (its mean update; the median call ~1 µs).
 PROGRESS_EVERY = 100
 
 
