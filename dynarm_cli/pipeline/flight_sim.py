@@ -26,9 +26,12 @@ its target or a non-finite state raises :class:`SimulationDivergedError`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,12 +45,13 @@ from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.floating import FlightTerms
 from dynarm_cli.pipeline.build import per_name_vector
 from dynarm_cli.pipeline.flight_loop_kernels import (
-    WORST_SLOTS,
-    base_error,
-    cycle_errors,
-    state_is_finite,
+    cycle_outputs,
+    loop_constants,
+    rigid_allocation,
+    rigid_bias,
+    state_error,
 )
-from dynarm_cli.pipeline.flight_realism import RotorThrust, measure
+from dynarm_cli.pipeline.flight_realism import lag_factor, measure
 from dynarm_cli.pipeline.flight_setup import (
     FlightSetup,
     JointReferencePlan,
@@ -60,6 +64,9 @@ from dynarm_cli.trajectory import EEReference
 
 FloatArray = NDArray[np.float64]
 MAX_BASE_ERROR = 1.0  # [m]
+#: Cycles between two calls of the progress callback (and the last cycle): ``dynarm simulate``'s
+#: rich progress bar added 6–25 µs to every cycle (its mean update; the median call ~1 µs).
+PROGRESS_EVERY = 100
 
 
 @dataclass(frozen=True)
@@ -131,7 +138,8 @@ class MultirotorBaseline:
         robot = setup.robot
         self.gimbal_cmd = np.zeros(len(robot.vectoring_idx))
         self._steering = GimbalSteering(setup.model)
-        self._zero_v = np.zeros(setup.model.nv)
+        self._gimbal_idx = np.asarray(robot.vectoring_idx, dtype=np.intp)
+        self._n_rotors = len(robot.thrust_max)
 
     def step(
         self,
@@ -141,29 +149,28 @@ class MultirotorBaseline:
         q_ref: FloatArray,
         qd_ref: FloatArray,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(τ (n,) [N·m], λ along the actual axes (Nr,) [N], desired vectors (Nr, 3) [N])."""
+        """(joint references with the gimbal commands (n,) [rad], λ along the actual axes (Nr,)
+        [N], desired thrust vectors (Nr, 3) [N], world frame)."""
         fm, robot = self.setup.model, self.setup.robot
         pos, R = fm.base_pose(q)
         a = base_pid_target(
             pos, R, v[:6], self.setup.base_target, self.setup.base_gains, self.base_integrator
         )
         # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
-        # joint motion and its coupling terms are ignored (the conventional assumption).
-        M_bb = terms.mass_matrix[:6, :6]
-        v_rigid = np.zeros_like(v)
-        v_rigid[:6] = v[:6]
-        wrench = M_bb @ a + fm.rnea(q, v_rigid, self._zero_v)[:6]
-        B_base = terms.thrust_map_vector[:6]
-        f = np.linalg.lstsq(B_base, wrench, rcond=None)[0].reshape(-1, 3)
-        mag = np.linalg.norm(f, axis=1)
-        lam_max = robot.thrust_max
-        scale = np.minimum(1.0, lam_max / np.maximum(mag, 1e-12))
-        f = f * scale[:, None]
+        # joint motion and its coupling terms are ignored (the conventional assumption). Its
+        # bias is the RNEA's base rows at [v_base; 0] (rigid_bias: that RNEA in closed form).
+        mass_base = terms.mass_matrix[:6, :6]
+        h_rigid = rigid_bias(mass_base, R, v[:6], fm.gravity_world)
+        f = np.empty((self._n_rotors, 3))
+        lam = np.empty(self._n_rotors)
+        rigid_allocation(
+            mass_base, a, h_rigid, terms.thrust_map_vector[:6],
+            terms.rotor_axis_world, robot.thrust_min, robot.thrust_max, f, lam,
+        )  # fmt: skip
         self.gimbal_cmd = self.gimbal_cmd.copy()
         self._steering.update(terms.nominal_axis_world, terms.roll_axis_world, f, self.gimbal_cmd)
-        lam = np.clip(np.einsum("ij,ij->i", f, terms.rotor_axis_world), robot.thrust_min, lam_max)
         ref = np.array(q_ref, dtype=float)
-        ref[list(robot.vectoring_idx)] = self.gimbal_cmd
+        ref[self._gimbal_idx] = self.gimbal_cmd
         return ref, lam, f
 
     def servo_torque(
@@ -171,6 +178,69 @@ class MultirotorBaseline:
     ) -> FloatArray:
         """kp (ref − q) − kd q̇ [N·m]: the servo torque at the start of the step (logged)."""
         return self.kp * (ref - q_joints) - self.kd * qd_joints
+
+
+def record_is_plain(cls: type = FlightStepRecord) -> bool:
+    """Whether instances of the dataclass ``cls`` are plain data — its generated ``__init__``
+    stores its keyword arguments in the instance ``__dict__`` and nothing else (no
+    ``__post_init__``, not frozen, no ``__slots__``) —, so that :func:`fast_record` builds the
+    same :class:`FlightStepRecord` as its ``__init__``."""
+    return (
+        dataclasses.is_dataclass(cls)
+        and not cls.__dataclass_params__.frozen  # type: ignore[attr-defined]
+        and not hasattr(cls, "__post_init__")
+        and all("__slots__" not in vars(c) for c in cls.__mro__)
+    )
+
+
+def record_fields_match(values: dict[str, Any]) -> bool:
+    """Whether ``values`` names every field of :class:`FlightStepRecord`, in the fields' order
+    (what :func:`fast_record` needs; the ``__init__`` would also fill defaults and reject unknown
+    names)."""
+    return list(values) == [f.name for f in dataclasses.fields(FlightStepRecord)]
+
+
+def fast_record(values: dict[str, Any]) -> FlightStepRecord:
+    """``FlightStepRecord(**values)`` without the call of its generated ``__init__`` (37 keyword
+    arguments matched and stored one by one: ~3 µs of a 1 kHz cycle; this: ~0.3 µs): a new
+    instance whose ``__dict__`` is ``values`` — for a :func:`record_is_plain` class and values
+    that :func:`record_fields_match`, the same object ``__init__`` would build."""
+    rec: FlightStepRecord = object.__new__(FlightStepRecord)
+    rec.__dict__ = values
+    return rec
+
+
+def slow_record(values: dict[str, Any]) -> FlightStepRecord:
+    """``FlightStepRecord(**values)`` (the reference of :func:`fast_record`)."""
+    return FlightStepRecord(**values)
+
+
+def gemv_of(terms: FlightTerms) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The matrix–vector product of the loop for the layout of ``terms``' matrices: ``np.dot``
+    when they are C-contiguous — the same BLAS gemv call as ``@`` (``np.matmul``), so the same
+    numbers bit for bit, without the matmul ufunc's ~0.3 µs of dispatch —, else ``np.matmul``
+    (for other layouts the two may call different gemv kernels)."""
+    matrices = (terms.mass_matrix, terms.thrust_map_axis, terms.ee_jacobian_world)
+    if all(m.flags.c_contiguous for m in matrices):
+        return np.dot
+    return np.matmul
+
+
+def _progress_steps(n: int) -> Iterator[int]:
+    """The cycle counts 1..n at which the progress callback is called: every
+    :data:`PROGRESS_EVERY` cycles, and the last."""
+    yield from range(PROGRESS_EVERY, n, PROGRESS_EVERY)
+    yield n
+
+
+def _diverged(t: float, err: float) -> SimulationDivergedError:
+    """The error of a state that fails :func:`state_error`'s check at time t [s]."""
+    if err < 0.0:
+        return SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
+    return SimulationDivergedError(
+        f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
+        f"(allowed: {MAX_BASE_ERROR:g} m)"
+    )
 
 
 def run_flight_simulation(
@@ -234,10 +304,18 @@ def run_flight_simulation(
     sim = DartFlyer(robot, s.rate_hz, mismatch.mass_scale, mismatch.inertia_scale)
     sim.set_state(q, v)
     rng = np.random.default_rng(cfg.seed)
-    rotors = RotorThrust(cfg, 1.0 / s.rate_hz, robot.thrust_min, robot.thrust_max, rng)
     _, tau_peak = robot.torque_limits("peak")
-    tau_peak_sk, thrust_max = tau_peak[sk], robot.thrust_max
-    worst = np.zeros(len(WORST_SLOTS))
+    thrust_max = robot.thrust_max
+    nr = len(thrust_max)
+    limits, indices, carry = loop_constants(
+        robot.thrust_min, thrust_max, tau_peak[sk], base_pos,
+        lag_factor(cfg.rotor_time_constant, 1.0 / s.rate_hz), gi, sk,
+    )  # fmt: skip
+    thrust_noise = float(cfg.thrust_noise)  # sim.thrust_noise [N]: drawn each cycle if > 0
+    no_noise = np.empty(0)
+    no_bias = np.empty(0)
+    width, vectors_shape = nr + robot.nq, (nr, 3)  # cycle_outputs' out (λ applied, q_des)
+    applied_part, q_des_part = slice(0, nr), slice(nr, None)
     pose_target = np.concatenate([base_pos, [0.0, 0.0, 0.0, 1.0]])
     twist_target = np.zeros(6)
     zero_tau = np.zeros(robot.nq)
@@ -249,19 +327,17 @@ def run_flight_simulation(
             noise.base_velocity, noise.base_angular_velocity,
         )
     )  # fmt: skip
+    new_record = fast_record if record_is_plain() else slow_record
+    dot: Callable[[FloatArray, FloatArray], FloatArray] = np.matmul  # from cycle 0: gemv_of
     n = len(times)
+    report = _progress_steps(n) if progress is not None else iter(())
+    next_report = next(report, -1)
     start = time.perf_counter()
-    for k in range(n):
-        t = float(times[k])
+    for k, t in enumerate(times.tolist()):
         q_true, v_true = sim.state()
-        if not state_is_finite(q_true, v_true):
-            raise SimulationDivergedError(f"t={t:.4f} s: flight: non-finite state")
-        err = base_error(q_true, base_pos)
-        if err > MAX_BASE_ERROR:
-            raise SimulationDivergedError(
-                f"t={t:.4f} s: flight: the base left its target by {err:.3g} m "
-                f"(allowed: {MAX_BASE_ERROR:g} m)"
-            )
+        err = state_error(q_true, v_true, base_pos)  # −1: not finite
+        if not 0.0 <= err <= MAX_BASE_ERROR:
+            raise _diverged(t, err)
         if plan_ahead:
             q_ref, qd_ref, qdd_ref = plan.at(k)
         else:
@@ -274,6 +350,8 @@ def run_flight_simulation(
             q, v, noisy = measured.q, measured.v, measured.noisy
         terms = fm.compute(q, v)
         terms_true = fm.compute(q_true, v_true) if noisy else terms
+        if k == 0:
+            dot = gemv_of(terms)
         if baseline is None:
             ctrl.set_joint_reference(q_ref, qd_ref, qdd_ref)
             cmd = ctrl.step(q, v, t, terms, run_direction=k % direction_every == 0)
@@ -282,8 +360,8 @@ def run_flight_simulation(
             status, residual, solve_time = result.status, result.residual, result.solve_time
             active, qdd = result.active_limits, result.qdd[6:]
             gimbal_cmd = cmd.gimbal_command
-            # M q̈ + h on the joint rows at the q̈ the applied ID step decided
-            rnea_joints = (terms.mass_matrix[6:] @ result.qdd) + terms.bias[6:]
+            # M q̈ + h on the joint rows at the q̈ the applied ID step decided (+ h: cycle_outputs)
+            rnea_joints, bias = dot(terms.mass_matrix[6:], result.qdd), terms.bias
         else:
             tick = time.perf_counter()
             ref, lam, _ = baseline.step(q, v, terms, q_ref, qd_ref)
@@ -292,64 +370,72 @@ def run_flight_simulation(
             status, residual, solve_time = "baseline", 0.0, time.perf_counter() - tick
             active, qdd = (), np.zeros(robot.nq)
             gimbal_cmd = baseline.gimbal_cmd
-            rnea_joints = terms.bias[6:].copy()  # no ID: q̈ = 0
-        lam_applied = rotors.apply(lam)
-        f_applied = lam_applied[:, None] * terms_true.rotor_axis_world
-        gen = terms.thrust_map_axis[6:] @ lam
-        ee_vel = terms_true.ee_jacobian_world @ v_true
-        ee_vel_m = terms.ee_jacobian_world @ v if noisy else ee_vel
-        qj, qj_true = q[7:], q_true[7:]
-        qd_j, qd_true = v[6:], v_true[6:]
-        q_des = q_ref.copy()
-        q_des[gi] = gimbal_cmd
-        rec = FlightStepRecord(
-            t=t,
-            q=qj,
-            qd=qd_j,
-            qdd=qdd,
-            q_des=q_des,
-            qd_des=qd_ref,
-            tau=tau,
-            tau_by_thrust=gen,
-            rnea=rnea_joints,
-            thrust=lam,
-            ee_pos=terms_true.ee_pos_world,
-            ee_vel=ee_vel,
-            ee_pos_target=pos_t[k],
-            ee_vel_target=vel_t[k],
-            ee_acc_target=acc_t[k],
-            q_meas=qj,
-            qd_meas=qd_j,
-            q_true=qj_true,
-            qd_true=qd_true,
-            ee_pos_meas=terms.ee_pos_world,
-            ee_vel_meas=ee_vel_m,
-            tau_cmd=tau,
-            thrust_cmd=lam,
-            tau_applied=tau,
-            thrust_applied=lam_applied,
-            status=status,
-            solve_time=solve_time,
-            residual=residual if math.isfinite(residual) else 0.0,
-            active_limits=active,
-            flagged=False,
-            base_pose=q_true[:7],
-            base_pose_target=pose_target,
-            base_pose_meas=q[:7],
-            base_twist=v_true[:6],
-            base_twist_target=twist_target,
-            base_twist_meas=v[:6],
-            thrust_vec=f_applied,
-        )
-        sink(rec)
-        cycle_errors(
-            q_true, q, base_pos, terms_true.ee_pos_world, terms.ee_pos_world, pos_t[k],
-            lam, thrust_max, tau, sk, tau_peak_sk, worst,
+            rnea_joints, bias = terms.bias[6:].copy(), no_bias  # no ID: q̈ = 0
+        ee_target = pos_t[k]
+        ee_pos, ee_pos_m = terms_true.ee_pos_world, terms.ee_pos_world
+        out, vectors = np.empty(width), np.empty(vectors_shape)
+        cycle_outputs(
+            lam, rng.normal(0.0, thrust_noise, (nr,)) if thrust_noise > 0.0 else no_noise,
+            terms_true.rotor_axis_world, q_ref, gimbal_cmd, rnea_joints, bias,
+            q_true, q, ee_pos, ee_pos_m, ee_target, tau, limits, indices, carry, out, vectors,
         )  # fmt: skip
+        lam_applied = out[applied_part]
+        gen = dot(terms.thrust_map_axis[6:], lam)
+        ee_vel = dot(terms_true.ee_jacobian_world, v_true)
+        qj_true, qd_true, pose, twist = q_true[7:], v_true[6:], q_true[:7], v_true[:6]
+        if noisy:
+            ee_vel_m = dot(terms.ee_jacobian_world, v)
+            qj, qd_j, pose_m, twist_m = q[7:], v[6:], q[:7], v[:6]
+        else:  # the measured state is the true one: the same arrays
+            ee_vel_m, qj, qd_j, pose_m, twist_m = ee_vel, qj_true, qd_true, pose, twist
+        values = {  # FlightStepRecord's fields, in their order
+            "q": qj,
+            "qd": qd_j,
+            "qdd": qdd,
+            "q_des": out[q_des_part],
+            "qd_des": qd_ref,
+            "tau": tau,
+            "tau_by_thrust": gen,
+            "rnea": rnea_joints,
+            "thrust": lam,
+            "ee_pos": ee_pos,
+            "ee_vel": ee_vel,
+            "ee_pos_target": ee_target,
+            "ee_vel_target": vel_t[k],
+            "ee_acc_target": acc_t[k],
+            "q_meas": qj,
+            "qd_meas": qd_j,
+            "q_true": qj_true,
+            "qd_true": qd_true,
+            "ee_pos_meas": ee_pos_m,
+            "ee_vel_meas": ee_vel_m,
+            "tau_cmd": tau,
+            "thrust_cmd": lam,
+            "tau_applied": tau,
+            "thrust_applied": lam_applied,
+            "t": t,
+            "status": status,
+            "solve_time": solve_time,
+            "residual": residual if math.isfinite(residual) else 0.0,
+            "active_limits": active,
+            "flagged": False,
+            "base_pose": pose,
+            "base_pose_target": pose_target,
+            "base_twist": twist,
+            "base_twist_target": twist_target,
+            "thrust_vec": vectors,
+            "base_pose_meas": pose_m,
+            "base_twist_meas": twist_m,
+        }
+        if k == 0 and not record_fields_match(values):
+            new_record = slow_record  # the class has other fields: its __init__ decides
+        rec = new_record(values)
+        sink(rec)
         sim.apply(tau if baseline is None else zero_tau, lam_applied)
         sim.step()
-        if progress is not None:
+        if k + 1 == next_report and progress is not None:
             progress(k + 1, n)
+            next_report = next(report, -1)
     wall = time.perf_counter() - start
     plan_time = plan.plan_time
     return FlightSimOutcome(
@@ -357,13 +443,13 @@ def run_flight_simulation(
         steps=n,
         wall_time=wall - plan_time,
         sim_time=float(times[-1]),
-        max_base_position_error=float(worst[0]),
-        max_base_attitude_error=float(worst[1]),
-        max_ee_error=float(worst[2]),
-        max_thrust_ratio=float(worst[3]),
-        max_torque_ratio=float(worst[4]),
-        max_base_position_error_meas=float(worst[5]),
-        max_base_attitude_error_meas=float(worst[6]),
-        max_ee_error_meas=float(worst[7]),
+        max_base_position_error=float(carry[0]),
+        max_base_attitude_error=float(carry[1]),
+        max_ee_error=float(carry[2]),
+        max_thrust_ratio=float(carry[3]),
+        max_torque_ratio=float(carry[4]),
+        max_base_position_error_meas=float(carry[5]),
+        max_base_attitude_error_meas=float(carry[6]),
+        max_ee_error_meas=float(carry[7]),
         plan_time=plan_time,
     )
