@@ -164,6 +164,11 @@ def flight_setup(s: Scenario, kind: str) -> FlightSetup:
                 if kind == "sim" and direction_every > 1
                 else {}
             ),
+            **(
+                {"flight.qp_shortcut": "false"}
+                if kind == "sim" and s.flight.controller == "whole_body" and not f.qp_shortcut
+                else {}
+            ),
         }
     )
     realism = dict(meta.sim_realism)

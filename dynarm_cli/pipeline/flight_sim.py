@@ -281,7 +281,12 @@ def run_flight_simulation(
         setup.limits,
         jr0.q_des,
         setup.base_target,
-        FlightControllerSettings(base_gains=setup.base_gains, form=setup.form, solver=setup.solver),
+        FlightControllerSettings(
+            base_gains=setup.base_gains,
+            form=setup.form,
+            solver=setup.solver,
+            skip_qp_when_inactive=s.flight.qp_shortcut,
+        ),
         integrator,
     )
     ctrl.step(q, v)  # hover directions → gimbal commands at the start

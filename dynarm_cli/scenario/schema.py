@@ -281,6 +281,13 @@ class FlightConfig(Frozen):
             "unset = every control cycle [Hz]"
         ),
     )
+    qp_shortcut: StrictBool = Field(
+        default=True,
+        description=(
+            "true (skip the flight ID backend when no limit binds: exact, status unconstrained) "
+            "or false (the backend every step), simulate only"
+        ),
+    )
 
 
 class Limits(Frozen):
