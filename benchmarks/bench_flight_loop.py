@@ -8,7 +8,9 @@ N runs, interleaved run by run so a busy phase of the shared machine hits every 
   to an MCAP file in a temporary folder — everything but the set-up) on the hover (shortened to
   ``--hover-s`` seconds, default 2; the shipped one is 10 s) and the aerial swing, each with the
   shipped scenario's solver (``clarabel``: the cone form) and with the polyhedral form through
-  daqp (``--solver daqp``), and the multirotor baseline on the swing; the same without the log;
+  daqp (``--solver daqp``), and the multirotor baseline on the swing; the swing with both
+  solvers and ``flight.qp_shortcut: false`` (every step through the backends, as when a limit
+  binds); the same without the log;
   and with the joint references planned ahead of the cycles counted in;
 * **DART alone, flyer**: ``DartFlyer.apply`` + ``step`` replaying the hover's applied commands
   from its initial state;
@@ -78,6 +80,11 @@ def scenarios(hover_s: float) -> dict[str, Scenario]:
         out[f"{name} {s.id.solver}"] = s
         out[f"{name} daqp"] = with_edits(s, {"id.solver": "daqp"}, label="")
     out["swing multirotor"] = with_edits(swing, {"flight.controller": "multirotor"}, label="")
+    if "qp_shortcut" in type(swing.flight).model_fields:  # an older tree has no shortcut
+        for solver in (swing.id.solver, "daqp"):
+            out[f"swing {solver} no shortcut"] = with_edits(
+                swing, {"id.solver": solver, "flight.qp_shortcut": False}, label=""
+            )
     return out
 
 

@@ -118,6 +118,17 @@ def _table(results: dict[str, float]) -> None:
             ("flight_loop_rtf_swing_clarabel", "flight_loop_rtf_swing_daqp"),
         ),
         (
+            "flight closed-loop RTF with the log and the plan ahead, hover / swing, clarabel",
+            ("flight_loop_rtf_plan_hover_clarabel", "flight_loop_rtf_plan_swing_clarabel"),
+        ),
+        (
+            "flight closed-loop RTF with the log, swing, backend every step, clarabel / daqp",
+            (
+                "flight_loop_rtf_swing_clarabel_no_shortcut",
+                "flight_loop_rtf_swing_daqp_no_shortcut",
+            ),
+        ),
+        (
             "  DART alone (flyer) / fixed-base closed loop (Fig. 5), same run",
             ("flight_dart_rtf", "flight_fixed_loop_rtf"),
         ),
