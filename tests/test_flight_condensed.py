@@ -32,7 +32,9 @@ POSTURES = {
 #: infeasible-looking soft targets, then moves by its gradient times that). Clarabel stops at a
 #: 1e-10 relative gap, and where a thrust limit binds the optimum is flat to ~1e-4 N along the
 #: constraint (dynarm4x2, docs/performance.md): the points agree to 1e-3, the costs to 1e-8.
-TOLERANCE = {"daqp": (1e-9, 1e-8), "clarabel": (1e-3, 1e-8)}
+#: daqp's points to 5e-8: the two formulations round differently, and the same terms changed at
+#: their rounding (1e-15 relative) move them apart by up to 9.4e-9 on dynarm3 (30 draws).
+TOLERANCE = {"daqp": (5e-8, 1e-8), "clarabel": (1e-3, 1e-8)}
 HARD: list[tuple[TaskName, ...]] = [(), ("base",), ("joints",), ("ee",), ("base", "joints")]
 
 
