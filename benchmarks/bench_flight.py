@@ -14,6 +14,9 @@ median and p95 [µs] per step of
 * ``flight axis``: the controller's applied stage (thrust along each rotor's actual +z, the
   gimbal servo task in it; 3 unknowns condensed) through the controller's solver (Clarabel) and
   through daqp;
+* ``flight cone (shortcut)``: the direction stage as the flight controller runs it by default
+  (``flight.qp_shortcut``): no backend when the optimum under the equality rows is inside every
+  limit (the other rows time the backends every step);
 * ``(full)``: the same QPs over the full x = (q̈, τ, f) (``condensed=False``, the reference);
 * ``... + terms``: the same with the terms of the step;
 * ``fixed-base step``: terms + :class:`TorqueThrustID` solve (daqp/reduced, the default) on the
@@ -43,7 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_id import PROTOTYPE_AUTHORS_US, AuthorsOSQP
 
-from dynarm_cli.control.flight_controller import FlightController
+from dynarm_cli.control.flight_controller import FlightController, FlightControllerSettings
 from dynarm_cli.control.flight_qp import FlightID
 from dynarm_cli.control.flight_tasks import BaseTarget, base_acceleration_target
 from dynarm_cli.control.flight_types import (
@@ -126,8 +129,13 @@ def main() -> None:
     w, lim = FlightWeights.uniform(fm), FlightLimits.of(fm)
     target = BaseTarget.hold(np.array([0.0, 0.0, 1.5]), np.eye(3))
     qj = robot.posture(HOVER_POSTURE)
-    cone_ctrl = FlightController(fm, w, lim, qj, target)
+    # the backends every step (the controller's unconstrained shortcut off): the rows time the
+    # solvers; "(shortcut)" the controller's default, which skips them when no limit binds
+    cone_ctrl = FlightController(
+        fm, w, lim, qj, target, FlightControllerSettings(skip_qp_when_inactive=False)
+    )
     cone = cone_ctrl.direction_id
+    cone_short = FlightController(fm, w, lim, qj, target).direction_id
     poly = FlightID(fm, cone.weights, lim, "vector", "polyhedral", "daqp", hard_tasks=cone.hard)
     poly_ref = FlightID(fm, cone.weights, lim, "vector", "polyhedral", "daqp", hard_tasks=cone.hard)
     poly_ref.direct_api = False
@@ -170,6 +178,7 @@ def main() -> None:
             lambda k: full["polyhedral"].solve(states[k].terms, states[k].targets),
         ),
         ("flight cone + terms", with_terms(cone)),
+        ("flight cone (shortcut)", lambda k: cone_short.solve(states[k].terms, states[k].targets)),
         ("flight polyhedral + terms", with_terms(poly)),
     ]
 
@@ -219,6 +228,12 @@ def main() -> None:
         )
     for label, dx in checks.items():
         print(f"{label}: max |Δf| = {dx:.1e} N")
+    shortcut_taken = sum(cone_short.solve(st.terms, st.targets).status == "unconstrained"
+                         for st in states)  # fmt: skip
+    print(
+        f"cone (shortcut): {shortcut_taken} of {len(states)} states skip the backend (no limit "
+        f"binds); max |Δf| against the cone row = {max_dthrust(cone_short, cone):.1e} N"
+    )
     for label, ident, calls in (("cone", cone, 2), ("axis (clarabel)", axis, 1)):
         print(
             f"{label}: {ident.screen_fallbacks} of {calls * len(states) * args.repeat} timed steps "
