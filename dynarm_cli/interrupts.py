@@ -258,13 +258,16 @@ def deferred_signals() -> _Deferred:
 
 
 def received_signal() -> int | None:
-    """The signal whose :class:`Interrupted` was raised in this :func:`handle_signals` block.
+    """The signal whose :class:`Interrupted` was raised in this :func:`handle_signals` block,
+    else one still held for re-delivery (it arrived in a callback frame and the block's work
+    ended within :data:`REDELIVERY_PERIOD`, before it could be raised).
 
     Lets the CLI notice an interrupt that library code swallowed (an exception raised inside a
-    ``__del__`` or a weakref callback is only printed by Python), so a signalled run never
-    exits 0.
+    ``__del__`` or a weakref callback is only printed by Python) or that came too late to be
+    raised, so a signalled run never exits 0.
     """
-    return _STATE.raised
+    state = _STATE
+    return state.raised if state.raised is not None else state.held
 
 
 def interrupt_in_chain(exc: BaseException) -> Interrupted | None:

@@ -258,3 +258,56 @@ def test_a_signal_in_a_ctypes_callback_frame_is_delivered_once_out_of_it() -> No
     assert caught.value.signum == signal_module.SIGINT
     assert signal_module.getsignal(signal_module.SIGALRM) in (signal_module.SIG_DFL, None)
     assert interrupts._STATE.held is None
+
+
+def test_a_signal_still_held_when_the_work_ends_is_reported(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A signal held in a callback frame whose command ends within REDELIVERY_PERIOD was never
+    raised: the CLI still reports the stop (before: exit 0, the signal lost)."""
+    import os
+    import sys
+
+    from dynarm_cli import interrupts
+    from dynarm_cli.cli import main as cli_main
+
+    namespace: dict[str, object] = {"sys": sys}
+    fake = os.path.join(os.sep, "site-packages", "llvmlite", "binding", "fake.py")
+    exec(compile("frame = sys._getframe()", fake, "exec"), namespace)  # a frame "in llvmlite"
+
+    def run(_argv: list[str] | None) -> int:
+        interrupts._on_signal(signal.SIGINT, namespace["frame"])  # type: ignore[arg-type]
+        assert interrupts._STATE.held == signal.SIGINT and interrupts._STATE.raised is None
+        assert received_signal() == signal.SIGINT
+        return 0  # the work ends before the re-delivery
+
+    monkeypatch.setattr(cli_main, "_run", run)
+    assert cli_main.main([]) == 130
+    assert capsys.readouterr().err.startswith("dynarm: interrupted (SIGINT)")
+    assert interrupts._STATE.held is None
+
+
+def test_qpsolvers_is_imported_with_signals_held() -> None:
+    """A SIGTERM landing while qpsolvers loads its backends (proxsuite's nanobind enums abort
+    the process on an exception raised there) takes effect after the import, whole."""
+    code = """
+import builtins, signal, sys
+from dynarm_cli.interrupts import Interrupted, handle_signals
+original, fired = builtins.__import__, []
+def hook(name, *args, **kwargs):
+    if name.startswith("proxsuite") and not fired:
+        fired.append(name)
+        signal.raise_signal(signal.SIGTERM)
+    return original(name, *args, **kwargs)
+builtins.__import__ = hook
+try:
+    with handle_signals():
+        import dynarm_cli.control.qp_import
+    print("no signal")
+except Interrupted as exc:
+    print(exc.signal_name, bool(fired), "proxsuite" in sys.modules, "qpsolvers" in sys.modules)
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert done.stdout.split() == ["SIGTERM", "True", "True", "True"], done.stderr

@@ -12,9 +12,10 @@ from typing import Any
 import clarabel
 import daqp
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
 from scipy import sparse
+
+from dynarm_cli.control.qp_import import qpsolvers
 
 FloatArray = NDArray[np.float64]
 

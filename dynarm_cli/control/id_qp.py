@@ -24,7 +24,6 @@ from typing import Any, Literal
 
 import daqp
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
 
 from dynarm_cli.control.id_result import (
@@ -43,6 +42,7 @@ from dynarm_cli.control.kernels import (
     unconstrained_optimum,
 )
 from dynarm_cli.control.polish import polish
+from dynarm_cli.control.qp_import import qpsolvers
 from dynarm_cli.control.solvers import EXACT_SOLVERS, check_solver, solver_options
 from dynarm_cli.errors import InfeasibleIDError
 from dynarm_cli.model.dynamics import DynamicsTerms

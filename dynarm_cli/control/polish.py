@@ -15,8 +15,9 @@ KKT point and therefore the exact optimum of the convex QP. Otherwise x is kept 
 from __future__ import annotations
 
 import numpy as np
-import qpsolvers
 from numpy.typing import NDArray
+
+from dynarm_cli.control.qp_import import qpsolvers
 
 FloatArray = NDArray[np.float64]
 

@@ -15,8 +15,7 @@ import importlib.metadata
 import re
 from typing import Any
 
-import qpsolvers
-
+from dynarm_cli.control.qp_import import qpsolvers
 from dynarm_cli.errors import SolverNotAvailableError
 
 #: Backend options used unless the scenario overrides them.

@@ -13,12 +13,12 @@ from importlib import metadata
 
 import numpy as np
 import pinocchio as pin
-import qpsolvers
 from numpy.typing import NDArray
 
 from dynarm_cli import __version__
 from dynarm_cli.control.id_qp import TorqueThrustID
 from dynarm_cli.control.id_result import IDLimits, IDWeights
+from dynarm_cli.control.qp_import import qpsolvers
 from dynarm_cli.errors import RobotModelError, ScenarioError
 from dynarm_cli.log.records import LogMeta
 from dynarm_cli.model.robot import RobotModel

@@ -159,7 +159,7 @@ class MultirotorBaseline:
         # Rigid body of the current shape: M_bb (6×6, base frame) and the gravity on it; the
         # joint motion and its coupling terms are ignored (the conventional assumption). Its
         # bias is the RNEA's base rows at [v_base; 0] (rigid_bias: that RNEA in closed form).
-        mass_base = terms.mass_matrix[:6, :6]
+        mass_base = np.ascontiguousarray(terms.mass_matrix[:6, :6])  # the kernel's @: BLAS
         h_rigid = rigid_bias(mass_base, R, v[:6], fm.gravity_world)
         f = np.empty((self._n_rotors, 3))
         lam = np.empty(self._n_rotors)
