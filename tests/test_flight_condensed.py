@@ -8,8 +8,6 @@ import numpy as np
 import pytest
 
 from dynarm_cli.control.flight_condense import (
-    cholesky_lower,
-    cholesky_solve,
     condense_dynamics,
     shift_to_unconstrained,
 )
@@ -18,6 +16,7 @@ from dynarm_cli.control.flight_types import FlightLimits, FlightTargets, FlightW
 from dynarm_cli.errors import FlightInfeasibleError
 from dynarm_cli.model.floating import FlightModel, FlightTerms
 from dynarm_cli.model.robot import RobotModel
+from dynarm_cli.numerics import cholesky_solve_inplace
 from tests.conftest import ROBOT_FILES, ROOT
 
 ROBOTS = {**ROBOT_FILES, "dragon4": ROOT / "robots" / "dragon4" / "robot.yaml"}
@@ -162,14 +161,14 @@ def test_cholesky_and_shift_kernels() -> None:
     rng = np.random.default_rng(6)
     G = rng.normal(size=(7, 7))
     A = G @ G.T + 0.1 * np.eye(7)
-    L, ok = cholesky_lower(A)
-    assert ok
-    np.testing.assert_allclose(L, np.linalg.cholesky(A), atol=1e-12)
     X = rng.normal(size=(7, 3))
     want = np.linalg.solve(A, X)
-    cholesky_solve(L, X)
+    factor = A.copy()
+    ok = cholesky_solve_inplace(factor, X)  # the factor the flight kernels use
+    assert ok
+    np.testing.assert_allclose(np.tril(factor), np.linalg.cholesky(A), atol=1e-12)
     np.testing.assert_allclose(X, want, atol=1e-10)
-    _, ok = cholesky_lower(np.diag([1.0, 0.0, 1.0]))
+    ok = cholesky_solve_inplace(np.diag([1.0, 0.0, 1.0]), np.ones((3, 1)))
     assert not ok
     # the shift: ẑ = −P⁻¹p, b − A ẑ, p = 0; a singular P leaves everything as it was
     p, rows = rng.normal(size=7), rng.normal(size=(4, 7))

@@ -24,46 +24,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from dynarm_cli.numerics import cholesky_solve_inplace
+
 FloatArray = NDArray[np.float64]
-
-
-@njit(cache=True, nogil=True)
-def cholesky_lower(A: FloatArray) -> tuple[FloatArray, bool]:
-    """(L, True) with L the lower Cholesky factor (L Lᵀ = A) of a symmetric positive definite
-    ``A``; (partial L, False) when a pivot is not > 0 (``A`` not positive definite)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return L, False
-        d = np.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
-    return L, True
-
-
-@njit(cache=True, nogil=True)
-def cholesky_solve(L: FloatArray, X: FloatArray) -> None:
-    """Overwrite the columns of ``X`` (n, m) with A⁻¹ X, A = L Lᵀ."""
-    n, m = X.shape
-    for c in range(m):
-        for i in range(n):
-            s = X[i, c]
-            for k in range(i):
-                s -= L[i, k] * X[k, c]
-            X[i, c] = s / L[i, i]
-        for i in range(n - 1, -1, -1):
-            s = X[i, c]
-            for k in range(i + 1, n):
-                s -= L[k, i] * X[k, c]
-            X[i, c] = s / L[i, i]
 
 
 @njit(cache=True, nogil=True)
@@ -105,10 +68,8 @@ def condense_dynamics(
             X[i, nz] = s
             for k in range(nu):
                 X[i, col_u + k] = B[i, k]
-        L, ok = cholesky_lower(np.ascontiguousarray(M[:n_base, :n_base]))
-        if not ok:
+        if not cholesky_solve_inplace(M[:n_base, :n_base].copy(), X):
             raise ValueError("the base block of the mass matrix is not positive definite")
-        cholesky_solve(L, X)
         for i in range(n_base):
             for c in range(nz):
                 Q[i, c] = X[i, c]
@@ -175,14 +136,12 @@ def shift_to_unconstrained(
     """z_hat = −P⁻¹ p; then b −= A z_hat and p = 0 (the QP in d = z − z_hat). When P is only
     semidefinite (a zero weight), z_hat = 0 and nothing changes; returns whether it shifted."""
     nz = P.shape[0]
-    L, ok = cholesky_lower(P)
-    if not ok:
-        z_hat[:] = 0.0
-        return False
     X = np.empty((nz, 1))
     for i in range(nz):
         X[i, 0] = -p[i]
-    cholesky_solve(L, X)
+    if not cholesky_solve_inplace(P.copy(), X):
+        z_hat[:] = 0.0
+        return False
     for i in range(nz):
         z_hat[i] = X[i, 0]
         p[i] = 0.0
@@ -218,11 +177,9 @@ def unconstrained_point(
     nz = P.shape[0]
     d[:] = 0.0
     if n_eq:
-        L, ok = cholesky_lower(P)
-        if not ok:
-            return False
         X = np.ascontiguousarray(A[:n_eq].T)  # (nz, n_eq) → P⁻¹ Eᵀ
-        cholesky_solve(L, X)
+        if not cholesky_solve_inplace(P.copy(), X):
+            return False
         S = np.empty((n_eq, n_eq))
         for i in range(n_eq):
             for j in range(n_eq):
@@ -230,13 +187,11 @@ def unconstrained_point(
                 for c in range(nz):
                     s += A[i, c] * X[c, j]
                 S[i, j] = s
-        Ls, ok = cholesky_lower(S)
-        if not ok:
-            return False  # dependent equality rows: left to the backend
         y = np.empty((n_eq, 1))
         for i in range(n_eq):
             y[i, 0] = b[i]
-        cholesky_solve(Ls, y)
+        if not cholesky_solve_inplace(S, y):
+            return False  # dependent equality rows: left to the backend
         for c in range(nz):
             s = 0.0
             for i in range(n_eq):

@@ -14,7 +14,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from dynarm_cli.control.flight_condense import cholesky_lower, cholesky_solve, flight_objective
+from dynarm_cli.control.flight_condense import flight_objective
+from dynarm_cli.numerics import cholesky_solve_inplace
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -169,10 +170,8 @@ def consistent_result(
         delta = np.empty((n_base, 1))
         for k in range(n_base):
             delta[k, 0] = -rows[k]
-        L, ok = cholesky_lower(np.ascontiguousarray(M[:n_base, :n_base]))
-        if not ok:
+        if not cholesky_solve_inplace(M[:n_base, :n_base].copy(), delta):
             raise ValueError("the base block of the mass matrix is not positive definite")
-        cholesky_solve(L, delta)
         for k in range(n_base):
             qdd[k] += delta[k, 0]
             correction = max(correction, abs(delta[k, 0]))
